@@ -1,0 +1,11 @@
+//! Calibration: exact sensitivities, rank analysis with named blind directions, and the
+//! Gauss–Newton / Levenberg–Marquardt identification with its iteration history.
+
+pub mod observability;
+pub mod problem;
+pub mod sensitivity;
+pub mod solver;
+
+pub use observability::{BlindDirection, Observability};
+pub use problem::{CalibrationError, Problem, TraceFit};
+pub use solver::{Identification, IterationRecord, SolverOptions, Uncertainty, identify};

@@ -1,0 +1,419 @@
+//! The identification problem built from a trace set: per-sample commanded strut lengths and
+//! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
+//! the normal equations (with the centre shift projected out for Conv-A).
+
+use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::sensitivity::{radial_row, tip_sensitivity};
+use crate::measurement::ballbar::angle_deg_normalised;
+use crate::measurement::plan::Direction;
+use crate::measurement::scheme::Scheme;
+use crate::measurement::traces::TraceSet;
+use crate::model::params::{PARAM_COUNT, ParamVector};
+use crate::model::{
+    Geometry, KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel, forward,
+};
+
+/// `AᵀA` and friends.
+pub type NormalMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
+
+/// Why the identification could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    /// The model could not reach a sample.
+    #[error("test {test} ({direction}) at {angle_deg:.1}°: {source}")]
+    Kinematics {
+        /// Test name.
+        test: String,
+        /// `ccw` / `cw`.
+        direction: &'static str,
+        /// Sample angle.
+        angle_deg: f64,
+        /// Why.
+        source: KinematicsError,
+    },
+    /// Not enough data for the free parameters.
+    #[error(
+        "the traces hold {samples} samples for {free} free parameters: too few to identify anything; add tests"
+    )]
+    TooFewSamples {
+        /// Samples available.
+        samples: usize,
+        /// Parameters to identify.
+        free: usize,
+    },
+    /// The sensitivity matrix has no usable direction.
+    #[error(
+        "no parameter is observable from these tests (rank 0 of {free}): add tests at other positions and orientations"
+    )]
+    NothingObservable {
+        /// Free parameters.
+        free: usize,
+    },
+    /// No parameter was left free.
+    #[error("no parameter is free: select at least one (e.g. `all`)")]
+    NoFreeParameters,
+    /// The scheme measures nothing.
+    #[error("scheme {0} has no measurement to identify from")]
+    NoMeasurement(Scheme),
+}
+
+/// One trace, ready for repeated prediction.
+#[derive(Clone, Debug)]
+pub struct PreparedTrace {
+    /// Test name.
+    pub test: String,
+    /// Direction.
+    pub direction: Direction,
+    /// Nominal joints of the tool used.
+    pub nominal: Geometry,
+    /// Known fixed-ball position, mm.
+    pub fixed_ball: Vector3<f64>,
+    /// Commanded angles, rad.
+    pub theta: Vec<f64>,
+    /// Strut lengths the controller commanded at each sample, mm.
+    pub commanded: Vec<[f64; STRUTS]>,
+    /// Commanded poses (warm starts for the first prediction).
+    pub commanded_poses: Vec<Pose>,
+    /// Commanded strut lengths at the circle centre (where a ball set under the spindle sits).
+    pub centre_commanded: [f64; STRUTS],
+    /// Commanded centre pose.
+    pub centre_pose: Pose,
+    /// Measurement used in the fit, mm (for Conv-A with the centre shift removed).
+    pub measured_mm: Vec<f64>,
+}
+
+/// The whole problem.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    /// Measurement procedure.
+    pub scheme: Scheme,
+    /// Reference radius, mm.
+    pub radius_mm: f64,
+    /// Traces.
+    pub traces: Vec<PreparedTrace>,
+}
+
+/// Per-trace prediction at one K.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceFit {
+    /// Test name.
+    pub test: String,
+    /// Direction.
+    pub direction: Direction,
+    /// Measured deviation used in the fit, µm.
+    pub measured_um: Vec<f32>,
+    /// Model-predicted deviation, µm.
+    pub predicted_um: Vec<f32>,
+}
+
+/// Everything one pass over the data gives.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// `AᵀA`.
+    pub normal: NormalMatrix,
+    /// `Aᵀr` with `r = measured − predicted`.
+    pub gradient: ParamVector,
+    /// `rᵀr`, mm².
+    pub residual_sq: f64,
+    /// Largest |r|, mm.
+    pub residual_max: f64,
+    /// Number of samples.
+    pub samples: usize,
+    /// Per-trace prediction, when asked for.
+    pub fits: Option<Vec<TraceFit>>,
+    /// Solved poses, for the next pass's warm start.
+    pub poses: Vec<Vec<Pose>>,
+}
+
+impl Problem {
+    /// Prepares a trace set measured on `machine`.
+    pub fn new(machine: &Machine, set: &TraceSet) -> Result<Self, CalibrationError> {
+        if set.scheme == Scheme::Default {
+            return Err(CalibrationError::NoMeasurement(set.scheme));
+        }
+        let radius = set.radius_mm;
+        let traces = set
+            .traces
+            .iter()
+            .map(|t| {
+                let nominal = machine.geometry(t.tool_length_mm);
+                let ctrl = StrutModel::new(machine, t.tool_length_mm, &set.controller);
+                let theta: Vec<f64> = t.angles_deg.iter().map(|a| a.to_radians()).collect();
+                let [cx, cy, cz] = t.center_mm;
+                let abc = [t.orientation_deg[0], t.orientation_deg[1], 0.0];
+                let commanded_poses: Vec<Pose> = theta
+                    .iter()
+                    .map(|th| {
+                        Pose::from_xyz_abc_deg(
+                            [cx + radius * th.cos(), cy + radius * th.sin(), cz],
+                            abc,
+                        )
+                    })
+                    .collect();
+                let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
+                let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
+                let mut measured_mm: Vec<f64> = t.deviation_um.iter().map(|d| d * 1e-3).collect();
+                if set.scheme.center_compensated() {
+                    measured_mm = compensate_centre(&theta, &measured_mm, radius);
+                }
+                PreparedTrace {
+                    test: t.test.clone(),
+                    direction: t.direction,
+                    nominal,
+                    fixed_ball: Vector3::from(t.fixed_ball_mm),
+                    theta,
+                    commanded,
+                    commanded_poses,
+                    centre_commanded: ctrl.command(&centre_pose),
+                    centre_pose,
+                    measured_mm,
+                }
+            })
+            .collect();
+        Ok(Self {
+            scheme: set.scheme,
+            radius_mm: radius,
+            traces,
+        })
+    }
+
+    /// Number of samples.
+    pub fn sample_count(&self) -> usize {
+        self.traces.iter().map(|t| t.theta.len()).sum()
+    }
+
+    /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds the
+    /// poses of a previous pass (or `None` to start from the commanded poses).
+    pub fn evaluate(
+        &self,
+        k: &ParamVector,
+        warm: Option<&[Vec<Pose>]>,
+        want_fits: bool,
+    ) -> Result<Evaluation, CalibrationError> {
+        let params = KinematicParams::from_vector(k);
+        let parts: Result<Vec<TracePass>, CalibrationError> = self
+            .traces
+            .par_iter()
+            .enumerate()
+            .map(|(idx, t)| {
+                self.evaluate_trace(
+                    t,
+                    &params,
+                    warm.and_then(|w| w.get(idx)).map(Vec::as_slice),
+                    want_fits,
+                )
+            })
+            .collect();
+        let parts = parts?;
+        let mut out = Evaluation {
+            normal: NormalMatrix::zeros(),
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: 0,
+            fits: want_fits.then(Vec::new),
+            poses: Vec::with_capacity(parts.len()),
+        };
+        for p in parts {
+            out.normal += p.normal;
+            out.gradient += p.gradient;
+            out.residual_sq += p.residual_sq;
+            out.residual_max = out.residual_max.max(p.residual_max);
+            out.samples += p.samples;
+            if let (Some(f), Some(fit)) = (out.fits.as_mut(), p.fit) {
+                f.push(fit);
+            }
+            out.poses.push(p.poses);
+        }
+        Ok(out)
+    }
+
+    fn evaluate_trace(
+        &self,
+        t: &PreparedTrace,
+        params: &KinematicParams,
+        warm: Option<&[Pose]>,
+        want_fit: bool,
+    ) -> Result<TracePass, CalibrationError> {
+        let mut g = params.apply_to(&t.nominal);
+        g.platform = t.nominal.platform;
+        let dl = params.dl_mm;
+        let fail = |theta: f64, source| CalibrationError::Kinematics {
+            test: t.test.clone(),
+            direction: t.direction.as_str(),
+            angle_deg: angle_deg_normalised(theta),
+            source,
+        };
+        let solve = |lengths: &[f64; STRUTS], start: &Pose| {
+            let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);
+            forward(&g, &actual, start, &Default::default())
+        };
+        // Ball set under the spindle: the reference is the model's actual centre position.
+        let (ball, ball_sens) = if self.scheme.ball_under_spindle() {
+            let c = solve(&t.centre_commanded, &t.centre_pose).map_err(|e| fail(0.0, e))?;
+            let s =
+                tip_sensitivity(&g, &c.pose).ok_or_else(|| fail(0.0, KinematicsError::Singular))?;
+            (c.pose.position, Some(s))
+        } else {
+            (t.fixed_ball, None)
+        };
+        let n = t.theta.len();
+        let mut rows: Vec<ParamVector> = Vec::with_capacity(if self.scheme.center_compensated() {
+            n
+        } else {
+            0
+        });
+        let mut acc = NormalAccumulator::default();
+        let mut residual = Vec::with_capacity(n);
+        let mut poses = Vec::with_capacity(n);
+        let mut prev: Option<Pose> = None;
+        for s in 0..n {
+            // Warm start: this sample's pose from the previous pass, else the previous sample.
+            let start = match (warm.and_then(|w| w.get(s)), prev) {
+                (Some(p), _) => *p,
+                (None, Some(p)) => p,
+                (None, None) => t.commanded_poses[s],
+            };
+            let sol = solve(&t.commanded[s], &start).map_err(|e| fail(t.theta[s], e))?;
+            let d = sol.pose.position - ball;
+            let r = d.norm();
+            let nrm = d / r;
+            let mut row = radial_row(&g, &sol.pose, &nrm)
+                .ok_or_else(|| fail(t.theta[s], KinematicsError::Singular))?;
+            if let Some(bs) = &ball_sens {
+                row -= bs.transpose() * nrm;
+            }
+            let res = t.measured_mm[s] - (r - self.radius_mm);
+            residual.push(res);
+            poses.push(sol.pose);
+            prev = Some(sol.pose);
+            if self.scheme.center_compensated() {
+                rows.push(row);
+            } else {
+                acc.add(&row, res);
+            }
+        }
+        if self.scheme.center_compensated() {
+            project_centre_shift(&t.theta, &mut rows, &mut residual);
+            for (row, res) in rows.iter().zip(&residual) {
+                acc.add(row, *res);
+            }
+        }
+        let fit = want_fit.then(|| TraceFit {
+            test: t.test.clone(),
+            direction: t.direction,
+            measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
+            predicted_um: t
+                .measured_mm
+                .iter()
+                .zip(&residual)
+                .map(|(m, r)| ((m - r) * 1e3) as f32)
+                .collect(),
+        });
+        let residual_max = residual.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        Ok(TracePass {
+            normal: acc.normal(),
+            gradient: acc.gradient,
+            residual_sq: acc.residual_sq,
+            residual_max,
+            samples: n,
+            fit,
+            poses,
+        })
+    }
+}
+
+struct TracePass {
+    normal: NormalMatrix,
+    gradient: ParamVector,
+    residual_sq: f64,
+    residual_max: f64,
+    samples: usize,
+    fit: Option<TraceFit>,
+    poses: Vec<Pose>,
+}
+
+/// Accumulates `AᵀA` (upper triangle, row-major, so the inner loop vectorises), `Aᵀr`, `rᵀr`.
+struct NormalAccumulator {
+    upper: [[f64; PARAM_COUNT]; PARAM_COUNT],
+    gradient: ParamVector,
+    residual_sq: f64,
+}
+
+impl Default for NormalAccumulator {
+    fn default() -> Self {
+        Self {
+            upper: [[0.0; PARAM_COUNT]; PARAM_COUNT],
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+        }
+    }
+}
+
+impl NormalAccumulator {
+    #[inline]
+    fn add(&mut self, row: &ParamVector, residual: f64) {
+        let a = row.as_slice();
+        for i in 0..PARAM_COUNT {
+            let ai = a[i];
+            let dst = &mut self.upper[i];
+            for j in i..PARAM_COUNT {
+                dst[j] += ai * a[j];
+            }
+        }
+        self.gradient += row * residual;
+        self.residual_sq += residual * residual;
+    }
+
+    fn normal(&self) -> NormalMatrix {
+        NormalMatrix::from_fn(|i, j| {
+            if i <= j {
+                self.upper[i][j]
+            } else {
+                self.upper[j][i]
+            }
+        })
+    }
+}
+
+/// Removes the least-squares `(cos θ, sin θ)` component — a centre shift, to first order — from
+/// the residual and from every sensitivity column of one trace.
+pub fn project_centre_shift(theta: &[f64], rows: &mut [ParamVector], residual: &mut [f64]) {
+    let mut ctc = Matrix2::zeros();
+    let mut ctr = Vector2::zeros();
+    let mut cta = SMatrix::<f64, 2, PARAM_COUNT>::zeros();
+    for (s, th) in theta.iter().enumerate() {
+        let c = Vector2::new(th.cos(), th.sin());
+        ctc += c * c.transpose();
+        ctr += c * residual[s];
+        cta += c * rows[s].transpose();
+    }
+    let Some(inv) = ctc.try_inverse() else { return };
+    let coef_r = inv * ctr;
+    let coef_a = inv * cta;
+    for (s, th) in theta.iter().enumerate() {
+        let c = Vector2::new(th.cos(), th.sin());
+        residual[s] -= c.dot(&coef_r);
+        rows[s] -= (c.transpose() * coef_a).transpose();
+    }
+}
+
+/// Centre compensation of a measured trace (eq. 6): fit the least-squares circle to the trace
+/// points and re-compute the deviation from the reference radius about the fitted centre.
+pub fn compensate_centre(theta: &[f64], deviation_mm: &[f64], radius_mm: f64) -> Vec<f64> {
+    let points: Vec<[f64; 2]> = theta
+        .iter()
+        .zip(deviation_mm)
+        .map(|(th, d)| [(radius_mm + d) * th.cos(), (radius_mm + d) * th.sin()])
+        .collect();
+    let Some(fit) = crate::measurement::circle::fit_circle(&points) else {
+        return deviation_mm.to_vec();
+    };
+    points
+        .iter()
+        .map(|p| (p[0] - fit.center[0]).hypot(p[1] - fit.center[1]) - radius_mm)
+        .collect()
+}

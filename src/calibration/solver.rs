@@ -1,0 +1,221 @@
+//! Gauss–Newton (optionally Levenberg–Marquardt) identification on the observable subspace
+//! fixed at the start, with every iteration recorded, and the parameter uncertainty from the
+//! residual at the end.
+
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
+use crate::calibration::problem::{CalibrationError, Problem, TraceFit};
+use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector, param_name};
+use crate::model::{KinematicParams, Machine};
+
+/// Settings of the identification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverOptions {
+    /// Parameters to identify.
+    pub free: ParamSet,
+    /// Starting (prior) parameters; fixed and blind directions stay here.
+    pub prior: KinematicParams,
+    /// Iteration limit.
+    pub max_iterations: usize,
+    /// Converged when the step is at most this (∞-norm), mm.
+    pub step_tolerance_mm: f64,
+    /// A singular value below this fraction of the largest is a blind direction.
+    pub rank_threshold: f64,
+    /// Levenberg–Marquardt damping to start with (0: plain Gauss–Newton).
+    pub damping: f64,
+    /// Keep the per-sample prediction of every iteration (what the app steps through).
+    pub record_traces: bool,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            free: ParamSet::all(),
+            prior: KinematicParams::zero(),
+            max_iterations: 20,
+            step_tolerance_mm: 1e-10,
+            rank_threshold: 1e-6,
+            damping: 0.0,
+            record_traces: true,
+        }
+    }
+}
+
+/// One state of the iteration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// 0 is the prior.
+    pub iteration: usize,
+    /// Parameters at this state.
+    pub params: KinematicParams,
+    /// RMS of the residual, µm.
+    pub rms_um: f64,
+    /// Largest |residual|, µm.
+    pub max_abs_um: f64,
+    /// ∞-norm of the step that led here, µm (0 for the prior).
+    pub step_um: f64,
+    /// Damping used for that step.
+    pub damping: f64,
+    /// Per-trace measured and predicted deviations, when recorded.
+    pub traces: Option<Vec<TraceFit>>,
+}
+
+/// Standard deviations and correlations from the residual.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    /// Residual standard deviation `√(rᵀr / (m − rank))`, µm.
+    pub residual_sigma_um: f64,
+    /// Standard deviation of each parameter, µm (0 for fixed and blind ones).
+    pub std_um: Vec<f64>,
+    /// Correlation matrix, 24 × 24 (0 where a deviation is 0).
+    pub correlation: Vec<Vec<f64>>,
+}
+
+/// The result of one identification.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Identification {
+    /// Identified parameters.
+    pub params: KinematicParams,
+    /// Whether the step fell below the tolerance.
+    pub converged: bool,
+    /// Every state, prior first.
+    pub history: Vec<IterationRecord>,
+    /// Rank analysis at the start.
+    pub observability: Observability,
+    /// Uncertainty at the end.
+    pub uncertainty: Uncertainty,
+    /// Samples used.
+    pub samples: usize,
+}
+
+/// Identifies the parameters from a prepared problem.
+pub fn identify(
+    problem: &Problem,
+    machine: &Machine,
+    options: &SolverOptions,
+) -> Result<Identification, CalibrationError> {
+    let free = options.free.count();
+    if free == 0 {
+        return Err(CalibrationError::NoFreeParameters);
+    }
+    let samples = problem.sample_count();
+    if samples < free {
+        return Err(CalibrationError::TooFewSamples { samples, free });
+    }
+    let mut k = options.prior.to_vector();
+    let mut eval = problem.evaluate(&k, None, options.record_traces)?;
+    let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
+    if observability.rank == 0 {
+        return Err(CalibrationError::NothingObservable { free });
+    }
+    let rms = |e: &crate::calibration::problem::Evaluation| {
+        (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3
+    };
+    let mut history = vec![IterationRecord {
+        iteration: 0,
+        params: options.prior,
+        rms_um: rms(&eval),
+        max_abs_um: eval.residual_max * 1e3,
+        step_um: 0.0,
+        damping: 0.0,
+        traces: eval.fits.take(),
+    }];
+    let mut damping = options.damping;
+    let mut converged = false;
+    for iteration in 1..=options.max_iterations {
+        let Some(step) = reduced_step(&observability.basis, &eval.normal, &eval.gradient, damping)
+        else {
+            break;
+        };
+        let trial_k = k + step;
+        let trial = problem.evaluate(&trial_k, Some(&eval.poses), options.record_traces)?;
+        if damping > 0.0 && trial.residual_sq > eval.residual_sq {
+            // Levenberg–Marquardt: reject, damp harder, try again from the same point.
+            damping *= 10.0;
+            if damping > 1e8 {
+                break;
+            }
+            continue;
+        }
+        let step_inf = step.amax();
+        k = trial_k;
+        eval = trial;
+        history.push(IterationRecord {
+            iteration,
+            params: KinematicParams::from_vector(&k),
+            rms_um: rms(&eval),
+            max_abs_um: eval.residual_max * 1e3,
+            step_um: step_inf * 1e3,
+            damping,
+            traces: eval.fits.take(),
+        });
+        if damping > 0.0 {
+            damping = (damping * 0.1).max(1e-12);
+        }
+        if step_inf <= options.step_tolerance_mm {
+            converged = true;
+            break;
+        }
+    }
+    let dof = samples.saturating_sub(observability.rank).max(1);
+    let sigma2 = eval.residual_sq / dof as f64;
+    let cov = reduced_inverse(&observability.basis, &eval.normal).map(|c| c * sigma2);
+    let std_um: Vec<f64> = (0..PARAM_COUNT)
+        .map(|i| {
+            cov.as_ref()
+                .map_or(0.0, |c| c[(i, i)].max(0.0).sqrt() * 1e3)
+        })
+        .collect();
+    let correlation = (0..PARAM_COUNT)
+        .map(|i| {
+            (0..PARAM_COUNT)
+                .map(|j| {
+                    let d = std_um[i] * std_um[j];
+                    match (&cov, d > 0.0) {
+                        (Some(c), true) => c[(i, j)] * 1e6 / d,
+                        _ => 0.0,
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    Ok(Identification {
+        params: KinematicParams::from_vector(&k),
+        converged,
+        history,
+        observability,
+        uncertainty: Uncertainty {
+            residual_sigma_um: sigma2.sqrt() * 1e3,
+            std_um,
+            correlation,
+        },
+        samples,
+    })
+}
+
+impl Identification {
+    /// Difference to a known truth projected on the observable subspace, ∞-norm, mm: what a
+    /// noise-free identification must drive to zero.
+    pub fn observable_error_mm(&self, truth: &KinematicParams) -> f64 {
+        let d = self.params.to_vector() - truth.to_vector();
+        let mut p = ParamVector::zeros();
+        for v in &self.observability.basis {
+            p += v * v.dot(&d);
+        }
+        p.amax()
+    }
+
+    /// `(name, value µm, std µm)` of every parameter.
+    pub fn table(&self) -> Vec<(String, f64, f64)> {
+        let v = self.params.to_vector();
+        (0..PARAM_COUNT)
+            .map(|i| (param_name(i), v[i] * 1e3, self.uncertainty.std_um[i]))
+            .collect()
+    }
+
+    /// Number of iterations taken (states after the prior).
+    pub fn iterations(&self) -> usize {
+        self.history.len().saturating_sub(1)
+    }
+}

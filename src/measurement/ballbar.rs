@@ -1,0 +1,235 @@
+//! Ball-bar simulation of each measurement procedure: the controller commands strut lengths
+//! from its model, the real machine (true ΔL, ΔQ, ΔP) moves, and the bar reads the distance
+//! between the balls, with set-up errors, jig repeatability, noise and resolution.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use crate::measurement::plan::{Direction, ResolvedTest, TestPlan};
+use crate::measurement::rng::Rng;
+use crate::measurement::scenario::Scenario;
+use crate::measurement::scheme::Scheme;
+use crate::measurement::traces::{Trace, TraceSet};
+use crate::model::{KinematicParams, KinematicsError, Machine, Pose, StrutModel};
+
+/// A test that cannot be run as planned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("test {test}{}: {source}", angle_deg.map(|a| format!(" at {a:.1}°")).unwrap_or_default())]
+pub struct SimulationError {
+    /// Test name.
+    pub test: String,
+    /// Angle on the circle where it failed, when it is a circle sample.
+    pub angle_deg: Option<f64>,
+    /// Why.
+    pub source: KinematicsError,
+}
+
+/// How densely and in which directions to sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SamplingOptions {
+    /// Samples per circle.
+    pub samples_per_circle: usize,
+    /// Directions to measure.
+    pub directions: Vec<Direction>,
+}
+
+impl SamplingOptions {
+    /// The plan's standard sampling.
+    pub fn standard(plan: &TestPlan) -> Self {
+        Self {
+            samples_per_circle: plan.samples_per_circle,
+            directions: plan.directions.clone(),
+        }
+    }
+
+    /// The ball bar's native rate (about 56,500 samples per 150 mm circle at 1000 mm/min).
+    pub fn raw(plan: &TestPlan) -> Self {
+        Self {
+            samples_per_circle: plan.raw_samples_per_circle(),
+            directions: plan.directions.clone(),
+        }
+    }
+}
+
+/// Commanded angles (rad) of a circle's samples: from 0, increasing for CCW, decreasing for CW.
+pub fn sample_angles(samples: usize, direction: Direction) -> Vec<f64> {
+    let step = std::f64::consts::TAU / samples as f64 * direction.sign();
+    (0..samples).map(|k| k as f64 * step).collect()
+}
+
+/// Degrees in [0, 360).
+pub fn angle_deg_normalised(theta: f64) -> f64 {
+    let d = theta.to_degrees().rem_euclid(360.0);
+    if d >= 360.0 { 0.0 } else { d }
+}
+
+/// Checks every commanded pose of a test (workspace, stroke, joint limits) for the nominal
+/// machine, naming the test and angle of the first problem.
+pub fn check_test_reachable(
+    machine: &Machine,
+    test: &ResolvedTest,
+    radius_mm: f64,
+    samples: usize,
+) -> Result<(), SimulationError> {
+    let geometry = machine.geometry(test.tool_length_mm);
+    let fail = |angle_deg: Option<f64>, source| SimulationError {
+        test: test.name.clone(),
+        angle_deg,
+        source,
+    };
+    let centre = test.center_pose();
+    machine
+        .check_workspace(&centre, test.tool_length_mm)
+        .map_err(|e| fail(None, e))?;
+    machine
+        .check_reachable(&geometry, &centre)
+        .map_err(|e| fail(None, e))?;
+    for theta in sample_angles(samples.max(8), Direction::Ccw) {
+        let pose = test.pose_at(radius_mm, theta);
+        let at = Some(angle_deg_normalised(theta));
+        machine
+            .check_workspace(&pose, test.tool_length_mm)
+            .map_err(|e| fail(at, e))?;
+        machine
+            .check_reachable(&geometry, &pose)
+            .map_err(|e| fail(at, e))?;
+    }
+    Ok(())
+}
+
+/// Per-test random set-up: drawn in test order before the parallel part, so results do not
+/// depend on thread scheduling.
+struct Setup {
+    /// True fixed-ball position, or `None` when it is set under the spindle.
+    ball_in_bore: Option<Vector3<f64>>,
+    /// Shift of a ball set under the spindle from the actual tool tip, mm.
+    ball_shift: Vector3<f64>,
+    /// Moving-ball offset in the tool frame, mm.
+    moving_offset: Vector3<f64>,
+    noise_seed: u64,
+}
+
+/// Simulates the circular tests of `tests` as measured by `scheme` with the controller running
+/// on `controller` parameters. `stream` separates independent measurement campaigns.
+pub fn simulate(
+    machine: &Machine,
+    plan: &TestPlan,
+    tests: &[ResolvedTest],
+    scenario: &Scenario,
+    scheme: Scheme,
+    controller: &KinematicParams,
+    sampling: &SamplingOptions,
+    stream: u64,
+) -> Result<TraceSet, SimulationError> {
+    let radius = plan.radius_mm;
+    let mut rng = Rng::new(scenario.seed, stream);
+    let mm = 1e-3;
+    let setups: Vec<Setup> = tests
+        .iter()
+        .map(|t| {
+            let rep_sigma = scenario.repeatability_um(&t.holder) * mm / MEAN_NORM_3D;
+            let bore = Vector3::from(t.center_mm) + Vector3::from(rng.normal3(rep_sigma));
+            let (shift_sigma, moving_sigma) = match scheme {
+                Scheme::ConvA => (
+                    scenario.setup.fixed_ball_shift_sigma_um,
+                    scenario.setup.moving_ball_offset_sigma_um,
+                ),
+                _ => (
+                    scenario.setup.measurement_uncertainty_um,
+                    scenario.setup.measurement_uncertainty_um,
+                ),
+            };
+            let s = rng.normal3(shift_sigma * mm);
+            let m = rng.normal3(moving_sigma * mm);
+            Setup {
+                ball_in_bore: scheme.uses_jig().then_some(bore),
+                ball_shift: Vector3::new(s[0], s[1], 0.0),
+                moving_offset: Vector3::new(m[0], m[1], 0.0),
+                noise_seed: rng.next_u64(),
+            }
+        })
+        .collect();
+
+    let jobs: Vec<(usize, Direction)> = (0..tests.len())
+        .flat_map(|i| sampling.directions.iter().map(move |d| (i, *d)))
+        .collect();
+    let traces: Result<Vec<Trace>, SimulationError> = jobs
+        .par_iter()
+        .map(|&(i, direction)| {
+            let test = &tests[i];
+            let setup = &setups[i];
+            check_test_reachable(machine, test, radius, 8)?;
+            let ctrl = StrutModel::new(machine, test.tool_length_mm, controller);
+            let real = StrutModel::real(
+                machine,
+                test.tool_length_mm,
+                &scenario.truth,
+                &scenario.platform_errors,
+            );
+            let fail = |angle_deg: Option<f64>, source| SimulationError {
+                test: test.name.clone(),
+                angle_deg,
+                source,
+            };
+            let centre_cmd = test.center_pose();
+            let centre_actual = real
+                .realise(&ctrl.command(&centre_cmd), &centre_cmd)
+                .map_err(|e| fail(None, e))?;
+            let ball = match setup.ball_in_bore {
+                Some(b) => b,
+                None => centre_actual.pose.position + setup.ball_shift,
+            };
+            let mut noise = Rng::new(setup.noise_seed, direction as u64 + 1);
+            let bb = &scenario.ballbar;
+            let angles = sample_angles(sampling.samples_per_circle, direction);
+            let mut warm: Pose = centre_actual.pose;
+            let mut angles_deg = Vec::with_capacity(angles.len());
+            let mut deviation_um = Vec::with_capacity(angles.len());
+            for &theta in &angles {
+                let cmd_pose = test.pose_at(radius, theta);
+                let start = if angles_deg.is_empty() {
+                    cmd_pose
+                } else {
+                    warm
+                };
+                let sol = real
+                    .realise(&ctrl.command(&cmd_pose), &start)
+                    .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
+                warm = sol.pose;
+                let moving = sol.pose.position + sol.pose.rotation * setup.moving_offset;
+                let length = (moving - ball).norm();
+                let mut dev = (length - radius) * 1e3
+                    + bb.length_error_um
+                    + noise.normal() * bb.noise_sigma_um;
+                if bb.resolution_um > 0.0 {
+                    dev = (dev / bb.resolution_um).round() * bb.resolution_um;
+                }
+                angles_deg.push(angle_deg_normalised(theta));
+                deviation_um.push(dev);
+            }
+            Ok(Trace {
+                test: test.name.clone(),
+                direction,
+                holder: test.holder.clone(),
+                tool_length_mm: test.tool_length_mm,
+                center_mm: test.commanded_center_mm(),
+                orientation_deg: test.orientation_deg,
+                fixed_ball_mm: test.center_mm,
+                angles_deg,
+                deviation_um,
+            })
+        })
+        .collect();
+    Ok(TraceSet {
+        scheme,
+        plan: plan.name.clone(),
+        machine: machine.name.clone(),
+        radius_mm: radius,
+        controller: *controller,
+        traces: traces?,
+    })
+}
+
+/// Mean length of a 3D vector of unit-σ normals: 2·√(2/π). The jig repeatability is quoted as
+/// a mean distance, so σ per axis = repeatability / this.
+pub const MEAN_NORM_3D: f64 = 1.595_769_121_605_730_7;

@@ -1,0 +1,16 @@
+//! Measurement: the jig plate and test plan, the error scenario, ball-bar simulation of each
+//! procedure, and trace files.
+
+pub mod ballbar;
+pub mod circle;
+pub mod plan;
+pub mod rng;
+pub mod scenario;
+pub mod scheme;
+pub mod traces;
+
+pub use ballbar::{SamplingOptions, SimulationError, simulate};
+pub use plan::{Direction, ResolvedTest, TestPlan};
+pub use scenario::Scenario;
+pub use scheme::Scheme;
+pub use traces::{Trace, TraceSet, read_trace_set, write_trace_set};

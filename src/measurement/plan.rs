@@ -1,0 +1,386 @@
+//! The jig plate and the test plan (Table II): bores, ball holders, Z levels, circular tests,
+//! and the evaluation moves of Section IV. All of it is data (`assets/plans/`), parsed here.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::input::{InputError, check_finite, load_toml, parse_toml};
+use crate::model::Pose;
+
+/// Direction of travel around a test circle, seen from above (+Z).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// Counter-clockwise: the angle increases.
+    Ccw,
+    /// Clockwise: the angle decreases.
+    Cw,
+}
+
+impl Direction {
+    /// `+1` for CCW, `−1` for CW.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Ccw => 1.0,
+            Direction::Cw => -1.0,
+        }
+    }
+
+    /// `ccw` or `cw`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Direction::Ccw => "ccw",
+            Direction::Cw => "cw",
+        }
+    }
+}
+
+/// One taper bore of the jig plate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bore {
+    /// Bore number as engraved on the plate (1–9).
+    pub number: u32,
+    /// Bore axis position in machine coordinates (CMM-measured), mm.
+    pub xy_mm: [f64; 2],
+}
+
+/// A ball holder that fits the bores.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Holder {
+    /// Height of the fixed ball centre above the plate top (machine Z), mm.
+    pub ball_height_mm: f64,
+}
+
+/// The jig plate: bores and holders.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jig {
+    /// Side of the plate, mm (for drawing).
+    pub size_mm: f64,
+    /// Thickness of the plate, mm (for drawing; its top is Z = 0).
+    pub thickness_mm: f64,
+    /// The bores.
+    pub bores: Vec<Bore>,
+    /// Holders by name (`short`, `long`).
+    pub holders: BTreeMap<String, Holder>,
+}
+
+/// A platform height: which holder carries the fixed ball and how long the moving-ball tool is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZLevel {
+    /// 1 (lowest platform) to 3 (highest).
+    pub level: u32,
+    /// Holder name in [`Jig::holders`].
+    pub holder: String,
+    /// Length of the moving-ball tool below the spindle nose, mm.
+    pub tool_length_mm: f64,
+}
+
+/// One circular test of Table II.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestSpec {
+    /// `a` … `o`.
+    pub name: String,
+    /// Bore holding the fixed ball.
+    pub bore: u32,
+    /// Z level (platform height).
+    pub z_level: u32,
+    /// Tool orientation A, degrees.
+    pub a_deg: f64,
+    /// Tool orientation B, degrees.
+    pub b_deg: f64,
+}
+
+/// Flatness measurement of Fig. 7(a).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlatnessSpec {
+    /// Commanded tool-tip Z, mm.
+    pub z_mm: f64,
+    /// Tool used, mm.
+    pub tool_length_mm: f64,
+    /// The points, mm.
+    pub points_xy_mm: Vec<[f64; 2]>,
+    /// The point whose height is the reference level, mm.
+    pub reference_xy_mm: [f64; 2],
+}
+
+/// Parallelity measurement of Fig. 7(b): a straight move along +X.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParallelitySpec {
+    /// Start of the move, mm.
+    pub start_xy_mm: [f64; 2],
+    /// Length of the move along +X, mm.
+    pub length_mm: f64,
+    /// Sampling step, mm.
+    pub step_mm: f64,
+    /// Commanded tool-tip Z, mm.
+    pub z_mm: f64,
+    /// Tool used, mm.
+    pub tool_length_mm: f64,
+}
+
+/// The evaluation of Section IV.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluationSpec {
+    /// Tests re-run on the jig after calibration (the first one sets the work offset).
+    pub positions: Vec<String>,
+    /// Flatness points.
+    pub flatness: FlatnessSpec,
+    /// Parallelity move.
+    pub parallelity: ParallelitySpec,
+}
+
+/// A whole test plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestPlan {
+    /// Short name.
+    pub name: String,
+    /// What the plan is.
+    #[serde(default)]
+    pub description: String,
+    /// Reference radius R̂, mm.
+    pub radius_mm: f64,
+    /// Feed along the circle, mm/min.
+    pub feed_mm_per_min: f64,
+    /// Directions measured for every test.
+    pub directions: Vec<Direction>,
+    /// Samples per circle in the standard mode.
+    pub samples_per_circle: usize,
+    /// Ball-bar sampling rate for the raw mode, Hz.
+    pub ballbar_sample_rate_hz: f64,
+    /// The jig plate.
+    pub jig: Jig,
+    /// Z levels.
+    pub z_levels: Vec<ZLevel>,
+    /// The tests, in order.
+    pub tests: Vec<TestSpec>,
+    /// Section IV evaluation.
+    pub evaluation: EvaluationSpec,
+}
+
+/// The built-in plan: the 15 tests of Table II.
+pub const BUILTIN_PLAN_TOML: &str = include_str!("../../assets/plans/table2.toml");
+
+/// Everything a test needs, resolved from the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedTest {
+    /// Test name.
+    pub name: String,
+    /// Bore number.
+    pub bore: u32,
+    /// Z level.
+    pub z_level: u32,
+    /// Holder name.
+    pub holder: String,
+    /// Moving-ball tool length, mm.
+    pub tool_length_mm: f64,
+    /// Circle centre = nominal fixed-ball position, mm.
+    pub center_mm: [f64; 3],
+    /// A, B, degrees.
+    pub orientation_deg: [f64; 2],
+    /// Work offset added to every command (the ball stays in its bore), mm.
+    pub work_offset_mm: [f64; 2],
+}
+
+impl ResolvedTest {
+    /// The commanded circle centre: the nominal centre plus the work offset.
+    pub fn commanded_center_mm(&self) -> [f64; 3] {
+        let [cx, cy, cz] = self.center_mm;
+        [cx + self.work_offset_mm[0], cy + self.work_offset_mm[1], cz]
+    }
+
+    /// Commanded pose at angle `theta` (rad) on a circle of radius `radius_mm`.
+    pub fn pose_at(&self, radius_mm: f64, theta: f64) -> Pose {
+        let [cx, cy, cz] = self.commanded_center_mm();
+        Pose::from_xyz_abc_deg(
+            [
+                cx + radius_mm * theta.cos(),
+                cy + radius_mm * theta.sin(),
+                cz,
+            ],
+            [self.orientation_deg[0], self.orientation_deg[1], 0.0],
+        )
+    }
+
+    /// Commanded pose at the circle centre.
+    pub fn center_pose(&self) -> Pose {
+        Pose::from_xyz_abc_deg(
+            self.commanded_center_mm(),
+            [self.orientation_deg[0], self.orientation_deg[1], 0.0],
+        )
+    }
+}
+
+impl TestPlan {
+    /// Loads and checks a plan file.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let plan: TestPlan = load_toml(path)?;
+        plan.validate(path)?;
+        Ok(plan)
+    }
+
+    /// Parses plan TOML text; `path` names the source in errors.
+    pub fn from_toml_str(path: &Path, text: &str) -> Result<Self, InputError> {
+        let plan: TestPlan = parse_toml(path, text)?;
+        plan.validate(path)?;
+        Ok(plan)
+    }
+
+    /// The built-in Table II plan.
+    pub fn builtin() -> Self {
+        match Self::from_toml_str(Path::new("assets/plans/table2.toml"), BUILTIN_PLAN_TOML) {
+            Ok(p) => p,
+            // Compiled in and covered by a test.
+            Err(e) => unreachable!("built-in plan is invalid: {e}"),
+        }
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), InputError> {
+        let err = |m: String| Err(InputError::new(path, m));
+        check_finite(
+            path,
+            "radius_mm",
+            &[
+                self.radius_mm,
+                self.feed_mm_per_min,
+                self.ballbar_sample_rate_hz,
+            ],
+        )?;
+        if self.radius_mm <= 0.0 {
+            return err(format!(
+                "radius_mm: expected a positive radius, found {}",
+                self.radius_mm
+            ));
+        }
+        if self.feed_mm_per_min <= 0.0 || self.ballbar_sample_rate_hz <= 0.0 {
+            return err(
+                "feed_mm_per_min and ballbar_sample_rate_hz: expected positive values".into(),
+            );
+        }
+        if self.samples_per_circle < 8 {
+            return err(format!(
+                "samples_per_circle: expected at least 8 samples per circle, found {}",
+                self.samples_per_circle
+            ));
+        }
+        if self.directions.is_empty() {
+            return err("directions: expected at least one of \"ccw\", \"cw\"".into());
+        }
+        if self.tests.is_empty() {
+            return err("tests: the plan has no circular test".into());
+        }
+        for b in &self.jig.bores {
+            check_finite(path, &format!("jig.bores (number {})", b.number), &b.xy_mm)?;
+        }
+        for (name, h) in &self.jig.holders {
+            check_finite(
+                path,
+                &format!("jig.holders.{name}.ball_height_mm"),
+                &[h.ball_height_mm],
+            )?;
+        }
+        for z in &self.z_levels {
+            if !self.jig.holders.contains_key(&z.holder) {
+                return err(format!(
+                    "z_levels (level {}): holder \"{}\" is not one of the jig's holders {:?}",
+                    z.level,
+                    z.holder,
+                    self.jig.holders.keys().collect::<Vec<_>>()
+                ));
+            }
+            check_finite(
+                path,
+                &format!("z_levels (level {}).tool_length_mm", z.level),
+                &[z.tool_length_mm],
+            )?;
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, t) in self.tests.iter().enumerate() {
+            if !seen.insert(t.name.clone()) {
+                return err(format!(
+                    "tests[{i}]: test name \"{}\" appears twice",
+                    t.name
+                ));
+            }
+            check_finite(
+                path,
+                &format!("tests[{i}] ({}) orientation", t.name),
+                &[t.a_deg, t.b_deg],
+            )?;
+            if !self.jig.bores.iter().any(|b| b.number == t.bore) {
+                return err(format!(
+                    "tests[{i}] ({}): bore {} is not on the jig plate",
+                    t.name, t.bore
+                ));
+            }
+            if !self.z_levels.iter().any(|z| z.level == t.z_level) {
+                return err(format!(
+                    "tests[{i}] ({}): z_level {} is not defined in z_levels",
+                    t.name, t.z_level
+                ));
+            }
+        }
+        for p in &self.evaluation.positions {
+            if !seen.contains(p) {
+                return err(format!(
+                    "evaluation.positions: \"{p}\" is not a test of this plan"
+                ));
+            }
+        }
+        let f = &self.evaluation.flatness;
+        if f.points_xy_mm.len() < 2 {
+            return err("evaluation.flatness.points_xy_mm: expected at least 2 points".into());
+        }
+        let pa = &self.evaluation.parallelity;
+        if !(pa.length_mm > 0.0 && pa.step_mm > 0.0) {
+            return err("evaluation.parallelity: expected positive length_mm and step_mm".into());
+        }
+        Ok(())
+    }
+
+    /// Resolves a test by name.
+    pub fn resolve(&self, name: &str) -> Option<ResolvedTest> {
+        let t = self.tests.iter().find(|t| t.name == name)?;
+        self.resolve_spec(t)
+    }
+
+    /// Resolves every test, in plan order.
+    pub fn resolved_tests(&self) -> Vec<ResolvedTest> {
+        self.tests
+            .iter()
+            .filter_map(|t| self.resolve_spec(t))
+            .collect()
+    }
+
+    fn resolve_spec(&self, t: &TestSpec) -> Option<ResolvedTest> {
+        let bore = self.jig.bores.iter().find(|b| b.number == t.bore)?;
+        let level = self.z_levels.iter().find(|z| z.level == t.z_level)?;
+        let holder = self.jig.holders.get(&level.holder)?;
+        Some(ResolvedTest {
+            name: t.name.clone(),
+            bore: t.bore,
+            z_level: t.z_level,
+            holder: level.holder.clone(),
+            tool_length_mm: level.tool_length_mm,
+            center_mm: [bore.xy_mm[0], bore.xy_mm[1], holder.ball_height_mm],
+            orientation_deg: [t.a_deg, t.b_deg],
+            work_offset_mm: [0.0, 0.0],
+        })
+    }
+
+    /// Samples per circle at the ball bar's native rate (the raw mode): circumference / feed × rate.
+    pub fn raw_samples_per_circle(&self) -> usize {
+        let seconds = std::f64::consts::TAU * self.radius_mm / (self.feed_mm_per_min / 60.0);
+        (seconds * self.ballbar_sample_rate_hz).round() as usize
+    }
+}

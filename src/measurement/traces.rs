@@ -1,0 +1,354 @@
+//! Measured ball-bar traces and their files: a `manifest.toml` naming each trace's test,
+//! direction, holder, centre and orientation, and one CSV per trace (`angle_deg,deviation_um`).
+//! Format documented in the README; every problem is reported with file, line and column.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::input::{InputError, check_finite, load_toml};
+use crate::measurement::plan::Direction;
+use crate::measurement::scheme::Scheme;
+use crate::model::{KinematicParams, STRUTS};
+
+/// Identifier of the manifest format.
+pub const MANIFEST_FORMAT: &str = "hexacal-traces/1";
+/// File name of the manifest in a trace folder.
+pub const MANIFEST_NAME: &str = "manifest.toml";
+
+/// One circle measured in one direction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Test name (`a` … `o`).
+    pub test: String,
+    /// Direction of travel.
+    pub direction: Direction,
+    /// Holder carrying the fixed ball.
+    pub holder: String,
+    /// Moving-ball tool length, mm.
+    pub tool_length_mm: f64,
+    /// Commanded circle centre, mm.
+    pub center_mm: [f64; 3],
+    /// Commanded orientation A, B, degrees.
+    pub orientation_deg: [f64; 2],
+    /// Where the fixed ball is known to be, mm (the jig's CMM position; for the conventional
+    /// procedures the commanded centre).
+    pub fixed_ball_mm: [f64; 3],
+    /// Commanded angle of each sample, degrees, measured from +X, counter-clockwise.
+    pub angles_deg: Vec<f64>,
+    /// Measured bar length minus the reference radius, µm.
+    pub deviation_um: Vec<f64>,
+}
+
+/// The traces of one scheme's measurement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceSet {
+    /// The measurement procedure.
+    pub scheme: Scheme,
+    /// Plan name.
+    pub plan: String,
+    /// Machine name.
+    pub machine: String,
+    /// Reference radius R̂, mm.
+    pub radius_mm: f64,
+    /// The parameters the controller used while measuring (zero: design values).
+    pub controller: KinematicParams,
+    /// The traces.
+    pub traces: Vec<Trace>,
+}
+
+impl TraceSet {
+    /// Total number of samples.
+    pub fn sample_count(&self) -> usize {
+        self.traces.iter().map(|t| t.angles_deg.len()).sum()
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Manifest {
+    format: String,
+    scheme: Scheme,
+    plan: String,
+    machine: String,
+    radius_mm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    controller: Option<ControllerEntry>,
+    traces: Vec<ManifestEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+struct ControllerEntry {
+    dL_um: Vec<f64>,
+    dQ_um: Vec<[f64; 3]>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ManifestEntry {
+    file: String,
+    test: String,
+    direction: Direction,
+    holder: String,
+    tool_length_mm: f64,
+    center_mm: [f64; 3],
+    orientation_deg: [f64; 2],
+    fixed_ball_mm: [f64; 3],
+}
+
+/// File name of a trace's CSV.
+pub fn trace_file_name(test: &str, direction: Direction) -> String {
+    format!("{test}-{}.csv", direction.as_str())
+}
+
+/// Writes a trace folder. Refuses to write into a folder that already holds a manifest, so no
+/// earlier measurement is overwritten.
+pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
+    let manifest_path = dir.join(MANIFEST_NAME);
+    if manifest_path.exists() {
+        return Err(InputError::new(
+            &manifest_path,
+            "a trace set is already here; choose another folder or remove it first",
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| InputError::new(dir, format!("cannot create folder: {e}")))?;
+    let controller = (set.controller != KinematicParams::zero()).then(|| ControllerEntry {
+        dL_um: set.controller.dl_mm.iter().map(|v| v * 1e3).collect(),
+        dQ_um: set
+            .controller
+            .dq_mm
+            .iter()
+            .map(|q| q.map(|v| v * 1e3))
+            .collect(),
+    });
+    let mut entries = Vec::new();
+    for t in &set.traces {
+        let file = trace_file_name(&t.test, t.direction);
+        let path = dir.join(&file);
+        let mut text = String::with_capacity(t.angles_deg.len() * 28);
+        text.push_str("angle_deg,deviation_um\n");
+        for (a, d) in t.angles_deg.iter().zip(&t.deviation_um) {
+            // Enough digits to round-trip noise-free simulations to well under a nanometre.
+            text.push_str(&format!("{a:.9},{d:.6}\n"));
+        }
+        std::fs::write(&path, text)
+            .map_err(|e| InputError::new(&path, format!("cannot write: {e}")))?;
+        entries.push(ManifestEntry {
+            file,
+            test: t.test.clone(),
+            direction: t.direction,
+            holder: t.holder.clone(),
+            tool_length_mm: t.tool_length_mm,
+            center_mm: t.center_mm,
+            orientation_deg: t.orientation_deg,
+            fixed_ball_mm: t.fixed_ball_mm,
+        });
+    }
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT.into(),
+        scheme: set.scheme,
+        plan: set.plan.clone(),
+        machine: set.machine.clone(),
+        radius_mm: set.radius_mm,
+        controller,
+        traces: entries,
+    };
+    let text = toml::to_string_pretty(&manifest)
+        .map_err(|e| InputError::new(&manifest_path, format!("cannot encode manifest: {e}")))?;
+    let mut f = std::fs::File::create(&manifest_path)
+        .map_err(|e| InputError::new(&manifest_path, format!("cannot write: {e}")))?;
+    f.write_all(text.as_bytes())
+        .map_err(|e| InputError::new(&manifest_path, format!("cannot write: {e}")))?;
+    Ok(())
+}
+
+/// Reads a trace folder (or the manifest file itself).
+pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
+    let manifest_path: PathBuf = if path.is_dir() {
+        path.join(MANIFEST_NAME)
+    } else {
+        path.to_path_buf()
+    };
+    if !manifest_path.exists() {
+        return Err(InputError::new(
+            &manifest_path,
+            "no such file: expected a trace folder with a manifest.toml",
+        ));
+    }
+    let dir = manifest_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let m: Manifest = load_toml(&manifest_path)?;
+    if m.format != MANIFEST_FORMAT {
+        return Err(InputError::new(
+            &manifest_path,
+            format!(
+                "format: expected \"{MANIFEST_FORMAT}\", found \"{}\"",
+                m.format
+            ),
+        ));
+    }
+    if m.scheme == Scheme::Default {
+        return Err(InputError::new(
+            &manifest_path,
+            "scheme: expected conv-a, conv-b or proposed (default measures nothing)",
+        ));
+    }
+    check_finite(&manifest_path, "radius_mm", &[m.radius_mm])?;
+    if m.radius_mm <= 0.0 {
+        return Err(InputError::new(
+            &manifest_path,
+            format!("radius_mm: expected > 0, found {}", m.radius_mm),
+        ));
+    }
+    let mut controller = KinematicParams::zero();
+    if let Some(c) = &m.controller {
+        if c.dL_um.len() != STRUTS || c.dQ_um.len() != STRUTS {
+            return Err(InputError::new(
+                &manifest_path,
+                format!("controller: expected {STRUTS} dL_um and {STRUTS} dQ_um entries"),
+            ));
+        }
+        check_finite(&manifest_path, "controller.dL_um", &c.dL_um)?;
+        for i in 0..STRUTS {
+            check_finite(
+                &manifest_path,
+                &format!("controller.dQ_um[{i}]"),
+                &c.dQ_um[i],
+            )?;
+            controller.dl_mm[i] = c.dL_um[i] * 1e-3;
+            controller.dq_mm[i] = c.dQ_um[i].map(|v| v * 1e-3);
+        }
+    }
+    if m.traces.is_empty() {
+        return Err(InputError::new(
+            &manifest_path,
+            "traces: the manifest lists no trace",
+        ));
+    }
+    let mut traces = Vec::with_capacity(m.traces.len());
+    for (i, e) in m.traces.iter().enumerate() {
+        let field = format!("traces[{i}] ({} {})", e.test, e.direction.as_str());
+        check_finite(&manifest_path, &format!("{field}.center_mm"), &e.center_mm)?;
+        check_finite(
+            &manifest_path,
+            &format!("{field}.orientation_deg"),
+            &e.orientation_deg,
+        )?;
+        check_finite(
+            &manifest_path,
+            &format!("{field}.fixed_ball_mm"),
+            &e.fixed_ball_mm,
+        )?;
+        check_finite(
+            &manifest_path,
+            &format!("{field}.tool_length_mm"),
+            &[e.tool_length_mm],
+        )?;
+        let (angles_deg, deviation_um) = read_trace_csv(&dir.join(&e.file))?;
+        traces.push(Trace {
+            test: e.test.clone(),
+            direction: e.direction,
+            holder: e.holder.clone(),
+            tool_length_mm: e.tool_length_mm,
+            center_mm: e.center_mm,
+            orientation_deg: e.orientation_deg,
+            fixed_ball_mm: e.fixed_ball_mm,
+            angles_deg,
+            deviation_um,
+        });
+    }
+    Ok(TraceSet {
+        scheme: m.scheme,
+        plan: m.plan,
+        machine: m.machine,
+        radius_mm: m.radius_mm,
+        controller,
+        traces,
+    })
+}
+
+/// Reads one trace CSV: a header `angle_deg,deviation_um`, then one sample a line; `#` starts
+/// a comment line.
+pub fn read_trace_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| InputError::new(path, format!("cannot open trace: {e}")))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(file));
+    let headers = reader
+        .headers()
+        .map_err(|e| csv_error(path, &e))?
+        .iter()
+        .map(str::to_string)
+        .collect::<Vec<_>>();
+    if headers != ["angle_deg", "deviation_um"] {
+        return Err(InputError::at(
+            path,
+            1,
+            None,
+            format!(
+                "expected the header `angle_deg,deviation_um`, found `{}`",
+                headers.join(",")
+            ),
+        ));
+    }
+    let mut angles = Vec::new();
+    let mut devs = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| csv_error(path, &e))?;
+        let line = record.position().map_or(0, |p| p.line() as usize);
+        if record.len() != 2 {
+            return Err(InputError::at(
+                path,
+                line,
+                None,
+                format!("expected 2 fields, found {}", record.len()),
+            ));
+        }
+        let mut values = [0.0; 2];
+        for (col, name) in ["angle_deg", "deviation_um"].iter().enumerate() {
+            let field = &record[col];
+            let v: f64 = field.parse().map_err(|_| {
+                InputError::at(
+                    path,
+                    line,
+                    Some(col + 1),
+                    format!("{name}: expected a number, found `{field}`"),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(InputError::at(
+                    path,
+                    line,
+                    Some(col + 1),
+                    format!("{name}: expected a finite number, found `{field}`"),
+                ));
+            }
+            values[col] = v;
+        }
+        angles.push(values[0]);
+        devs.push(values[1]);
+    }
+    if angles.len() < 8 {
+        return Err(InputError::new(
+            path,
+            format!("expected at least 8 samples, found {}", angles.len()),
+        ));
+    }
+    Ok((angles, devs))
+}
+
+fn csv_error(path: &Path, e: &csv::Error) -> InputError {
+    match e.position() {
+        Some(p) => InputError::at(path, p.line() as usize, None, e.to_string()),
+        None => InputError::new(path, e.to_string()),
+    }
+}

@@ -1,0 +1,313 @@
+//! Inverse kinematics (closed form) and forward kinematics (Newton–Raphson on the analytic
+//! twist Jacobian with a multiplicative rotation update).
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+use crate::model::machine::{Geometry, Machine, STRUTS};
+use crate::model::pose::Pose;
+
+/// Why forward kinematics (or a reachability check) failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KinematicsError {
+    /// Newton–Raphson ran out of iterations.
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations (largest strut residual {residual_mm:.3e} mm)"
+    )]
+    NotConverged {
+        /// Iterations spent.
+        iterations: usize,
+        /// Largest strut-length residual at the end, mm.
+        residual_mm: f64,
+    },
+    /// The Jacobian is singular at the current estimate.
+    #[error("the strut Jacobian is singular (the platform is at or near a singular pose)")]
+    Singular,
+    /// A strut is shorter or longer than its stroke allows.
+    #[error(
+        "strut {strut} would be {length_mm:.3} mm long, outside its stroke {min_mm}–{max_mm} mm"
+    )]
+    OutOfStroke {
+        /// 1-based strut number.
+        strut: usize,
+        /// Required length, mm.
+        length_mm: f64,
+        /// Stroke minimum, mm.
+        min_mm: f64,
+        /// Stroke maximum, mm.
+        max_mm: f64,
+    },
+    /// A joint would tilt past its limit.
+    #[error("{joint} joint {strut} would tilt {angle_deg:.1}°, past its {limit_deg}° limit")]
+    JointLimit {
+        /// "base" or "platform".
+        joint: &'static str,
+        /// 1-based strut number.
+        strut: usize,
+        /// Tilt from the joint axis, degrees.
+        angle_deg: f64,
+        /// The limit, degrees.
+        limit_deg: f64,
+    },
+    /// A pose outside the commandable workspace.
+    #[error("pose outside the workspace: {0}")]
+    OutsideWorkspace(String),
+    /// A non-finite number in a pose or strut length.
+    #[error("non-finite value in {0}")]
+    NotFinite(&'static str),
+}
+
+/// Strut vectors `d_i = p + R·P_i − Q_i`.
+#[inline]
+pub fn strut_vectors(g: &Geometry, pose: &Pose) -> [Vector3<f64>; STRUTS] {
+    let mut d = [Vector3::zeros(); STRUTS];
+    for i in 0..STRUTS {
+        d[i] = pose.position + pose.rotation * g.platform[i] - g.base[i];
+    }
+    d
+}
+
+/// Inverse kinematics `L = F(T)`: the six strut lengths, mm.
+#[inline]
+pub fn inverse(g: &Geometry, pose: &Pose) -> [f64; STRUTS] {
+    strut_vectors(g, pose).map(|d| d.norm())
+}
+
+/// The strut Jacobian: row i is `[u_i, (R·P_i) × u_i]`, mapping a world-frame twist `(v, ω)`
+/// at the tool tip to strut-length rates. Also returns the unit strut directions.
+#[inline]
+pub fn jacobian(
+    g: &Geometry,
+    pose: &Pose,
+) -> (Matrix6<f64>, [Vector3<f64>; STRUTS], [f64; STRUTS]) {
+    let mut j = Matrix6::zeros();
+    let mut units = [Vector3::zeros(); STRUTS];
+    let mut lengths = [0.0; STRUTS];
+    for i in 0..STRUTS {
+        let rp = pose.rotation * g.platform[i];
+        let d = pose.position + rp - g.base[i];
+        let l = d.norm();
+        let u = d / l;
+        let m = rp.cross(&u);
+        j[(i, 0)] = u.x;
+        j[(i, 1)] = u.y;
+        j[(i, 2)] = u.z;
+        j[(i, 3)] = m.x;
+        j[(i, 4)] = m.y;
+        j[(i, 5)] = m.z;
+        units[i] = u;
+        lengths[i] = l;
+    }
+    (j, units, lengths)
+}
+
+/// Settings of the Newton–Raphson forward solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForwardOptions {
+    /// Converged when every strut residual is at most this, mm.
+    pub tolerance_mm: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for ForwardOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 1e-12,
+            max_iterations: 60,
+        }
+    }
+}
+
+/// A converged forward solution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForwardSolution {
+    /// The pose that realises the strut lengths.
+    pub pose: Pose,
+    /// Newton iterations used (0 when the start already fitted).
+    pub iterations: usize,
+    /// Largest strut-length residual, mm.
+    pub residual_mm: f64,
+}
+
+/// Forward kinematics `T = F⁻¹(L)` from the starting pose `start` (warm start: the previous
+/// pose along a path; cold start: [`Machine::home`]).
+pub fn forward(
+    g: &Geometry,
+    lengths: &[f64; STRUTS],
+    start: &Pose,
+    options: &ForwardOptions,
+) -> Result<ForwardSolution, KinematicsError> {
+    if lengths.iter().any(|l| !l.is_finite()) {
+        return Err(KinematicsError::NotFinite("strut lengths"));
+    }
+    let mut pose = *start;
+    let residuals = |pose: &Pose| -> Vector6<f64> {
+        let d = strut_vectors(g, pose);
+        Vector6::from_fn(|i, _| d[i].norm() - lengths[i])
+    };
+    let mut r = residuals(&pose);
+    let mut worst = r.amax();
+    // Below this, the residual is at the rounding level of a metre-long strut: stop if the step
+    // no longer improves it instead of failing on round-off.
+    let rounding_floor = 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
+    for iteration in 0..options.max_iterations {
+        if !worst.is_finite() {
+            return Err(KinematicsError::NotFinite("forward kinematics residual"));
+        }
+        if worst <= options.tolerance_mm {
+            return Ok(ForwardSolution {
+                pose,
+                iterations: iteration,
+                residual_mm: worst,
+            });
+        }
+        let (j, _, _) = jacobian(g, &pose);
+        let Some(lu) = Some(j.lu()).filter(|lu| lu.is_invertible()) else {
+            return Err(KinematicsError::Singular);
+        };
+        let Some(step) = lu.solve(&(-r)) else {
+            return Err(KinematicsError::Singular);
+        };
+        if !step.iter().all(|s| s.is_finite()) {
+            return Err(KinematicsError::Singular);
+        }
+        // Backtracking keeps cold starts far from the solution on the way down; near the
+        // solution the full step is always taken, so the convergence stays quadratic.
+        let mut scale = 1.0;
+        let mut accepted = None;
+        for _ in 0..12 {
+            let mut trial = pose;
+            let v = Vector3::new(step[0], step[1], step[2]) * scale;
+            let w = Vector3::new(step[3], step[4], step[5]) * scale;
+            trial.apply_twist(&v, &w);
+            let tr = residuals(&trial);
+            let tw = tr.amax();
+            if tw < worst || tw <= options.tolerance_mm {
+                accepted = Some((trial, tr, tw));
+                break;
+            }
+            scale *= 0.5;
+        }
+        match accepted {
+            Some((p, nr, nw)) => {
+                pose = p;
+                r = nr;
+                worst = nw;
+            }
+            None if worst <= rounding_floor => {
+                return Ok(ForwardSolution {
+                    pose,
+                    iterations: iteration,
+                    residual_mm: worst,
+                });
+            }
+            None => {
+                return Err(KinematicsError::NotConverged {
+                    iterations: iteration,
+                    residual_mm: worst,
+                });
+            }
+        }
+    }
+    if worst <= options.tolerance_mm || worst <= rounding_floor {
+        return Ok(ForwardSolution {
+            pose,
+            iterations: options.max_iterations,
+            residual_mm: worst,
+        });
+    }
+    Err(KinematicsError::NotConverged {
+        iterations: options.max_iterations,
+        residual_mm: worst,
+    })
+}
+
+impl Machine {
+    /// Checks stroke and joint-tilt limits of a pose of a tool in `geometry`, returning the
+    /// strut lengths when it is reachable.
+    pub fn check_reachable(
+        &self,
+        geometry: &Geometry,
+        pose: &Pose,
+    ) -> Result<[f64; STRUTS], KinematicsError> {
+        let t = pose.to_array();
+        if t.iter().any(|v| !v.is_finite()) {
+            return Err(KinematicsError::NotFinite("pose"));
+        }
+        let d = strut_vectors(geometry, pose);
+        let mut lengths = [0.0; STRUTS];
+        for i in 0..STRUTS {
+            let l = d[i].norm();
+            lengths[i] = l;
+            if l < self.stroke.min_mm || l > self.stroke.max_mm {
+                return Err(KinematicsError::OutOfStroke {
+                    strut: i + 1,
+                    length_mm: l,
+                    min_mm: self.stroke.min_mm,
+                    max_mm: self.stroke.max_mm,
+                });
+            }
+            let u = d[i] / l;
+            let base_tilt = u
+                .dot(&self.base_axes[i])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            if base_tilt > self.joint_limits.base_max_tilt_deg {
+                return Err(KinematicsError::JointLimit {
+                    joint: "base",
+                    strut: i + 1,
+                    angle_deg: base_tilt,
+                    limit_deg: self.joint_limits.base_max_tilt_deg,
+                });
+            }
+            let platform_axis = pose.rotation * self.platform_axes[i];
+            let plat_tilt = u.dot(&platform_axis).clamp(-1.0, 1.0).acos().to_degrees();
+            if plat_tilt > self.joint_limits.platform_max_tilt_deg {
+                return Err(KinematicsError::JointLimit {
+                    joint: "platform",
+                    strut: i + 1,
+                    angle_deg: plat_tilt,
+                    limit_deg: self.joint_limits.platform_max_tilt_deg,
+                });
+            }
+        }
+        Ok(lengths)
+    }
+
+    /// Checks that a tool-tip pose lies in the commandable workspace (radius, Z range for the
+    /// tool's length, tilt).
+    pub fn check_workspace(&self, pose: &Pose, tool_length_mm: f64) -> Result<(), KinematicsError> {
+        let ws = &self.workspace;
+        let t = pose.to_array();
+        if t.iter().any(|v| !v.is_finite()) {
+            return Err(KinematicsError::NotFinite("pose"));
+        }
+        let r = t[0].hypot(t[1]);
+        // The Z range belongs to the reference tool; a longer tool reaches lower by its extra length.
+        let dz = tool_length_mm - ws.reference_tool_mm;
+        let (zmin, zmax) = (ws.z_min_mm - dz, ws.z_max_mm - dz);
+        let tol = 1e-6;
+        if r > ws.radius_mm + tol {
+            return Err(KinematicsError::OutsideWorkspace(format!(
+                "tool tip {r:.3} mm from the axis, beyond the {} mm radius",
+                ws.radius_mm
+            )));
+        }
+        if t[2] < zmin - tol || t[2] > zmax + tol {
+            return Err(KinematicsError::OutsideWorkspace(format!(
+                "tool tip Z = {:.3} mm outside {zmin}–{zmax} mm for a {tool_length_mm} mm tool",
+                t[2]
+            )));
+        }
+        for (name, v) in [("A", t[3]), ("B", t[4])] {
+            if v.abs() > ws.max_tilt_deg + tol {
+                return Err(KinematicsError::OutsideWorkspace(format!(
+                    "{name} = {v:.3}° beyond ±{}°",
+                    ws.max_tilt_deg
+                )));
+            }
+        }
+        Ok(())
+    }
+}

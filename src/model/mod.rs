@@ -1,0 +1,16 @@
+//! The hexapod model: pose convention, machine description, inverse and forward kinematics,
+//! and the kinematic parameter vector K.
+
+pub mod controller;
+pub mod kinematics;
+pub mod machine;
+pub mod params;
+pub mod pose;
+
+pub use controller::StrutModel;
+pub use kinematics::{
+    ForwardOptions, ForwardSolution, KinematicsError, forward, inverse, jacobian,
+};
+pub use machine::{Geometry, Machine, STRUTS};
+pub use params::{KinematicParams, PARAM_COUNT, ParamSet, PlatformErrors};
+pub use pose::Pose;

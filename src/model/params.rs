@@ -1,0 +1,226 @@
+//! The kinematic parameter vector K: strut reference-length errors ΔL_i and base-joint location
+//! errors ΔQ_i (24 numbers, mm inside, named `dL3`, `dQ2.y`), plus platform-joint errors ΔP_i,
+//! which the simulator injects but the calibration does not identify.
+
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::model::machine::{Geometry, STRUTS};
+
+/// Number of identifiable parameters: 6 ΔL + 6×3 ΔQ.
+pub const PARAM_COUNT: usize = 24;
+
+/// A 24-vector in parameter order `dL1..dL6, dQ1.x, dQ1.y, dQ1.z, …, dQ6.z`, mm.
+pub type ParamVector = SVector<f64, PARAM_COUNT>;
+
+/// Strut reference-length errors and base-joint location errors, mm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct KinematicParams {
+    /// ΔL_i: the real strut is `L_commanded + ΔL_i` long, mm.
+    pub dl_mm: [f64; STRUTS],
+    /// ΔQ_i: real base joint = nominal + ΔQ_i, mm.
+    pub dq_mm: [[f64; 3]; STRUTS],
+}
+
+/// Platform-joint location errors ΔP_i (tool frame), mm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlatformErrors {
+    /// ΔP_i, mm.
+    pub dp_mm: [[f64; 3]; STRUTS],
+}
+
+impl KinematicParams {
+    /// All zero: the nominal model.
+    pub fn zero() -> Self {
+        Self::default()
+    }
+
+    /// The parameters as a 24-vector in [`param_name`] order.
+    pub fn to_vector(&self) -> ParamVector {
+        let mut v = ParamVector::zeros();
+        for i in 0..STRUTS {
+            v[i] = self.dl_mm[i];
+            for k in 0..3 {
+                v[dq_index(i, k)] = self.dq_mm[i][k];
+            }
+        }
+        v
+    }
+
+    /// Parameters from a 24-vector in [`param_name`] order.
+    pub fn from_vector(v: &ParamVector) -> Self {
+        let mut p = Self::default();
+        for i in 0..STRUTS {
+            p.dl_mm[i] = v[i];
+            for k in 0..3 {
+                p.dq_mm[i][k] = v[dq_index(i, k)];
+            }
+        }
+        p
+    }
+
+    /// The geometry with these base-joint errors applied (ΔL acts on commands, not geometry).
+    pub fn apply_to(&self, g: &Geometry) -> Geometry {
+        let mut out = *g;
+        for i in 0..STRUTS {
+            out.base[i] += Vector3::from(self.dq_mm[i]);
+        }
+        out
+    }
+}
+
+impl PlatformErrors {
+    /// The geometry with these platform-joint errors applied.
+    pub fn apply_to(&self, g: &Geometry) -> Geometry {
+        let mut out = *g;
+        for i in 0..STRUTS {
+            out.platform[i] += Vector3::from(self.dp_mm[i]);
+        }
+        out
+    }
+}
+
+/// Index of `dQ{strut+1}.{axis}` in the parameter vector.
+pub const fn dq_index(strut: usize, axis: usize) -> usize {
+    STRUTS + 3 * strut + axis
+}
+
+/// The name of parameter `index`: `dL1`…`dL6`, `dQ1.x`…`dQ6.z`.
+pub fn param_name(index: usize) -> String {
+    if index < STRUTS {
+        format!("dL{}", index + 1)
+    } else {
+        let j = index - STRUTS;
+        format!("dQ{}.{}", j / 3 + 1, ["x", "y", "z"][j % 3])
+    }
+}
+
+/// All 24 names in order.
+pub fn param_names() -> Vec<String> {
+    (0..PARAM_COUNT).map(param_name).collect()
+}
+
+/// Which parameters the identification may change; the others stay at their prior values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ParamSet {
+    /// `free[i]` is true when parameter i is identified.
+    pub free: [bool; PARAM_COUNT],
+}
+
+impl Default for ParamSet {
+    fn default() -> Self {
+        Self::all()
+    }
+}
+
+impl ParamSet {
+    /// Every parameter free.
+    pub fn all() -> Self {
+        Self {
+            free: [true; PARAM_COUNT],
+        }
+    }
+
+    /// Indices of the free parameters, ascending.
+    pub fn indices(&self) -> Vec<usize> {
+        (0..PARAM_COUNT).filter(|&i| self.free[i]).collect()
+    }
+
+    /// Number of free parameters.
+    pub fn count(&self) -> usize {
+        self.free.iter().filter(|f| **f).count()
+    }
+
+    /// Parses a comma-separated selection: `all`, `none`, a name (`dQ2.y`), a pattern with `*`
+    /// (`dL*`, `dQ*.z`, `dQ3.*`), each optionally prefixed by `-` to remove it. Applied left to
+    /// right, starting from none (or from all when the first item is a removal).
+    pub fn parse(spec: &str) -> Result<Self, String> {
+        let items: Vec<&str> = spec
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        let Some(first) = items.first() else {
+            return Err(
+                "empty parameter selection: expected e.g. `all`, `dL*,dQ*.x`, `all,-dQ*.z`".into(),
+            );
+        };
+        let mut set = if first.starts_with('-') {
+            Self::all()
+        } else {
+            Self {
+                free: [false; PARAM_COUNT],
+            }
+        };
+        for item in items {
+            let (on, pat) = match item.strip_prefix('-') {
+                Some(rest) => (false, rest),
+                None => (true, item),
+            };
+            let matched: Vec<usize> = match pat {
+                "all" => (0..PARAM_COUNT).collect(),
+                "none" => {
+                    set.free = [false; PARAM_COUNT];
+                    continue;
+                }
+                _ => (0..PARAM_COUNT)
+                    .filter(|&i| glob_match(pat, &param_name(i)))
+                    .collect(),
+            };
+            if matched.is_empty() {
+                return Err(format!(
+                    "`{pat}` matches no parameter: expected names like dL1..dL6, dQ1.x..dQ6.z or patterns like dQ*.z"
+                ));
+            }
+            for i in matched {
+                set.free[i] = on;
+            }
+        }
+        Ok(set)
+    }
+}
+
+/// `*` matches any run of characters; everything else literally, case-insensitive.
+fn glob_match(pattern: &str, name: &str) -> bool {
+    let p: Vec<char> = pattern.to_ascii_lowercase().chars().collect();
+    let n: Vec<char> = name.to_ascii_lowercase().chars().collect();
+    fn rec(p: &[char], n: &[char]) -> bool {
+        match p.split_first() {
+            None => n.is_empty(),
+            Some(('*', rest)) => (0..=n.len()).any(|k| rec(rest, &n[k..])),
+            Some((c, rest)) => n.first() == Some(c) && rec(rest, &n[1..]),
+        }
+    }
+    rec(&p, &n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_vector_order() {
+        assert_eq!(param_name(0), "dL1");
+        assert_eq!(param_name(5), "dL6");
+        assert_eq!(param_name(6), "dQ1.x");
+        assert_eq!(param_name(dq_index(1, 1)), "dQ2.y");
+        assert_eq!(param_name(23), "dQ6.z");
+        let mut p = KinematicParams::zero();
+        p.dl_mm[2] = 0.05;
+        p.dq_mm[1][1] = -0.1;
+        let v = p.to_vector();
+        assert_eq!(v[2], 0.05);
+        assert_eq!(v[dq_index(1, 1)], -0.1);
+        assert_eq!(KinematicParams::from_vector(&v), p);
+    }
+
+    #[test]
+    fn selection_parses() {
+        assert_eq!(ParamSet::parse("all").map(|s| s.count()), Ok(24));
+        assert_eq!(ParamSet::parse("dL*").map(|s| s.count()), Ok(6));
+        assert_eq!(ParamSet::parse("all,-dQ*.z").map(|s| s.count()), Ok(18));
+        assert_eq!(ParamSet::parse("-dQ1.z").map(|s| s.count()), Ok(23));
+        assert!(ParamSet::parse("dX1").is_err());
+        assert!(ParamSet::parse("").is_err());
+    }
+}

@@ -1,0 +1,163 @@
+//! One study: a machine, a test plan and an error scenario, with the measurement, identification
+//! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
+
+use serde::Serialize;
+
+use crate::calibration::{CalibrationError, Identification, Problem, SolverOptions, identify};
+use crate::evaluation::{SchemeEvaluation, evaluate_scheme};
+use crate::measurement::ballbar::{
+    SamplingOptions, SimulationError, check_test_reachable, simulate,
+};
+use crate::measurement::scenario::streams;
+use crate::measurement::{Scenario, Scheme, TestPlan, TraceSet};
+use crate::model::{KinematicParams, Machine};
+
+/// Why a study could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    /// A test or evaluation move cannot be run.
+    #[error(transparent)]
+    Simulation(#[from] SimulationError),
+    /// The identification failed.
+    #[error("{scheme}: {source}")]
+    Calibration {
+        /// Scheme.
+        scheme: Scheme,
+        /// Why.
+        source: CalibrationError,
+    },
+}
+
+/// One scheme's measurement, identification and evaluation.
+#[derive(Clone, Debug, Serialize)]
+pub struct SchemeResult {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Traces measured for the calibration (none for Default).
+    pub traces: Option<TraceSet>,
+    /// Identification (none for Default).
+    pub identification: Option<Identification>,
+    /// The model the controller runs on afterwards.
+    pub model: KinematicParams,
+    /// Section IV evaluation with that model.
+    pub evaluation: SchemeEvaluation,
+}
+
+/// Settings of a study run.
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    /// Sampling of the calibration tests.
+    pub sampling: SamplingOptions,
+    /// Sampling of the evaluation tests.
+    pub evaluation_sampling: SamplingOptions,
+    /// Identification settings.
+    pub solver: SolverOptions,
+}
+
+impl StudyOptions {
+    /// The plan's standard sampling for both.
+    pub fn standard(plan: &TestPlan) -> Self {
+        Self {
+            sampling: SamplingOptions::standard(plan),
+            evaluation_sampling: SamplingOptions::standard(plan),
+            solver: SolverOptions::default(),
+        }
+    }
+}
+
+/// A computed study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Study {
+    /// The machine.
+    #[serde(skip)]
+    pub machine: Machine,
+    /// The plan.
+    pub plan: TestPlan,
+    /// The scenario (the truth).
+    pub scenario: Scenario,
+    /// Default, Conv-A, Conv-B, Proposed.
+    pub results: Vec<SchemeResult>,
+}
+
+impl Study {
+    /// Runs everything. `progress` is told each finished stage.
+    pub fn run(
+        machine: Machine,
+        plan: TestPlan,
+        scenario: Scenario,
+        options: &StudyOptions,
+        progress: &(dyn Fn(&str) + Sync),
+    ) -> Result<Self, StudyError> {
+        let tests = plan.resolved_tests();
+        for t in &tests {
+            check_test_reachable(
+                &machine,
+                t,
+                plan.radius_mm,
+                options.sampling.samples_per_circle.min(720),
+            )?;
+        }
+        let mut results = Vec::new();
+        for (k, scheme) in Scheme::ALL.into_iter().enumerate() {
+            let (traces, identification, model) = if scheme == Scheme::Default {
+                (None, None, KinematicParams::zero())
+            } else {
+                let set = simulate(
+                    &machine,
+                    &plan,
+                    &tests,
+                    &scenario,
+                    scheme,
+                    &KinematicParams::zero(),
+                    &options.sampling,
+                    streams::MEASURE + k as u64,
+                )?;
+                progress(&format!(
+                    "{}: measured {} samples",
+                    scheme.label(),
+                    set.sample_count()
+                ));
+                let problem = Problem::new(&machine, &set)
+                    .map_err(|source| StudyError::Calibration { scheme, source })?;
+                let id = identify(&problem, &machine, &options.solver)
+                    .map_err(|source| StudyError::Calibration { scheme, source })?;
+                progress(&format!(
+                    "{}: identified in {} iterations, rank {}",
+                    scheme.label(),
+                    id.iterations(),
+                    id.observability.rank
+                ));
+                let model = id.params;
+                (Some(set), Some(id), model)
+            };
+            let evaluation = evaluate_scheme(
+                &machine,
+                &plan,
+                &scenario,
+                scheme,
+                &model,
+                &options.evaluation_sampling,
+                streams::EVALUATE + k as u64,
+            )?;
+            progress(&format!("{}: evaluated", scheme.label()));
+            results.push(SchemeResult {
+                scheme,
+                traces,
+                identification,
+                model,
+                evaluation,
+            });
+        }
+        Ok(Self {
+            machine,
+            plan,
+            scenario,
+            results,
+        })
+    }
+
+    /// The result of one scheme.
+    pub fn result(&self, scheme: Scheme) -> Option<&SchemeResult> {
+        self.results.iter().find(|r| r.scheme == scheme)
+    }
+}
