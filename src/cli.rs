@@ -1,5 +1,401 @@
-//! Command line.
-/// Entry point.
-pub fn main() -> std::process::ExitCode {
-    std::process::ExitCode::SUCCESS
+//! Command line: `simulate`, `calibrate`, `evaluate`, `reproduce`, `inverse`, `forward`.
+//! Human tables by default, `--json` for machines. Thin: the work is in the library.
+
+mod report;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use hexacal::calibration::{Problem, SolverOptions, identify};
+use hexacal::evaluation::evaluate_scheme;
+use hexacal::measurement::scenario::streams;
+use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, read_trace_set, simulate, write_trace_set};
+use hexacal::model::params::ParamSet;
+use hexacal::model::{ForwardOptions, KinematicParams, Machine, Pose, forward, inverse};
+use hexacal::study::{Study, StudyOptions};
+
+/// Kinematic calibration of hexapod machine tools by circular ball-bar tests.
+#[derive(Parser)]
+#[command(name = "hexacal", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate the ball-bar traces of one scheme's measurement and write them to a folder.
+    Simulate(SimulateArgs),
+    /// Identify the kinematic parameters from a folder of traces.
+    Calibrate(CalibrateArgs),
+    /// Run the Section IV evaluation (jig tests, flatness, parallelity) with a given model.
+    Evaluate(EvaluateArgs),
+    /// Run the whole Section IV experiment and print Table III beside the paper's values.
+    Reproduce(ReproduceArgs),
+    /// Inverse kinematics: strut lengths of a pose.
+    Inverse(InverseArgs),
+    /// Forward kinematics: the pose of six strut lengths.
+    Forward(ForwardArgs),
+}
+
+/// The machine, plan and scenario of a study (built-ins when not given).
+#[derive(Args, Clone)]
+struct StudyFiles {
+    /// Machine file (default: the built-in pm600-like machine).
+    #[arg(long, value_name = "FILE")]
+    machine: Option<PathBuf>,
+    /// Test plan file (default: the built-in Table II plan).
+    #[arg(long, value_name = "FILE")]
+    plan: Option<PathBuf>,
+    /// Error scenario file (default: the built-in default scenario).
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+}
+
+impl StudyFiles {
+    fn machine(&self) -> Result<Machine> {
+        Ok(match &self.machine {
+            Some(p) => Machine::load(p)?,
+            None => Machine::builtin(),
+        })
+    }
+    fn plan(&self) -> Result<TestPlan> {
+        Ok(match &self.plan {
+            Some(p) => TestPlan::load(p)?,
+            None => TestPlan::builtin(),
+        })
+    }
+    fn scenario(&self) -> Result<Scenario> {
+        Ok(match &self.scenario {
+            Some(p) => Scenario::load(p)?,
+            None => Scenario::builtin(),
+        })
+    }
+}
+
+/// How densely to sample.
+#[derive(Args, Clone)]
+struct SamplingArgs {
+    /// Samples per circle (default: the plan's, 360).
+    #[arg(long, value_name = "N", conflicts_with = "raw")]
+    samples: Option<usize>,
+    /// Sample at the ball bar's native rate (about 56,500 samples per circle).
+    #[arg(long)]
+    raw: bool,
+}
+
+impl SamplingArgs {
+    fn options(&self, plan: &TestPlan) -> Result<SamplingOptions> {
+        let mut s = if self.raw { SamplingOptions::raw(plan) } else { SamplingOptions::standard(plan) };
+        if let Some(n) = self.samples {
+            if n < 8 {
+                bail!("--samples: expected at least 8 samples per circle, found {n}");
+            }
+            s.samples_per_circle = n;
+        }
+        Ok(s)
+    }
+}
+
+/// Identification settings.
+#[derive(Args, Clone)]
+struct SolverArgs {
+    /// Parameters to identify: `all`, names (`dQ2.y`), patterns (`dL*`, `dQ*.z`), `-` removes.
+    #[arg(long, default_value = "all", value_name = "SPEC")]
+    free: String,
+    /// Use Levenberg–Marquardt damping instead of plain Gauss–Newton.
+    #[arg(long)]
+    lm: bool,
+    /// Singular values below this fraction of the largest are blind directions.
+    #[arg(long, default_value_t = 1e-6, value_name = "RATIO")]
+    rank_threshold: f64,
+    /// Iteration limit.
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    max_iterations: usize,
+}
+
+impl SolverArgs {
+    fn options(&self) -> Result<SolverOptions> {
+        let free = ParamSet::parse(&self.free).map_err(|e| anyhow::anyhow!("--free: {e}"))?;
+        if !(self.rank_threshold > 0.0 && self.rank_threshold < 1.0) {
+            bail!("--rank-threshold: expected a ratio between 0 and 1, found {}", self.rank_threshold);
+        }
+        Ok(SolverOptions {
+            free,
+            damping: if self.lm { 1e-3 } else { 0.0 },
+            rank_threshold: self.rank_threshold,
+            max_iterations: self.max_iterations,
+            ..SolverOptions::default()
+        })
+    }
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// Measurement procedure: conv-a, conv-b or proposed.
+    #[arg(long, default_value = "proposed")]
+    scheme: Scheme,
+    /// Folder to write the manifest and CSV files to (must not hold a trace set already).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    #[command(flatten)]
+    files: StudyFiles,
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    /// Print a JSON summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// Trace folder (or its manifest.toml).
+    traces: PathBuf,
+    /// Machine file the traces were measured on (default: built-in).
+    #[arg(long, value_name = "FILE")]
+    machine: Option<PathBuf>,
+    /// Scenario with the true errors, when the traces are simulated: adds truth and recovery.
+    #[arg(long, value_name = "FILE")]
+    truth: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverArgs,
+    /// Save the identified parameters to this file (must not exist).
+    #[arg(long, value_name = "FILE")]
+    save: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct EvaluateArgs {
+    /// Parameter file from `calibrate --save` (default: the design values, i.e. Default).
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    #[command(flatten)]
+    files: StudyFiles,
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct ReproduceArgs {
+    #[command(flatten)]
+    files: StudyFiles,
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct InverseArgs {
+    /// Pose `X,Y,Z,A,B,C` (mm, degrees; R = Rz(C)·Ry(B)·Rx(A)).
+    #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
+    pose: String,
+    /// Tool length below the spindle nose, mm (default: the machine's reference tool).
+    #[arg(long, value_name = "MM")]
+    tool: Option<f64>,
+    /// Machine file (default: built-in).
+    #[arg(long, value_name = "FILE")]
+    machine: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct ForwardArgs {
+    /// Six strut lengths `L1,…,L6`, mm.
+    #[arg(long, value_name = "L1,...,L6")]
+    lengths: String,
+    /// Starting pose `X,Y,Z,A,B,C` (default: the machine's home pose).
+    #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
+    start: Option<String>,
+    /// Tool length below the spindle nose, mm (default: the machine's reference tool).
+    #[arg(long, value_name = "MM")]
+    tool: Option<f64>,
+    /// Machine file (default: built-in).
+    #[arg(long, value_name = "FILE")]
+    machine: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs the command line; errors are printed once, with their causes.
+pub fn main() -> ExitCode {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("HEXACAL_LOG").unwrap_or_else(|_| "warn".into());
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        None => {
+            eprintln!("hexacal: the interactive 3D app is not built yet; showing the built-in study instead.");
+            eprintln!("Run `hexacal --help` for the commands.\n");
+            reproduce(ReproduceArgs {
+                files: StudyFiles { machine: None, plan: None, scenario: None },
+                sampling: SamplingArgs { samples: None, raw: false },
+                solver: SolverArgs { free: "all".into(), lm: false, rank_threshold: 1e-6, max_iterations: 20 },
+                json: false,
+            })
+        }
+        Some(Command::Simulate(a)) => simulate_cmd(a),
+        Some(Command::Calibrate(a)) => calibrate_cmd(a),
+        Some(Command::Evaluate(a)) => evaluate_cmd(a),
+        Some(Command::Reproduce(a)) => reproduce(a),
+        Some(Command::Inverse(a)) => inverse_cmd(a),
+        Some(Command::Forward(a)) => forward_cmd(a),
+    }
+}
+
+fn spinner(message: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_message(message.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
+
+fn simulate_cmd(a: SimulateArgs) -> Result<()> {
+    if a.scheme == Scheme::Default {
+        bail!("--scheme: default measures nothing; choose conv-a, conv-b or proposed");
+    }
+    if a.out.join(hexacal::measurement::traces::MANIFEST_NAME).exists() {
+        bail!("{}: a trace set is already there; choose another --out folder", a.out.display());
+    }
+    let machine = a.files.machine()?;
+    let plan = a.files.plan()?;
+    let scenario = a.files.scenario()?;
+    let sampling = a.sampling.options(&plan)?;
+    let tests = plan.resolved_tests();
+    let pb = spinner(&format!("simulating {} samples", tests.len() * sampling.directions.len() * sampling.samples_per_circle));
+    let stream = streams::MEASURE + Scheme::ALL.iter().position(|s| *s == a.scheme).unwrap_or(0) as u64;
+    let set = simulate(&machine, &plan, &tests, &scenario, a.scheme, &KinematicParams::zero(), &sampling, stream);
+    pb.finish_and_clear();
+    let set = set?;
+    write_trace_set(&a.out, &set)?;
+    report::simulated(&set, &a.out, a.json)
+}
+
+fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
+    if let Some(p) = &a.save {
+        if p.exists() {
+            bail!("{}: file exists; choose another --save name", p.display());
+        }
+    }
+    let machine = match &a.machine {
+        Some(p) => Machine::load(p)?,
+        None => Machine::builtin(),
+    };
+    let truth = a.truth.as_deref().map(Scenario::load).transpose()?;
+    let set = read_trace_set(&a.traces)?;
+    let options = a.solver.options()?;
+    let pb = spinner(&format!("identifying from {} samples", set.sample_count()));
+    let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));
+    pb.finish_and_clear();
+    let id = result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
+    if let Some(p) = &a.save {
+        id.params.save(p, &format!("{} traces in {}", set.scheme.key(), a.traces.display()))?;
+    }
+    report::calibrated(set.scheme, &id, truth.as_ref().map(|s| &s.truth), a.json)
+}
+
+fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {
+    let machine = a.files.machine()?;
+    let plan = a.files.plan()?;
+    let scenario = a.files.scenario()?;
+    let sampling = a.sampling.options(&plan)?;
+    let model = match &a.params {
+        Some(p) => KinematicParams::load(p)?,
+        None => KinematicParams::zero(),
+    };
+    let label = if a.params.is_some() { Scheme::Proposed } else { Scheme::Default };
+    let e = evaluate_scheme(&machine, &plan, &scenario, label, &model, &sampling, streams::EVALUATE)?;
+    report::evaluated(&e, a.params.as_deref().unwrap_or(Path::new("design values")), a.json)
+}
+
+fn reproduce(a: ReproduceArgs) -> Result<()> {
+    let machine = a.files.machine()?;
+    let plan = a.files.plan()?;
+    let scenario = a.files.scenario()?;
+    let mut options = StudyOptions::standard(&plan);
+    options.sampling = a.sampling.options(&plan)?;
+    options.solver = a.solver.options()?;
+    options.solver.record_traces = false;
+    let pb = indicatif::ProgressBar::new(7);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let study = Study::run(machine, plan, scenario, &options, &|msg| {
+        pb.inc(1);
+        pb.set_message(msg.to_string());
+    });
+    pb.finish_and_clear();
+    let study = study.context("running the study")?;
+    report::reproduced(&study, a.json)
+}
+
+fn parse_numbers<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        bail!("{what}: expected {N} comma-separated numbers, found {}", parts.len());
+    }
+    let mut out = [0.0; N];
+    for (i, p) in parts.iter().enumerate() {
+        let v: f64 = p.parse().with_context(|| format!("{what}: value {} (`{p}`) is not a number", i + 1))?;
+        if !v.is_finite() {
+            bail!("{what}: value {} is not finite", i + 1);
+        }
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+fn inverse_cmd(a: InverseArgs) -> Result<()> {
+    let machine = match &a.machine {
+        Some(p) => Machine::load(p)?,
+        None => Machine::builtin(),
+    };
+    let t = parse_numbers::<6>("--pose", &a.pose)?;
+    let tool = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
+    let pose = Pose::from_array(t);
+    let g = machine.geometry(tool);
+    let lengths = inverse(&g, &pose);
+    let reach = machine.check_reachable(&g, &pose).err().map(|e| e.to_string());
+    report::inverse(&machine, &t, &lengths, reach.as_deref(), a.json)
+}
+
+fn forward_cmd(a: ForwardArgs) -> Result<()> {
+    let machine = match &a.machine {
+        Some(p) => Machine::load(p)?,
+        None => Machine::builtin(),
+    };
+    let lengths = parse_numbers::<6>("--lengths", &a.lengths)?;
+    let tool = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
+    let start = match &a.start {
+        Some(s) => Pose::from_array(parse_numbers::<6>("--start", s)?),
+        None => machine.home,
+    };
+    let sol = forward(&machine.geometry(tool), &lengths, &start, &ForwardOptions::default())
+        .context("forward kinematics")?;
+    report::forward(&sol, a.json)
 }

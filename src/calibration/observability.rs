@@ -52,16 +52,8 @@ fn candidates(machine: &Machine) -> Vec<(String, ParamVector)> {
         for i in 0..STRUTS {
             v[dq_index(i, axis)] = 1.0;
         }
-        let idx: Vec<String> = (1..=STRUTS)
-            .map(|i| format!("dQ{i}.{}", label.to_lowercase()))
-            .collect();
-        out.push((
-            format!(
-                "common {label} shift of all six base joints ({} equal)",
-                idx.join(" = ")
-            ),
-            v,
-        ));
+        let c = label.to_lowercase();
+        out.push((format!("common {label} shift of all six base joints (dQ1.{c} = … = dQ6.{c})"), v));
     }
     for (axis, label) in ["X", "Y", "Z"].iter().enumerate() {
         let mut e = nalgebra::Vector3::zeros();
@@ -74,7 +66,7 @@ fn candidates(machine: &Machine) -> Vec<(String, ParamVector)> {
             }
         }
         out.push((
-            format!("rigid rotation of the base about the machine {label} axis (dQ_i = ω × Q_i)"),
+            format!("rigid rotation of the base about {label} (dQi = ω{c} × Qi)", c = label.to_lowercase()),
             v,
         ));
     }

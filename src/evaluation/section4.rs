@@ -71,9 +71,10 @@ pub struct SchemeEvaluation {
 }
 
 impl SchemeEvaluation {
-    /// Mean centre deviation over the positions, µm.
+    /// Mean centre deviation over the positions after the first (where the work offset zeroes
+    /// it by definition), as the paper quotes it, µm.
     pub fn mean_center_deviation_um(&self) -> f64 {
-        mean(self.positions.iter().map(|p| p.center_deviation_um))
+        mean(self.positions.iter().skip(1).map(|p| p.center_deviation_um))
     }
     /// Mean of the mean radial errors, µm.
     pub fn mean_radial_um(&self) -> f64 {

@@ -11,8 +11,8 @@ use crate::measurement::rng::Rng;
 use crate::model::{KinematicParams, PlatformErrors, STRUTS};
 
 /// Set-up errors of the conventional procedure (Fig. 4), and how well they can be measured.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SetupErrors {
     /// σ of the XY shift of a fixed ball placed under the spindle (Fig. 4a), µm.
     pub fixed_ball_shift_sigma_um: f64,
@@ -24,8 +24,8 @@ pub struct SetupErrors {
 }
 
 /// The ball bar's own errors.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct BallBarErrors {
     /// σ of white measurement noise, µm.
     pub noise_sigma_um: f64,
@@ -62,10 +62,15 @@ struct ScenarioFile {
     name: String,
     #[serde(default)]
     description: String,
+    #[serde(default)]
     seed: u64,
+    #[serde(default)]
     truth: TruthFile,
+    #[serde(default)]
     setup: SetupErrors,
+    #[serde(default)]
     jig: JigFile,
+    #[serde(default)]
     ballbar: BallBarErrors,
 }
 
@@ -92,9 +97,10 @@ struct RandomFile {
     dP_sigma_um: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct JigFile {
+    #[serde(default)]
     repeatability_um: BTreeMap<String, f64>,
 }
 

@@ -5,7 +5,25 @@
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
+use std::path::Path;
+
+use crate::input::{InputError, check_finite, load_toml};
 use crate::model::machine::{Geometry, STRUTS};
+
+/// Identifier of the parameter-file format.
+pub const PARAMS_FORMAT: &str = "hexacal-params/1";
+
+/// A parameter file: what `hexacal calibrate --save` writes and `hexacal evaluate --params` reads.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+struct ParamsFile {
+    format: String,
+    #[serde(default)]
+    source: String,
+    dL_um: Vec<f64>,
+    dQ_um: Vec<[f64; 3]>,
+}
 
 /// Number of identifiable parameters: 6 ΔL + 6×3 ΔQ.
 pub const PARAM_COUNT: usize = 24;
@@ -66,6 +84,45 @@ impl KinematicParams {
             out.base[i] += Vector3::from(self.dq_mm[i]);
         }
         out
+    }
+}
+
+impl KinematicParams {
+    /// Writes a parameter file (µm). Refuses to overwrite an existing file.
+    pub fn save(&self, path: &Path, source: &str) -> Result<(), InputError> {
+        if path.exists() {
+            return Err(InputError::new(path, "file exists; choose another name or remove it first"));
+        }
+        let f = ParamsFile {
+            format: PARAMS_FORMAT.into(),
+            source: source.into(),
+            dL_um: self.dl_mm.iter().map(|v| v * 1e3).collect(),
+            dQ_um: self.dq_mm.iter().map(|q| q.map(|v| v * 1e3)).collect(),
+        };
+        let text = toml::to_string_pretty(&f).map_err(|e| InputError::new(path, format!("cannot encode: {e}")))?;
+        std::fs::write(path, text).map_err(|e| InputError::new(path, format!("cannot write: {e}")))
+    }
+
+    /// Reads a parameter file (µm).
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let f: ParamsFile = load_toml(path)?;
+        if f.format != PARAMS_FORMAT {
+            return Err(InputError::new(path, format!("format: expected \"{PARAMS_FORMAT}\", found \"{}\"", f.format)));
+        }
+        if f.dL_um.len() != STRUTS || f.dQ_um.len() != STRUTS {
+            return Err(InputError::new(
+                path,
+                format!("expected {STRUTS} dL_um and {STRUTS} dQ_um entries, found {} and {}", f.dL_um.len(), f.dQ_um.len()),
+            ));
+        }
+        check_finite(path, "dL_um", &f.dL_um)?;
+        let mut p = Self::zero();
+        for i in 0..STRUTS {
+            check_finite(path, &format!("dQ_um[{i}]"), &f.dQ_um[i])?;
+            p.dl_mm[i] = f.dL_um[i] * 1e-3;
+            p.dq_mm[i] = f.dQ_um[i].map(|v| v * 1e-3);
+        }
+        Ok(p)
     }
 }
 

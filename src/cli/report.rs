@@ -1,0 +1,325 @@
+//! Human tables and JSON documents printed by the commands.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+use serde_json::{Value, json};
+
+use hexacal::calibration::Identification;
+use hexacal::evaluation::{PaperTable3, SchemeEvaluation};
+use hexacal::measurement::{Scheme, TraceSet};
+use hexacal::model::params::{PARAM_COUNT, param_name};
+use hexacal::model::{ForwardSolution, KinematicParams, Machine, STRUTS};
+use hexacal::study::Study;
+
+fn print_json(v: &Value) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn params_um(p: &KinematicParams) -> Value {
+    let v = p.to_vector();
+    let map: serde_json::Map<String, Value> = (0..PARAM_COUNT).map(|i| (param_name(i), json!(v[i] * 1e3))).collect();
+    Value::Object(map)
+}
+
+pub fn simulated(set: &TraceSet, out: &Path, as_json: bool) -> Result<()> {
+    if as_json {
+        return print_json(&json!({
+            "scheme": set.scheme.key(),
+            "folder": out.display().to_string(),
+            "traces": set.traces.len(),
+            "samples": set.sample_count(),
+        }));
+    }
+    println!(
+        "{}: wrote {} traces ({} samples) to {}",
+        set.scheme.label(),
+        set.traces.len(),
+        set.sample_count(),
+        out.display()
+    );
+    println!("{:<6} {:<4} {:>12} {:>12}", "test", "dir", "mean µm", "max−min µm");
+    for t in &set.traces {
+        let mean = t.deviation_um.iter().sum::<f64>() / t.deviation_um.len() as f64;
+        let (lo, hi) = t.deviation_um.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+        println!("{:<6} {:<4} {:>12.2} {:>12.2}", t.test, t.direction.as_str(), mean, hi - lo);
+    }
+    Ok(())
+}
+
+fn identification_json(scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>) -> Value {
+    let obs = &id.observability;
+    let mut v = json!({
+        "scheme": scheme.key(),
+        "rank": obs.rank,
+        "free_parameters": obs.free,
+        "blind_directions": obs.blind_directions.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
+        "blind_direction_vectors": obs.blind_directions.iter().map(|b| json!({
+            "name": b.name, "singular_value": b.singular_value,
+            "components": b.components.iter().map(|(n, c)| json!([n, c])).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "singular_values": obs.singular_values,
+        "rank_threshold": obs.relative_threshold,
+        "condition_number": obs.condition_number,
+        "min_singular_value": obs.min_singular_value,
+        "noise_amplification": obs.noise_amplification,
+        "iterations": id.iterations(),
+        "converged": id.converged,
+        "samples": id.samples,
+        "rms_um": id.history.iter().map(|h| h.rms_um).collect::<Vec<_>>(),
+        "step_um": id.history.iter().map(|h| h.step_um).collect::<Vec<_>>(),
+        "residual_sigma_um": id.uncertainty.residual_sigma_um,
+        "identified_um": params_um(&id.params),
+        "std_um": Value::Object((0..PARAM_COUNT).map(|i| (param_name(i), json!(id.uncertainty.std_um[i]))).collect()),
+        "correlation": id.uncertainty.correlation,
+    });
+    if let (Some(t), Some(map)) = (truth, v.as_object_mut()) {
+        map.insert("true_um".into(), params_um(t));
+        map.insert("observable_error_um".into(), json!(id.observable_error_mm(t) * 1e3));
+    }
+    v
+}
+
+fn identification_text(out: &mut String, scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>) {
+    let obs = &id.observability;
+    let _ = writeln!(
+        out,
+        "{}: rank {} of {} free parameters; {} iterations ({}); residual σ {:.3} µm",
+        scheme.label(),
+        obs.rank,
+        obs.free,
+        id.iterations(),
+        if id.converged { "converged" } else { "NOT converged" },
+        id.uncertainty.residual_sigma_um
+    );
+    let _ = writeln!(
+        out,
+        "  observability: condition number {:.3e}, σ_min {:.3e}, noise amplification σ_min²/σ_max {:.3e}",
+        obs.condition_number, obs.min_singular_value, obs.noise_amplification
+    );
+    for b in &obs.blind_directions {
+        let _ = writeln!(out, "  blind (held fixed): {} [σ = {:.1e}]", b.name, b.singular_value);
+    }
+    let rms: Vec<String> = id.history.iter().map(|h| format!("{:.3}", h.rms_um)).collect();
+    let _ = writeln!(out, "  RMS residual per iteration, µm: {}", rms.join(" → "));
+    let _ = writeln!(out, "  {:<7} {:>11} {:>9} {}", "param", "value µm", "± µm", if truth.is_some() { "     true µm" } else { "" });
+    let tv = truth.map(|t| t.to_vector());
+    for (i, (name, value, std)) in id.table().into_iter().enumerate() {
+        let t = tv.map(|t| format!(" {:>11.3}", t[i] * 1e3)).unwrap_or_default();
+        let _ = writeln!(out, "  {name:<7} {value:>11.3} {std:>9.3}{t}");
+    }
+    if let Some(t) = truth {
+        let _ = writeln!(out, "  error in the observable subspace vs truth: {:.3e} µm", id.observable_error_mm(t) * 1e3);
+    }
+}
+
+pub fn calibrated(scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>, as_json: bool) -> Result<()> {
+    if as_json {
+        return print_json(&identification_json(scheme, id, truth));
+    }
+    let mut s = String::new();
+    identification_text(&mut s, scheme, id, truth);
+    print!("{s}");
+    Ok(())
+}
+
+fn evaluation_json(e: &SchemeEvaluation) -> Value {
+    json!({
+        "work_offset_um": e.work_offset_um,
+        "positions": e.positions.iter().map(|p| json!({
+            "test": p.test,
+            "center_deviation_um": p.center_deviation_um,
+            "center_deviation_raw_um": p.center_deviation_raw_um,
+            "mean_radial_um": p.mean_radial_um,
+            "circularity_um": p.circularity_um,
+            "bidirectional_g_um": p.bidirectional_g_um,
+            "f_max_um": p.f_max_um,
+            "f_min_um": p.f_min_um,
+        })).collect::<Vec<_>>(),
+        "mean_center_deviation_um": e.mean_center_deviation_um(),
+        "max_center_deviation_um": e.positions.iter().map(|p| p.center_deviation_um).fold(0.0, f64::max),
+        "mean_radial_um": e.mean_radial_um(),
+        "mean_circularity_um": e.mean_circularity_um(),
+        "flatness_um": e.flatness.flatness_um,
+        "flatness_points_um": e.flatness.heights_um,
+        "parallelity_um": e.parallelity.parallelity_um,
+        "parallelity_profile_um": e.parallelity.deviations_um,
+    })
+}
+
+pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()> {
+    if as_json {
+        let mut v = evaluation_json(e);
+        if let Some(m) = v.as_object_mut() {
+            m.insert("model".into(), json!(model.display().to_string()));
+        }
+        return print_json(&v);
+    }
+    println!("Evaluation with the model {} (work offset zeroed at the first position)", model.display());
+    println!(
+        "{:<5} {:>10} {:>10} {:>10} {:>10} {:>10} {:>17}",
+        "pos", "centre µm", "raw µm", "mean r µm", "circ G µm", "G(b) µm", "F min/max µm"
+    );
+    for p in &e.positions {
+        println!(
+            "{:<5} {:>10.1} {:>10.1} {:>+10.1} {:>10.1} {:>10.1} {:>8.1}/{:<8.1}",
+            p.test, p.center_deviation_um, p.center_deviation_raw_um, p.mean_radial_um, p.circularity_um, p.bidirectional_g_um, p.f_min_um, p.f_max_um
+        );
+    }
+    println!("flatness {:.1} µm, parallelity {:.1} µm", e.flatness.flatness_um, e.parallelity.parallelity_um);
+    Ok(())
+}
+
+fn fmt_paper(v: f64) -> String {
+    if v.is_nan() { "—".into() } else { format!("{v:.1}") }
+}
+
+pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
+    let paper = PaperTable3::published();
+    if as_json {
+        let schemes: Vec<Value> = study
+            .results
+            .iter()
+            .map(|r| {
+                let mut v = match &r.identification {
+                    Some(id) => identification_json(r.scheme, id, Some(&study.scenario.truth)),
+                    None => json!({"scheme": r.scheme.key(), "rank": 0, "blind_directions": []}),
+                };
+                if let (Some(m), Value::Object(e)) = (v.as_object_mut(), evaluation_json(&r.evaluation)) {
+                    m.extend(e);
+                }
+                v
+            })
+            .collect();
+        return print_json(&json!({
+            "machine": study.machine.name,
+            "plan": study.plan.name,
+            "scenario": study.scenario.name,
+            "schemes": schemes,
+            "paper": paper,
+        }));
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "hexacal reproduce — machine {}, plan {}, scenario {}",
+        study.machine.name, study.plan.name, study.scenario.name
+    );
+    let _ = writeln!(out, "(columns: this study | the paper's Table III, in µm)\n");
+    for r in &study.results {
+        if let Some(id) = &r.identification {
+            let obs = &id.observability;
+            let _ = writeln!(
+                out,
+                "{:<9} rank {:>2}/{}, {} iterations, residual σ {:.2} µm, blind: {}",
+                r.scheme.label(),
+                obs.rank,
+                obs.free,
+                id.iterations(),
+                id.uncertainty.residual_sigma_um,
+                if obs.blind_directions.is_empty() {
+                    "none".into()
+                } else {
+                    obs.blind_directions.iter().map(|b| b.name.clone()).collect::<Vec<_>>().join("; ")
+                }
+            );
+        }
+    }
+    let tables: [(&str, fn(&hexacal::evaluation::PositionResult) -> f64, &Vec<[f64; 4]>); 3] = [
+        ("(a) Centre deviation (work offset zeroed at a)", |p| p.center_deviation_um, &paper.center_deviation_um),
+        ("(b) Mean radial error", |p| p.mean_radial_um, &paper.mean_radial_um),
+        ("(c) Circularity (about the least-squares centre)", |p| p.circularity_um, &paper.circularity_um),
+    ];
+    for (title, get, published) in tables {
+        let _ = writeln!(out, "\n{title}");
+        let _ = write!(out, "{:<5}", "pos");
+        for s in Scheme::ALL {
+            let _ = write!(out, " {:>18}", s.label());
+        }
+        let _ = writeln!(out);
+        let positions = &study.plan.evaluation.positions;
+        for name in positions {
+            let _ = write!(out, "{name:<5}");
+            for (col, r) in study.results.iter().enumerate() {
+                let ours = r.evaluation.positions.iter().find(|p| &p.test == name).map(get);
+                let theirs = paper.positions.iter().position(|p| p == name).and_then(|i| published.get(i)).map(|v| v[col]);
+                let cell = format!(
+                    "{} | {}",
+                    ours.map_or("—".into(), |v| format!("{v:.1}")),
+                    theirs.map_or("—".into(), fmt_paper)
+                );
+                let _ = write!(out, " {cell:>18}");
+            }
+            let _ = writeln!(out);
+        }
+        // The centre deviation is zero at the reference position by definition: leave it out
+        // of the mean, as the paper does.
+        let skip = usize::from(title.starts_with("(a)"));
+        let _ = write!(out, "{:<5}", "mean");
+        for (col, r) in study.results.iter().enumerate() {
+            let v: Vec<f64> = r.evaluation.positions.iter().skip(skip).map(get).collect();
+            let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
+            let pm = published.iter().skip(skip).map(|v| v[col]).sum::<f64>() / published.len().saturating_sub(skip).max(1) as f64;
+            let cell = format!("{m:.1} | {pm:.1}");
+            let _ = write!(out, " {cell:>18}");
+        }
+        let _ = writeln!(out);
+    }
+    let _ = writeln!(out, "\nFig. 7 (max − min)");
+    let _ = write!(out, "{:<12}", "");
+    for s in Scheme::ALL {
+        let _ = write!(out, " {:>16}", s.label());
+    }
+    let _ = writeln!(out);
+    let _ = write!(out, "{:<12}", "flatness");
+    for (col, r) in study.results.iter().enumerate() {
+        let cell = format!("{:.1} | {}", r.evaluation.flatness.flatness_um, fmt_paper(paper.flatness_um[col]));
+        let _ = write!(out, " {cell:>16}");
+    }
+    let _ = write!(out, "\n{:<12}", "parallelity");
+    for (col, r) in study.results.iter().enumerate() {
+        let cell = format!("{:.1} | {}", r.evaluation.parallelity.parallelity_um, fmt_paper(paper.parallelity_um[col]));
+        let _ = write!(out, " {cell:>16}");
+    }
+    let _ = writeln!(out);
+    print!("{out}");
+    Ok(())
+}
+
+pub fn inverse(machine: &Machine, t: &[f64; 6], lengths: &[f64; STRUTS], reach: Option<&str>, as_json: bool) -> Result<()> {
+    if as_json {
+        return print_json(&json!({
+            "pose": t,
+            "lengths_mm": lengths,
+            "stroke_use": lengths.iter().map(|l| machine.stroke.use_fraction(*l)).collect::<Vec<_>>(),
+            "reachable": reach.is_none(),
+            "problem": reach,
+        }));
+    }
+    for (i, l) in lengths.iter().enumerate() {
+        println!("L{} = {l:.6} mm  ({:.0}% of stroke)", i + 1, machine.stroke.use_fraction(*l) * 100.0);
+    }
+    if let Some(r) = reach {
+        println!("warning: {r}");
+    }
+    Ok(())
+}
+
+pub fn forward(sol: &ForwardSolution, as_json: bool) -> Result<()> {
+    let t = sol.pose.to_array();
+    if as_json {
+        return print_json(&json!({
+            "pose": t,
+            "iterations": sol.iterations,
+            "residual_mm": sol.residual_mm,
+        }));
+    }
+    println!(
+        "X {:.6}  Y {:.6}  Z {:.6} mm   A {:.6}  B {:.6}  C {:.6} deg",
+        t[0], t[1], t[2], t[3], t[4], t[5]
+    );
+    println!("{} iterations, largest strut residual {:.2e} mm", sol.iterations, sol.residual_mm);
+    Ok(())
+}
