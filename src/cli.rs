@@ -12,7 +12,9 @@ use clap::{Args, Parser, Subcommand};
 use hexacal::calibration::{Problem, SolverOptions, identify};
 use hexacal::evaluation::evaluate_scheme;
 use hexacal::measurement::scenario::streams;
-use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, read_trace_set, simulate, write_trace_set};
+use hexacal::measurement::{
+    SamplingOptions, Scenario, Scheme, TestPlan, read_trace_set, simulate, write_trace_set,
+};
 use hexacal::model::params::ParamSet;
 use hexacal::model::{ForwardOptions, KinematicParams, Machine, Pose, forward, inverse};
 use hexacal::study::{Study, StudyOptions};
@@ -89,7 +91,11 @@ struct SamplingArgs {
 
 impl SamplingArgs {
     fn options(&self, plan: &TestPlan) -> Result<SamplingOptions> {
-        let mut s = if self.raw { SamplingOptions::raw(plan) } else { SamplingOptions::standard(plan) };
+        let mut s = if self.raw {
+            SamplingOptions::raw(plan)
+        } else {
+            SamplingOptions::standard(plan)
+        };
         if let Some(n) = self.samples {
             if n < 8 {
                 bail!("--samples: expected at least 8 samples per circle, found {n}");
@@ -121,7 +127,10 @@ impl SolverArgs {
     fn options(&self) -> Result<SolverOptions> {
         let free = ParamSet::parse(&self.free).map_err(|e| anyhow::anyhow!("--free: {e}"))?;
         if !(self.rank_threshold > 0.0 && self.rank_threshold < 1.0) {
-            bail!("--rank-threshold: expected a ratio between 0 and 1, found {}", self.rank_threshold);
+            bail!(
+                "--rank-threshold: expected a ratio between 0 and 1, found {}",
+                self.rank_threshold
+            );
         }
         Ok(SolverOptions {
             free,
@@ -234,8 +243,12 @@ struct ForwardArgs {
 
 /// Runs the command line; errors are printed once, with their causes.
 pub fn main() -> ExitCode {
-    let filter = tracing_subscriber::EnvFilter::try_from_env("HEXACAL_LOG").unwrap_or_else(|_| "warn".into());
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let filter = tracing_subscriber::EnvFilter::try_from_env("HEXACAL_LOG")
+        .unwrap_or_else(|_| "warn".into());
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -249,12 +262,26 @@ pub fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         None => {
-            eprintln!("hexacal: the interactive 3D app is not built yet; showing the built-in study instead.");
+            eprintln!(
+                "hexacal: the interactive 3D app is not built yet; showing the built-in study instead."
+            );
             eprintln!("Run `hexacal --help` for the commands.\n");
             reproduce(ReproduceArgs {
-                files: StudyFiles { machine: None, plan: None, scenario: None },
-                sampling: SamplingArgs { samples: None, raw: false },
-                solver: SolverArgs { free: "all".into(), lm: false, rank_threshold: 1e-6, max_iterations: 20 },
+                files: StudyFiles {
+                    machine: None,
+                    plan: None,
+                    scenario: None,
+                },
+                sampling: SamplingArgs {
+                    samples: None,
+                    raw: false,
+                },
+                solver: SolverArgs {
+                    free: "all".into(),
+                    lm: false,
+                    rank_threshold: 1e-6,
+                    max_iterations: 20,
+                },
                 json: false,
             })
         }
@@ -278,17 +305,36 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     if a.scheme == Scheme::Default {
         bail!("--scheme: default measures nothing; choose conv-a, conv-b or proposed");
     }
-    if a.out.join(hexacal::measurement::traces::MANIFEST_NAME).exists() {
-        bail!("{}: a trace set is already there; choose another --out folder", a.out.display());
+    if a.out
+        .join(hexacal::measurement::traces::MANIFEST_NAME)
+        .exists()
+    {
+        bail!(
+            "{}: a trace set is already there; choose another --out folder",
+            a.out.display()
+        );
     }
     let machine = a.files.machine()?;
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;
     let sampling = a.sampling.options(&plan)?;
     let tests = plan.resolved_tests();
-    let pb = spinner(&format!("simulating {} samples", tests.len() * sampling.directions.len() * sampling.samples_per_circle));
-    let stream = streams::MEASURE + Scheme::ALL.iter().position(|s| *s == a.scheme).unwrap_or(0) as u64;
-    let set = simulate(&machine, &plan, &tests, &scenario, a.scheme, &KinematicParams::zero(), &sampling, stream);
+    let pb = spinner(&format!(
+        "simulating {} samples",
+        tests.len() * sampling.directions.len() * sampling.samples_per_circle
+    ));
+    let stream =
+        streams::MEASURE + Scheme::ALL.iter().position(|s| *s == a.scheme).unwrap_or(0) as u64;
+    let set = simulate(
+        &machine,
+        &plan,
+        &tests,
+        &scenario,
+        a.scheme,
+        &KinematicParams::zero(),
+        &sampling,
+        stream,
+    );
     pb.finish_and_clear();
     let set = set?;
     write_trace_set(&a.out, &set)?;
@@ -313,7 +359,10 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     pb.finish_and_clear();
     let id = result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
     if let Some(p) = &a.save {
-        id.params.save(p, &format!("{} traces in {}", set.scheme.key(), a.traces.display()))?;
+        id.params.save(
+            p,
+            &format!("{} traces in {}", set.scheme.key(), a.traces.display()),
+        )?;
     }
     report::calibrated(set.scheme, &id, truth.as_ref().map(|s| &s.truth), a.json)
 }
@@ -327,9 +376,25 @@ fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {
         Some(p) => KinematicParams::load(p)?,
         None => KinematicParams::zero(),
     };
-    let label = if a.params.is_some() { Scheme::Proposed } else { Scheme::Default };
-    let e = evaluate_scheme(&machine, &plan, &scenario, label, &model, &sampling, streams::EVALUATE)?;
-    report::evaluated(&e, a.params.as_deref().unwrap_or(Path::new("design values")), a.json)
+    let label = if a.params.is_some() {
+        Scheme::Proposed
+    } else {
+        Scheme::Default
+    };
+    let e = evaluate_scheme(
+        &machine,
+        &plan,
+        &scenario,
+        label,
+        &model,
+        &sampling,
+        streams::EVALUATE,
+    )?;
+    report::evaluated(
+        &e,
+        a.params.as_deref().unwrap_or(Path::new("design values")),
+        a.json,
+    )
 }
 
 fn reproduce(a: ReproduceArgs) -> Result<()> {
@@ -357,11 +422,16 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
 fn parse_numbers<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != N {
-        bail!("{what}: expected {N} comma-separated numbers, found {}", parts.len());
+        bail!(
+            "{what}: expected {N} comma-separated numbers, found {}",
+            parts.len()
+        );
     }
     let mut out = [0.0; N];
     for (i, p) in parts.iter().enumerate() {
-        let v: f64 = p.parse().with_context(|| format!("{what}: value {} (`{p}`) is not a number", i + 1))?;
+        let v: f64 = p
+            .parse()
+            .with_context(|| format!("{what}: value {} (`{p}`) is not a number", i + 1))?;
         if !v.is_finite() {
             bail!("{what}: value {} is not finite", i + 1);
         }
@@ -380,7 +450,10 @@ fn inverse_cmd(a: InverseArgs) -> Result<()> {
     let pose = Pose::from_array(t);
     let g = machine.geometry(tool);
     let lengths = inverse(&g, &pose);
-    let reach = machine.check_reachable(&g, &pose).err().map(|e| e.to_string());
+    let reach = machine
+        .check_reachable(&g, &pose)
+        .err()
+        .map(|e| e.to_string());
     report::inverse(&machine, &t, &lengths, reach.as_deref(), a.json)
 }
 
@@ -395,7 +468,12 @@ fn forward_cmd(a: ForwardArgs) -> Result<()> {
         Some(s) => Pose::from_array(parse_numbers::<6>("--start", s)?),
         None => machine.home,
     };
-    let sol = forward(&machine.geometry(tool), &lengths, &start, &ForwardOptions::default())
-        .context("forward kinematics")?;
+    let sol = forward(
+        &machine.geometry(tool),
+        &lengths,
+        &start,
+        &ForwardOptions::default(),
+    )
+    .context("forward kinematics")?;
     report::forward(&sol, a.json)
 }

@@ -53,7 +53,10 @@ fn candidates(machine: &Machine) -> Vec<(String, ParamVector)> {
             v[dq_index(i, axis)] = 1.0;
         }
         let c = label.to_lowercase();
-        out.push((format!("common {label} shift of all six base joints (dQ1.{c} = … = dQ6.{c})"), v));
+        out.push((
+            format!("common {label} shift of all six base joints (dQ1.{c} = … = dQ6.{c})"),
+            v,
+        ));
     }
     for (axis, label) in ["X", "Y", "Z"].iter().enumerate() {
         let mut e = nalgebra::Vector3::zeros();
@@ -66,7 +69,10 @@ fn candidates(machine: &Machine) -> Vec<(String, ParamVector)> {
             }
         }
         out.push((
-            format!("rigid rotation of the base about {label} (dQi = ω{c} × Qi)", c = label.to_lowercase()),
+            format!(
+                "rigid rotation of the base about {label} (dQi = ω{c} × Qi)",
+                c = label.to_lowercase()
+            ),
             v,
         ));
     }

@@ -231,15 +231,16 @@ impl Problem {
         Ok(out)
     }
 
-    fn evaluate_trace(
+    /// Predicts one trace at `params`: calls `visit(sample, predicted deviation mm, ∂R/∂K)`
+    /// for every sample, in order, and returns the solved poses.
+    fn predict_trace(
         &self,
         t: &PreparedTrace,
         params: &KinematicParams,
         warm: Option<&[Pose]>,
-        want_fit: bool,
-    ) -> Result<TracePass, CalibrationError> {
-        let mut g = params.apply_to(&t.nominal);
-        g.platform = t.nominal.platform;
+        mut visit: impl FnMut(usize, f64, &ParamVector),
+    ) -> Result<Vec<Pose>, CalibrationError> {
+        let g = params.apply_to(&t.nominal);
         let dl = params.dl_mm;
         let fail = |theta: f64, source| CalibrationError::Kinematics {
             test: t.test.clone(),
@@ -261,13 +262,6 @@ impl Problem {
             (t.fixed_ball, None)
         };
         let n = t.theta.len();
-        let mut rows: Vec<ParamVector> = Vec::with_capacity(if self.scheme.center_compensated() {
-            n
-        } else {
-            0
-        });
-        let mut acc = NormalAccumulator::default();
-        let mut residual = Vec::with_capacity(n);
         let mut poses = Vec::with_capacity(n);
         let mut prev: Option<Pose> = None;
         for s in 0..n {
@@ -286,34 +280,75 @@ impl Problem {
             if let Some(bs) = &ball_sens {
                 row -= bs.transpose() * nrm;
             }
-            let res = t.measured_mm[s] - (r - self.radius_mm);
-            residual.push(res);
+            visit(s, r - self.radius_mm, &row);
             poses.push(sol.pose);
             prev = Some(sol.pose);
-            if self.scheme.center_compensated() {
-                rows.push(row);
-            } else {
-                acc.add(&row, res);
-            }
         }
-        if self.scheme.center_compensated() {
-            project_centre_shift(&t.theta, &mut rows, &mut residual);
-            for (row, res) in rows.iter().zip(&residual) {
-                acc.add(row, *res);
+        Ok(poses)
+    }
+
+    /// Predicted deviation (mm) and sensitivity row of every sample at `k`, per trace, before
+    /// any centre compensation: what the analytic-derivative tests check.
+    pub fn predict(
+        &self,
+        k: &ParamVector,
+    ) -> Result<Vec<(Vec<f64>, Vec<ParamVector>)>, CalibrationError> {
+        let params = KinematicParams::from_vector(k);
+        self.traces
+            .iter()
+            .map(|t| {
+                let mut pred = Vec::with_capacity(t.theta.len());
+                let mut rows = Vec::with_capacity(t.theta.len());
+                self.predict_trace(t, &params, None, |_, p, row| {
+                    pred.push(p);
+                    rows.push(*row);
+                })?;
+                Ok((pred, rows))
+            })
+            .collect()
+    }
+
+    fn evaluate_trace(
+        &self,
+        t: &PreparedTrace,
+        params: &KinematicParams,
+        warm: Option<&[Pose]>,
+        want_fit: bool,
+    ) -> Result<TracePass, CalibrationError> {
+        let n = t.theta.len();
+        let mut acc = NormalAccumulator::default();
+        let mut predicted = Vec::with_capacity(n);
+        let poses = if self.scheme.center_compensated() {
+            // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
+            // sensitivity is its first-order form, the projection of the centre shift.
+            let mut rows = Vec::with_capacity(n);
+            let poses = self.predict_trace(t, params, warm, |_, p, row| {
+                predicted.push(p);
+                rows.push(*row);
+            })?;
+            predicted = compensate_centre(&t.theta, &predicted, self.radius_mm);
+            project_centre_shift(&t.theta, &mut rows);
+            for (s, row) in rows.iter().enumerate() {
+                acc.add(row, t.measured_mm[s] - predicted[s]);
             }
-        }
+            poses
+        } else {
+            self.predict_trace(t, params, warm, |s, p, row| {
+                predicted.push(p);
+                acc.add(row, t.measured_mm[s] - p);
+            })?
+        };
         let fit = want_fit.then(|| TraceFit {
             test: t.test.clone(),
             direction: t.direction,
             measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
-            predicted_um: t
-                .measured_mm
-                .iter()
-                .zip(&residual)
-                .map(|(m, r)| ((m - r) * 1e3) as f32)
-                .collect(),
+            predicted_um: predicted.iter().map(|p| (p * 1e3) as f32).collect(),
         });
-        let residual_max = residual.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        let residual_max = t
+            .measured_mm
+            .iter()
+            .zip(&predicted)
+            .fold(0.0f64, |a, (m, p)| a.max((m - p).abs()));
         Ok(TracePass {
             normal: acc.normal(),
             gradient: acc.gradient,
@@ -380,23 +415,19 @@ impl NormalAccumulator {
 }
 
 /// Removes the least-squares `(cos θ, sin θ)` component — a centre shift, to first order — from
-/// the residual and from every sensitivity column of one trace.
-pub fn project_centre_shift(theta: &[f64], rows: &mut [ParamVector], residual: &mut [f64]) {
+/// every sensitivity column of one trace.
+pub fn project_centre_shift(theta: &[f64], rows: &mut [ParamVector]) {
     let mut ctc = Matrix2::zeros();
-    let mut ctr = Vector2::zeros();
     let mut cta = SMatrix::<f64, 2, PARAM_COUNT>::zeros();
     for (s, th) in theta.iter().enumerate() {
         let c = Vector2::new(th.cos(), th.sin());
         ctc += c * c.transpose();
-        ctr += c * residual[s];
         cta += c * rows[s].transpose();
     }
     let Some(inv) = ctc.try_inverse() else { return };
-    let coef_r = inv * ctr;
     let coef_a = inv * cta;
     for (s, th) in theta.iter().enumerate() {
         let c = Vector2::new(th.cos(), th.sin());
-        residual[s] -= c.dot(&coef_r);
         rows[s] -= (c.transpose() * coef_a).transpose();
     }
 }

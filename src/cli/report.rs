@@ -20,7 +20,9 @@ fn print_json(v: &Value) -> Result<()> {
 
 fn params_um(p: &KinematicParams) -> Value {
     let v = p.to_vector();
-    let map: serde_json::Map<String, Value> = (0..PARAM_COUNT).map(|i| (param_name(i), json!(v[i] * 1e3))).collect();
+    let map: serde_json::Map<String, Value> = (0..PARAM_COUNT)
+        .map(|i| (param_name(i), json!(v[i] * 1e3)))
+        .collect();
     Value::Object(map)
 }
 
@@ -40,16 +42,34 @@ pub fn simulated(set: &TraceSet, out: &Path, as_json: bool) -> Result<()> {
         set.sample_count(),
         out.display()
     );
-    println!("{:<6} {:<4} {:>12} {:>12}", "test", "dir", "mean µm", "max−min µm");
+    println!(
+        "{:<6} {:<4} {:>12} {:>12}",
+        "test", "dir", "mean µm", "max−min µm"
+    );
     for t in &set.traces {
         let mean = t.deviation_um.iter().sum::<f64>() / t.deviation_um.len() as f64;
-        let (lo, hi) = t.deviation_um.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
-        println!("{:<6} {:<4} {:>12.2} {:>12.2}", t.test, t.direction.as_str(), mean, hi - lo);
+        let (lo, hi) = t
+            .deviation_um
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                (l.min(*v), h.max(*v))
+            });
+        println!(
+            "{:<6} {:<4} {:>12.2} {:>12.2}",
+            t.test,
+            t.direction.as_str(),
+            mean,
+            hi - lo
+        );
     }
     Ok(())
 }
 
-fn identification_json(scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>) -> Value {
+fn identification_json(
+    scheme: Scheme,
+    id: &Identification,
+    truth: Option<&KinematicParams>,
+) -> Value {
     let obs = &id.observability;
     let mut v = json!({
         "scheme": scheme.key(),
@@ -77,12 +97,20 @@ fn identification_json(scheme: Scheme, id: &Identification, truth: Option<&Kinem
     });
     if let (Some(t), Some(map)) = (truth, v.as_object_mut()) {
         map.insert("true_um".into(), params_um(t));
-        map.insert("observable_error_um".into(), json!(id.observable_error_mm(t) * 1e3));
+        map.insert(
+            "observable_error_um".into(),
+            json!(id.observable_error_mm(t) * 1e3),
+        );
     }
     v
 }
 
-fn identification_text(out: &mut String, scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>) {
+fn identification_text(
+    out: &mut String,
+    scheme: Scheme,
+    id: &Identification,
+    truth: Option<&KinematicParams>,
+) {
     let obs = &id.observability;
     let _ = writeln!(
         out,
@@ -91,7 +119,11 @@ fn identification_text(out: &mut String, scheme: Scheme, id: &Identification, tr
         obs.rank,
         obs.free,
         id.iterations(),
-        if id.converged { "converged" } else { "NOT converged" },
+        if id.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
         id.uncertainty.residual_sigma_um
     );
     let _ = writeln!(
@@ -100,22 +132,48 @@ fn identification_text(out: &mut String, scheme: Scheme, id: &Identification, tr
         obs.condition_number, obs.min_singular_value, obs.noise_amplification
     );
     for b in &obs.blind_directions {
-        let _ = writeln!(out, "  blind (held fixed): {} [σ = {:.1e}]", b.name, b.singular_value);
+        let _ = writeln!(
+            out,
+            "  blind (held fixed): {} [σ = {:.1e}]",
+            b.name, b.singular_value
+        );
     }
-    let rms: Vec<String> = id.history.iter().map(|h| format!("{:.3}", h.rms_um)).collect();
+    let rms: Vec<String> = id
+        .history
+        .iter()
+        .map(|h| format!("{:.3}", h.rms_um))
+        .collect();
     let _ = writeln!(out, "  RMS residual per iteration, µm: {}", rms.join(" → "));
-    let _ = writeln!(out, "  {:<7} {:>11} {:>9} {}", "param", "value µm", "± µm", if truth.is_some() { "     true µm" } else { "" });
+    let _ = writeln!(
+        out,
+        "  {:<7} {:>11} {:>9} {}",
+        "param",
+        "value µm",
+        "± µm",
+        if truth.is_some() { "     true µm" } else { "" }
+    );
     let tv = truth.map(|t| t.to_vector());
     for (i, (name, value, std)) in id.table().into_iter().enumerate() {
-        let t = tv.map(|t| format!(" {:>11.3}", t[i] * 1e3)).unwrap_or_default();
+        let t = tv
+            .map(|t| format!(" {:>11.3}", t[i] * 1e3))
+            .unwrap_or_default();
         let _ = writeln!(out, "  {name:<7} {value:>11.3} {std:>9.3}{t}");
     }
     if let Some(t) = truth {
-        let _ = writeln!(out, "  error in the observable subspace vs truth: {:.3e} µm", id.observable_error_mm(t) * 1e3);
+        let _ = writeln!(
+            out,
+            "  error in the observable subspace vs truth: {:.3e} µm",
+            id.observable_error_mm(t) * 1e3
+        );
     }
 }
 
-pub fn calibrated(scheme: Scheme, id: &Identification, truth: Option<&KinematicParams>, as_json: bool) -> Result<()> {
+pub fn calibrated(
+    scheme: Scheme,
+    id: &Identification,
+    truth: Option<&KinematicParams>,
+    as_json: bool,
+) -> Result<()> {
     if as_json {
         return print_json(&identification_json(scheme, id, truth));
     }
@@ -157,7 +215,10 @@ pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()
         }
         return print_json(&v);
     }
-    println!("Evaluation with the model {} (work offset zeroed at the first position)", model.display());
+    println!(
+        "Evaluation with the model {} (work offset zeroed at the first position)",
+        model.display()
+    );
     println!(
         "{:<5} {:>10} {:>10} {:>10} {:>10} {:>10} {:>17}",
         "pos", "centre µm", "raw µm", "mean r µm", "circ G µm", "G(b) µm", "F min/max µm"
@@ -165,15 +226,29 @@ pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()
     for p in &e.positions {
         println!(
             "{:<5} {:>10.1} {:>10.1} {:>+10.1} {:>10.1} {:>10.1} {:>8.1}/{:<8.1}",
-            p.test, p.center_deviation_um, p.center_deviation_raw_um, p.mean_radial_um, p.circularity_um, p.bidirectional_g_um, p.f_min_um, p.f_max_um
+            p.test,
+            p.center_deviation_um,
+            p.center_deviation_raw_um,
+            p.mean_radial_um,
+            p.circularity_um,
+            p.bidirectional_g_um,
+            p.f_min_um,
+            p.f_max_um
         );
     }
-    println!("flatness {:.1} µm, parallelity {:.1} µm", e.flatness.flatness_um, e.parallelity.parallelity_um);
+    println!(
+        "flatness {:.1} µm, parallelity {:.1} µm",
+        e.flatness.flatness_um, e.parallelity.parallelity_um
+    );
     Ok(())
 }
 
 fn fmt_paper(v: f64) -> String {
-    if v.is_nan() { "—".into() } else { format!("{v:.1}") }
+    if v.is_nan() {
+        "—".into()
+    } else {
+        format!("{v:.1}")
+    }
 }
 
 pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
@@ -187,7 +262,9 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
                     Some(id) => identification_json(r.scheme, id, Some(&study.scenario.truth)),
                     None => json!({"scheme": r.scheme.key(), "rank": 0, "blind_directions": []}),
                 };
-                if let (Some(m), Value::Object(e)) = (v.as_object_mut(), evaluation_json(&r.evaluation)) {
+                if let (Some(m), Value::Object(e)) =
+                    (v.as_object_mut(), evaluation_json(&r.evaluation))
+                {
                     m.extend(e);
                 }
                 v
@@ -207,7 +284,10 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
         "hexacal reproduce — machine {}, plan {}, scenario {}",
         study.machine.name, study.plan.name, study.scenario.name
     );
-    let _ = writeln!(out, "(columns: this study | the paper's Table III, in µm)\n");
+    let _ = writeln!(
+        out,
+        "(columns: this study | the paper's Table III, in µm)\n"
+    );
     for r in &study.results {
         if let Some(id) = &r.identification {
             let obs = &id.observability;
@@ -222,15 +302,35 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
                 if obs.blind_directions.is_empty() {
                     "none".into()
                 } else {
-                    obs.blind_directions.iter().map(|b| b.name.clone()).collect::<Vec<_>>().join("; ")
+                    obs.blind_directions
+                        .iter()
+                        .map(|b| b.name.clone())
+                        .collect::<Vec<_>>()
+                        .join("; ")
                 }
             );
         }
     }
-    let tables: [(&str, fn(&hexacal::evaluation::PositionResult) -> f64, &Vec<[f64; 4]>); 3] = [
-        ("(a) Centre deviation (work offset zeroed at a)", |p| p.center_deviation_um, &paper.center_deviation_um),
-        ("(b) Mean radial error", |p| p.mean_radial_um, &paper.mean_radial_um),
-        ("(c) Circularity (about the least-squares centre)", |p| p.circularity_um, &paper.circularity_um),
+    let tables: [(
+        &str,
+        fn(&hexacal::evaluation::PositionResult) -> f64,
+        &Vec<[f64; 4]>,
+    ); 3] = [
+        (
+            "(a) Centre deviation (work offset zeroed at a)",
+            |p| p.center_deviation_um,
+            &paper.center_deviation_um,
+        ),
+        (
+            "(b) Mean radial error",
+            |p| p.mean_radial_um,
+            &paper.mean_radial_um,
+        ),
+        (
+            "(c) Circularity (about the least-squares centre)",
+            |p| p.circularity_um,
+            &paper.circularity_um,
+        ),
     ];
     for (title, get, published) in tables {
         let _ = writeln!(out, "\n{title}");
@@ -243,8 +343,18 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
         for name in positions {
             let _ = write!(out, "{name:<5}");
             for (col, r) in study.results.iter().enumerate() {
-                let ours = r.evaluation.positions.iter().find(|p| &p.test == name).map(get);
-                let theirs = paper.positions.iter().position(|p| p == name).and_then(|i| published.get(i)).map(|v| v[col]);
+                let ours = r
+                    .evaluation
+                    .positions
+                    .iter()
+                    .find(|p| &p.test == name)
+                    .map(get);
+                let theirs = paper
+                    .positions
+                    .iter()
+                    .position(|p| p == name)
+                    .and_then(|i| published.get(i))
+                    .map(|v| v[col]);
                 let cell = format!(
                     "{} | {}",
                     ours.map_or("—".into(), |v| format!("{v:.1}")),
@@ -261,7 +371,8 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
         for (col, r) in study.results.iter().enumerate() {
             let v: Vec<f64> = r.evaluation.positions.iter().skip(skip).map(get).collect();
             let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-            let pm = published.iter().skip(skip).map(|v| v[col]).sum::<f64>() / published.len().saturating_sub(skip).max(1) as f64;
+            let pm = published.iter().skip(skip).map(|v| v[col]).sum::<f64>()
+                / published.len().saturating_sub(skip).max(1) as f64;
             let cell = format!("{m:.1} | {pm:.1}");
             let _ = write!(out, " {cell:>18}");
         }
@@ -275,12 +386,20 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
     let _ = writeln!(out);
     let _ = write!(out, "{:<12}", "flatness");
     for (col, r) in study.results.iter().enumerate() {
-        let cell = format!("{:.1} | {}", r.evaluation.flatness.flatness_um, fmt_paper(paper.flatness_um[col]));
+        let cell = format!(
+            "{:.1} | {}",
+            r.evaluation.flatness.flatness_um,
+            fmt_paper(paper.flatness_um[col])
+        );
         let _ = write!(out, " {cell:>16}");
     }
     let _ = write!(out, "\n{:<12}", "parallelity");
     for (col, r) in study.results.iter().enumerate() {
-        let cell = format!("{:.1} | {}", r.evaluation.parallelity.parallelity_um, fmt_paper(paper.parallelity_um[col]));
+        let cell = format!(
+            "{:.1} | {}",
+            r.evaluation.parallelity.parallelity_um,
+            fmt_paper(paper.parallelity_um[col])
+        );
         let _ = write!(out, " {cell:>16}");
     }
     let _ = writeln!(out);
@@ -288,7 +407,13 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
     Ok(())
 }
 
-pub fn inverse(machine: &Machine, t: &[f64; 6], lengths: &[f64; STRUTS], reach: Option<&str>, as_json: bool) -> Result<()> {
+pub fn inverse(
+    machine: &Machine,
+    t: &[f64; 6],
+    lengths: &[f64; STRUTS],
+    reach: Option<&str>,
+    as_json: bool,
+) -> Result<()> {
     if as_json {
         return print_json(&json!({
             "pose": t,
@@ -299,7 +424,11 @@ pub fn inverse(machine: &Machine, t: &[f64; 6], lengths: &[f64; STRUTS], reach: 
         }));
     }
     for (i, l) in lengths.iter().enumerate() {
-        println!("L{} = {l:.6} mm  ({:.0}% of stroke)", i + 1, machine.stroke.use_fraction(*l) * 100.0);
+        println!(
+            "L{} = {l:.6} mm  ({:.0}% of stroke)",
+            i + 1,
+            machine.stroke.use_fraction(*l) * 100.0
+        );
     }
     if let Some(r) = reach {
         println!("warning: {r}");
@@ -320,6 +449,9 @@ pub fn forward(sol: &ForwardSolution, as_json: bool) -> Result<()> {
         "X {:.6}  Y {:.6}  Z {:.6} mm   A {:.6}  B {:.6}  C {:.6} deg",
         t[0], t[1], t[2], t[3], t[4], t[5]
     );
-    println!("{} iterations, largest strut residual {:.2e} mm", sol.iterations, sol.residual_mm);
+    println!(
+        "{} iterations, largest strut residual {:.2e} mm",
+        sol.iterations, sol.residual_mm
+    );
     Ok(())
 }

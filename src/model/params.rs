@@ -91,7 +91,10 @@ impl KinematicParams {
     /// Writes a parameter file (µm). Refuses to overwrite an existing file.
     pub fn save(&self, path: &Path, source: &str) -> Result<(), InputError> {
         if path.exists() {
-            return Err(InputError::new(path, "file exists; choose another name or remove it first"));
+            return Err(InputError::new(
+                path,
+                "file exists; choose another name or remove it first",
+            ));
         }
         let f = ParamsFile {
             format: PARAMS_FORMAT.into(),
@@ -99,7 +102,8 @@ impl KinematicParams {
             dL_um: self.dl_mm.iter().map(|v| v * 1e3).collect(),
             dQ_um: self.dq_mm.iter().map(|q| q.map(|v| v * 1e3)).collect(),
         };
-        let text = toml::to_string_pretty(&f).map_err(|e| InputError::new(path, format!("cannot encode: {e}")))?;
+        let text = toml::to_string_pretty(&f)
+            .map_err(|e| InputError::new(path, format!("cannot encode: {e}")))?;
         std::fs::write(path, text).map_err(|e| InputError::new(path, format!("cannot write: {e}")))
     }
 
@@ -107,12 +111,22 @@ impl KinematicParams {
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let f: ParamsFile = load_toml(path)?;
         if f.format != PARAMS_FORMAT {
-            return Err(InputError::new(path, format!("format: expected \"{PARAMS_FORMAT}\", found \"{}\"", f.format)));
+            return Err(InputError::new(
+                path,
+                format!(
+                    "format: expected \"{PARAMS_FORMAT}\", found \"{}\"",
+                    f.format
+                ),
+            ));
         }
         if f.dL_um.len() != STRUTS || f.dQ_um.len() != STRUTS {
             return Err(InputError::new(
                 path,
-                format!("expected {STRUTS} dL_um and {STRUTS} dQ_um entries, found {} and {}", f.dL_um.len(), f.dQ_um.len()),
+                format!(
+                    "expected {STRUTS} dL_um and {STRUTS} dQ_um entries, found {} and {}",
+                    f.dL_um.len(),
+                    f.dQ_um.len()
+                ),
             ));
         }
         check_finite(path, "dL_um", &f.dL_um)?;

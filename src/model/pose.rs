@@ -59,10 +59,12 @@ impl Pose {
         self.rotation = Rotation3::new(*omega) * self.rotation;
     }
 
-    /// Position error (mm) and rotation error angle (rad) between two poses.
+    /// Position error (mm) and rotation error angle (rad) between two poses. The angle comes
+    /// from `‖R₁ − R₂‖_F / √2`, which (unlike `acos` of the trace) stays exact for tiny angles.
     pub fn distance_to(&self, other: &Pose) -> (f64, f64) {
         let dp = (self.position - other.position).norm();
-        let dr = (self.rotation.inverse() * other.rotation).angle();
+        let dr =
+            (self.rotation.matrix() - other.rotation.matrix()).norm() / std::f64::consts::SQRT_2;
         (dp, dr)
     }
 }

@@ -1,0 +1,85 @@
+//! Helpers shared by the integration tests: machines and truths the shipped assets do not contain.
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use hexacal::measurement::rng::Rng;
+use hexacal::model::{KinematicParams, Machine};
+
+/// A 6-6 hexapod with the given proportions, as machine-file text.
+pub fn machine_toml(
+    base_r: f64,
+    base_z: f64,
+    base_half_deg: f64,
+    plat_r: f64,
+    plat_z: f64,
+    plat_half_deg: f64,
+) -> String {
+    let mut base = String::new();
+    let mut plat = String::new();
+    for k in 0..3 {
+        for s in [-1.0, 1.0] {
+            let a = (120.0 * k as f64 + s * base_half_deg).to_radians();
+            let b = (120.0 * k as f64 + s * plat_half_deg).to_radians();
+            base.push_str(&format!(
+                "[{}, {}, {}],\n",
+                base_r * a.cos(),
+                base_r * a.sin(),
+                base_z
+            ));
+            plat.push_str(&format!(
+                "[{}, {}, {}],\n",
+                plat_r * b.cos(),
+                plat_r * b.sin(),
+                plat_z
+            ));
+        }
+    }
+    format!(
+        r#"name = "test-machine"
+base_joints_mm = [{base}]
+platform_joints_mm = [{plat}]
+home_pose = [0.0, 0.0, 200.0, 0.0, 0.0, 0.0]
+[stroke]
+min_mm = 300.0
+max_mm = 1600.0
+[joint_limits]
+base_max_tilt_deg = 60.0
+platform_max_tilt_deg = 70.0
+[workspace]
+radius_mm = 300.0
+z_min_mm = 0.0
+z_max_mm = 400.0
+max_tilt_deg = 25.0
+reference_tool_mm = 100.0
+"#
+    )
+}
+
+/// A machine other than the shipped one.
+pub fn other_machine(variant: u64) -> Machine {
+    let mut rng = Rng::new(variant, 99);
+    let text = machine_toml(
+        500.0 + 120.0 * rng.uniform(),
+        1250.0 + 150.0 * rng.uniform(),
+        8.0 + 10.0 * rng.uniform(),
+        170.0 + 60.0 * rng.uniform(),
+        180.0 + 60.0 * rng.uniform(),
+        40.0 + 12.0 * rng.uniform(),
+    );
+    match Machine::from_toml_str(Path::new("generated.toml"), &text) {
+        Ok(m) => m,
+        Err(e) => panic!("generated machine invalid: {e}\n{text}"),
+    }
+}
+
+/// Random true errors with σ in µm.
+pub fn random_truth(seed: u64, dl_sigma_um: f64, dq_sigma_um: f64) -> KinematicParams {
+    let mut rng = Rng::new(seed, 5);
+    let mut p = KinematicParams::zero();
+    for i in 0..6 {
+        p.dl_mm[i] = rng.normal() * dl_sigma_um * 1e-3;
+        p.dq_mm[i] = rng.normal3(dq_sigma_um * 1e-3);
+    }
+    p
+}
