@@ -19,12 +19,12 @@ pub enum StudyError {
     #[error(transparent)]
     Simulation(#[from] SimulationError),
     /// The identification failed.
-    #[error("{scheme}: {source}")]
+    #[error("{scheme}: {reason}")]
     Calibration {
         /// Scheme.
         scheme: Scheme,
         /// Why.
-        source: CalibrationError,
+        reason: CalibrationError,
     },
 }
 
@@ -118,9 +118,9 @@ impl Study {
                     set.sample_count()
                 ));
                 let problem = Problem::new(&machine, &set)
-                    .map_err(|source| StudyError::Calibration { scheme, source })?;
+                    .map_err(|reason| StudyError::Calibration { scheme, reason })?;
                 let id = identify(&problem, &machine, &options.solver)
-                    .map_err(|source| StudyError::Calibration { scheme, source })?;
+                    .map_err(|reason| StudyError::Calibration { scheme, reason })?;
                 progress(&format!(
                     "{}: identified in {} iterations, rank {}",
                     scheme.label(),

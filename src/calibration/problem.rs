@@ -23,7 +23,7 @@ pub type NormalMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CalibrationError {
     /// The model could not reach a sample.
-    #[error("test {test} ({direction}) at {angle_deg:.1}°: {source}")]
+    #[error("test {test} ({direction}) at {angle_deg:.1}°: {reason}")]
     Kinematics {
         /// Test name.
         test: String,
@@ -32,7 +32,7 @@ pub enum CalibrationError {
         /// Sample angle.
         angle_deg: f64,
         /// Why.
-        source: KinematicsError,
+        reason: KinematicsError,
     },
     /// Not enough data for the free parameters.
     #[error(
@@ -242,11 +242,11 @@ impl Problem {
     ) -> Result<Vec<Pose>, CalibrationError> {
         let g = params.apply_to(&t.nominal);
         let dl = params.dl_mm;
-        let fail = |theta: f64, source| CalibrationError::Kinematics {
+        let fail = |theta: f64, reason| CalibrationError::Kinematics {
             test: t.test.clone(),
             direction: t.direction.as_str(),
             angle_deg: angle_deg_normalised(theta),
-            source,
+            reason,
         };
         let solve = |lengths: &[f64; STRUTS], start: &Pose| {
             let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);

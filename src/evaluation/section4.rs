@@ -210,10 +210,10 @@ fn actual_tip(
     pose: &Pose,
     what: &str,
 ) -> Result<nalgebra::Vector3<f64>, SimulationError> {
-    let fail = |source: KinematicsError| SimulationError {
+    let fail = |reason: KinematicsError| SimulationError {
         test: what.to_string(),
         angle_deg: None,
-        source,
+        reason,
     };
     machine
         .check_reachable(&machine.geometry(tool_length_mm), pose)

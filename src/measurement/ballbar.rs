@@ -14,14 +14,14 @@ use crate::model::{KinematicParams, KinematicsError, Machine, Pose, StrutModel};
 
 /// A test that cannot be run as planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("test {test}{}: {source}", angle_deg.map(|a| format!(" at {a:.1}°")).unwrap_or_default())]
+#[error("test {test}{}: {reason}", angle_deg.map(|a| format!(" at {a:.1}°")).unwrap_or_default())]
 pub struct SimulationError {
     /// Test name.
     pub test: String,
     /// Angle on the circle where it failed, when it is a circle sample.
     pub angle_deg: Option<f64>,
     /// Why.
-    pub source: KinematicsError,
+    pub reason: KinematicsError,
 }
 
 /// How densely and in which directions to sample.
@@ -72,10 +72,10 @@ pub fn check_test_reachable(
     samples: usize,
 ) -> Result<(), SimulationError> {
     let geometry = machine.geometry(test.tool_length_mm);
-    let fail = |angle_deg: Option<f64>, source| SimulationError {
+    let fail = |angle_deg: Option<f64>, reason| SimulationError {
         test: test.name.clone(),
         angle_deg,
-        source,
+        reason,
     };
     let centre = test.center_pose();
     machine
@@ -166,10 +166,10 @@ pub fn simulate(
                 &scenario.truth,
                 &scenario.platform_errors,
             );
-            let fail = |angle_deg: Option<f64>, source| SimulationError {
+            let fail = |angle_deg: Option<f64>, reason| SimulationError {
                 test: test.name.clone(),
                 angle_deg,
-                source,
+                reason,
             };
             let centre_cmd = test.center_pose();
             let centre_actual = real
