@@ -1,1 +1,108 @@
-fn main() {}
+//! Speed of the numerical core: a warm forward-kinematics solve, one full Proposed
+//! identification (standard and raw sampling), and the whole `reproduce` pipeline.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hexacal::calibration::{Problem, SolverOptions, identify};
+use hexacal::measurement::plan::Direction;
+use hexacal::measurement::scenario::streams;
+use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
+use hexacal::model::{ForwardOptions, KinematicParams, Machine, Pose, forward, inverse};
+use hexacal::study::{Study, StudyOptions};
+
+fn forward_warm(c: &mut Criterion) {
+    let machine = Machine::builtin();
+    let g = machine.geometry(100.0);
+    // A 1 kHz step along a 150 mm circle at 1000 mm/min: the warm start is one sample back.
+    let step = (1000.0 / 60.0 / 1000.0) / 150.0;
+    let at =
+        |th: f64| Pose::from_array([150.0 * th.cos(), 150.0 * th.sin(), 150.0, 10.0, -10.0, 0.0]);
+    let target = at(0.3);
+    let lengths = inverse(&g, &target);
+    let warm = at(0.3 - step);
+    c.bench_function("forward_kinematics_warm", |b| {
+        b.iter(|| {
+            forward(
+                &g,
+                black_box(&lengths),
+                black_box(&warm),
+                &ForwardOptions::default(),
+            )
+        })
+    });
+}
+
+fn identification(c: &mut Criterion) {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let scenario = Scenario::builtin();
+    let tests = plan.resolved_tests();
+    let options = SolverOptions {
+        record_traces: false,
+        ..SolverOptions::default()
+    };
+    let mut group = c.benchmark_group("identify_proposed");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    for (name, sampling) in [
+        ("360_per_circle_cw_ccw", SamplingOptions::standard(&plan)),
+        (
+            "raw_ccw",
+            SamplingOptions {
+                samples_per_circle: plan.raw_samples_per_circle(),
+                directions: vec![Direction::Ccw],
+            },
+        ),
+    ] {
+        let set = simulate(
+            &machine,
+            &plan,
+            &tests,
+            &scenario,
+            Scheme::Proposed,
+            &KinematicParams::zero(),
+            &sampling,
+            streams::MEASURE,
+        )
+        .expect("simulate");
+        let problem = Problem::new(&machine, &set).expect("problem");
+        if name.starts_with("raw") {
+            group
+                .sample_size(10)
+                .measurement_time(Duration::from_secs(30));
+        }
+        group.bench_function(name, |b| {
+            b.iter(|| identify(black_box(&problem), &machine, &options).expect("identify"))
+        });
+    }
+    group.finish();
+}
+
+fn reproduce(c: &mut Criterion) {
+    let plan = TestPlan::builtin();
+    let mut options = StudyOptions::standard(&plan);
+    options.solver.record_traces = false;
+    let mut group = c.benchmark_group("reproduce");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    group.bench_function("built_in_study", |b| {
+        b.iter(|| {
+            Study::run(
+                Machine::builtin(),
+                plan.clone(),
+                Scenario::builtin(),
+                &options,
+                &|_| {},
+            )
+            .expect("study")
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, forward_warm, identification, reproduce);
+criterion_main!(benches);

@@ -342,10 +342,10 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
 }
 
 fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
-    if let Some(p) = &a.save {
-        if p.exists() {
-            bail!("{}: file exists; choose another --save name", p.display());
-        }
+    if let Some(p) = &a.save
+        && p.exists()
+    {
+        bail!("{}: file exists; choose another --save name", p.display());
     }
     let machine = match &a.machine {
         Some(p) => Machine::load(p)?,

@@ -15,6 +15,10 @@
 //!
 //! Units: mm and degrees at interfaces, µm for displayed errors, radians and f64 inside.
 
+// Strut-indexed numeric loops read like the equations they implement; iterator chains over
+// several parallel arrays would hide that.
+#![allow(clippy::needless_range_loop)]
+
 pub mod calibration;
 pub mod evaluation;
 pub mod input;

@@ -6,15 +6,17 @@ use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::sensitivity::{radial_row, tip_sensitivity};
+use crate::calibration::sensitivity::{radial_row_lu, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::Direction;
 use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
+use crate::model::kinematics::forward_with_state;
 use crate::model::params::{PARAM_COUNT, ParamVector};
-use crate::model::{
-    Geometry, KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel, forward,
-};
+use crate::model::{Geometry, KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
+
+/// One trace's predicted deviations (mm) and sensitivity rows, sample by sample.
+pub type TracePrediction = (Vec<f64>, Vec<ParamVector>);
 
 /// `AᵀA` and friends.
 pub type NormalMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
@@ -250,11 +252,11 @@ impl Problem {
         };
         let solve = |lengths: &[f64; STRUTS], start: &Pose| {
             let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);
-            forward(&g, &actual, start, &Default::default())
+            forward_with_state(&g, &actual, start, &Default::default())
         };
         // Ball set under the spindle: the reference is the model's actual centre position.
         let (ball, ball_sens) = if self.scheme.ball_under_spindle() {
-            let c = solve(&t.centre_commanded, &t.centre_pose).map_err(|e| fail(0.0, e))?;
+            let (c, _) = solve(&t.centre_commanded, &t.centre_pose).map_err(|e| fail(0.0, e))?;
             let s =
                 tip_sensitivity(&g, &c.pose).ok_or_else(|| fail(0.0, KinematicsError::Singular))?;
             (c.pose.position, Some(s))
@@ -271,12 +273,11 @@ impl Problem {
                 (None, Some(p)) => p,
                 (None, None) => t.commanded_poses[s],
             };
-            let sol = solve(&t.commanded[s], &start).map_err(|e| fail(t.theta[s], e))?;
+            let (sol, state) = solve(&t.commanded[s], &start).map_err(|e| fail(t.theta[s], e))?;
             let d = sol.pose.position - ball;
             let r = d.norm();
             let nrm = d / r;
-            let mut row = radial_row(&g, &sol.pose, &nrm)
-                .ok_or_else(|| fail(t.theta[s], KinematicsError::Singular))?;
+            let mut row = radial_row_lu(&state.lu, &state.units, &nrm);
             if let Some(bs) = &ball_sens {
                 row -= bs.transpose() * nrm;
             }
@@ -289,10 +290,7 @@ impl Problem {
 
     /// Predicted deviation (mm) and sensitivity row of every sample at `k`, per trace, before
     /// any centre compensation: what the analytic-derivative tests check.
-    pub fn predict(
-        &self,
-        k: &ParamVector,
-    ) -> Result<Vec<(Vec<f64>, Vec<ParamVector>)>, CalibrationError> {
+    pub fn predict(&self, k: &ParamVector) -> Result<Vec<TracePrediction>, CalibrationError> {
         let params = KinematicParams::from_vector(k);
         self.traces
             .iter()
@@ -391,11 +389,16 @@ impl Default for NormalAccumulator {
 impl NormalAccumulator {
     #[inline]
     fn add(&mut self, row: &ParamVector, residual: f64) {
-        let a = row.as_slice();
+        let a: &[f64; PARAM_COUNT] = match row.as_slice().try_into() {
+            Ok(a) => a,
+            Err(_) => return,
+        };
+        // The full square: a fixed-length inner loop the compiler vectorises; the lower
+        // triangle is simply not read.
         for i in 0..PARAM_COUNT {
             let ai = a[i];
             let dst = &mut self.upper[i];
-            for j in i..PARAM_COUNT {
+            for j in 0..PARAM_COUNT {
                 dst[j] += ai * a[j];
             }
         }

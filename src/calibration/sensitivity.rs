@@ -9,6 +9,7 @@
 use nalgebra::{Matrix3x6, Matrix6, SMatrix, Vector3, Vector6};
 
 use crate::model::kinematics::jacobian;
+use crate::model::lu6::Lu6;
 use crate::model::params::{PARAM_COUNT, ParamVector, dq_index};
 use crate::model::{Geometry, Pose, STRUTS};
 
@@ -36,6 +37,30 @@ pub fn tip_sensitivity(g: &Geometry, pose: &Pose) -> Option<SMatrix<f64, 3, PARA
 #[inline]
 pub fn radial_row(g: &Geometry, pose: &Pose, n: &Vector3<f64>) -> Option<ParamVector> {
     let (j, u, _) = jacobian(g, pose);
+    radial_row_from(&j, &u, n)
+}
+
+/// [`radial_row`] from a factorised Jacobian and strut directions already at hand.
+#[inline]
+pub fn radial_row_lu(lu: &Lu6, u: &[Vector3<f64>; STRUTS], n: &Vector3<f64>) -> ParamVector {
+    let w = lu.solve_transpose(&Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0));
+    let mut row = ParamVector::zeros();
+    for i in 0..STRUTS {
+        row[i] = w[i];
+        row[dq_index(i, 0)] = w[i] * u[i].x;
+        row[dq_index(i, 1)] = w[i] * u[i].y;
+        row[dq_index(i, 2)] = w[i] * u[i].z;
+    }
+    row
+}
+
+/// [`radial_row`] from a Jacobian and strut directions already at hand.
+#[inline]
+pub fn radial_row_from(
+    j: &Matrix6<f64>,
+    u: &[Vector3<f64>; STRUTS],
+    n: &Vector3<f64>,
+) -> Option<ParamVector> {
     let rhs = Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0);
     let w = j.transpose().lu().solve(&rhs)?;
     let mut row = ParamVector::zeros();

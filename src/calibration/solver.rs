@@ -34,7 +34,7 @@ impl Default for SolverOptions {
             free: ParamSet::all(),
             prior: KinematicParams::zero(),
             max_iterations: 20,
-            step_tolerance_mm: 1e-10,
+            step_tolerance_mm: 1e-8,
             rank_threshold: 1e-6,
             damping: 0.0,
             record_traces: true,

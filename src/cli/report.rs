@@ -311,11 +311,8 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
             );
         }
     }
-    let tables: [(
-        &str,
-        fn(&hexacal::evaluation::PositionResult) -> f64,
-        &Vec<[f64; 4]>,
-    ); 3] = [
+    type Metric = fn(&hexacal::evaluation::PositionResult) -> f64;
+    let tables: [(&str, Metric, &Vec<[f64; 4]>); 3] = [
         (
             "(a) Centre deviation (work offset zeroed at a)",
             |p| p.center_deviation_um,

@@ -111,6 +111,8 @@ struct Setup {
 
 /// Simulates the circular tests of `tests` as measured by `scheme` with the controller running
 /// on `controller` parameters. `stream` separates independent measurement campaigns.
+// Each argument is an independent input of the experiment; bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn simulate(
     machine: &Machine,
     plan: &TestPlan,

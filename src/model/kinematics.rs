@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
+use crate::model::lu6::Lu6;
 use crate::model::machine::{Geometry, Machine, STRUTS};
 use crate::model::pose::Pose;
 
@@ -129,6 +130,56 @@ pub struct ForwardSolution {
     pub residual_mm: f64,
 }
 
+/// Strut state at one pose: what both the residual and the Jacobian need, computed once.
+#[derive(Clone, Copy, Debug)]
+pub struct StrutState {
+    /// Unit strut directions `u_i`.
+    pub units: [Vector3<f64>; STRUTS],
+    /// Strut-length residuals `|d_i| − L_i`, mm.
+    pub residual: Vector6<f64>,
+    /// The Jacobian at this pose (see [`jacobian`]).
+    pub jacobian: Matrix6<f64>,
+}
+
+/// What [`forward_with_state`] leaves for a caller that differentiates the solution.
+#[derive(Clone, Copy, Debug)]
+pub struct SolvedState {
+    /// Unit strut directions at the solution.
+    pub units: [Vector3<f64>; STRUTS],
+    /// LU of the Jacobian of the last Newton step (at most one sub-nanometre step away from
+    /// the solution, which changes it by ~1e-12 relative), or at the solution itself.
+    pub lu: Lu6,
+}
+
+impl StrutState {
+    /// Evaluates the struts of `g` at `pose` against the target `lengths`.
+    #[inline]
+    pub fn at(g: &Geometry, pose: &Pose, lengths: &[f64; STRUTS]) -> Self {
+        let mut jacobian = Matrix6::zeros();
+        let mut units = [Vector3::zeros(); STRUTS];
+        let mut residual = Vector6::zeros();
+        let r = pose.rotation.matrix();
+        for i in 0..STRUTS {
+            let rp = r * g.platform[i];
+            let d = pose.position + rp - g.base[i];
+            let l = d.norm();
+            let u = d / l;
+            let m = rp.cross(&u);
+            for k in 0..3 {
+                jacobian[(i, k)] = u[k];
+                jacobian[(i, k + 3)] = m[k];
+            }
+            units[i] = u;
+            residual[i] = l - lengths[i];
+        }
+        Self {
+            units,
+            residual,
+            jacobian,
+        }
+    }
+}
+
 /// Forward kinematics `T = F⁻¹(L)` from the starting pose `start` (warm start: the previous
 /// pose along a path; cold start: [`Machine::home`]).
 pub fn forward(
@@ -137,37 +188,56 @@ pub fn forward(
     start: &Pose,
     options: &ForwardOptions,
 ) -> Result<ForwardSolution, KinematicsError> {
+    forward_with_state(g, lengths, start, options).map(|(s, _)| s)
+}
+
+/// [`forward`], also returning the strut state at the solution, so a caller that needs the
+/// Jacobian there (the sensitivity) does not compute it again.
+pub fn forward_with_state(
+    g: &Geometry,
+    lengths: &[f64; STRUTS],
+    start: &Pose,
+    options: &ForwardOptions,
+) -> Result<(ForwardSolution, SolvedState), KinematicsError> {
     if lengths.iter().any(|l| !l.is_finite()) {
         return Err(KinematicsError::NotFinite("strut lengths"));
     }
     let mut pose = *start;
-    let residuals = |pose: &Pose| -> Vector6<f64> {
-        let d = strut_vectors(g, pose);
-        Vector6::from_fn(|i, _| d[i].norm() - lengths[i])
-    };
-    let mut r = residuals(&pose);
-    let mut worst = r.amax();
+    let mut state = StrutState::at(g, &pose, lengths);
+    let mut worst = state.residual.amax();
     // Below this, the residual is at the rounding level of a metre-long strut: stop if the step
     // no longer improves it instead of failing on round-off.
     let rounding_floor = 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
+    let mut last_lu: Option<Lu6> = None;
+    let done = |pose: Pose, iterations: usize, worst: f64, state: StrutState, lu: Option<Lu6>| {
+        let lu = match lu {
+            Some(lu) => lu,
+            None => Lu6::new(&state.jacobian).ok_or(KinematicsError::Singular)?,
+        };
+        Ok((
+            ForwardSolution {
+                pose,
+                iterations,
+                residual_mm: worst,
+            },
+            SolvedState {
+                units: state.units,
+                lu,
+            },
+        ))
+    };
     for iteration in 0..options.max_iterations {
         if !worst.is_finite() {
             return Err(KinematicsError::NotFinite("forward kinematics residual"));
         }
         if worst <= options.tolerance_mm {
-            return Ok(ForwardSolution {
-                pose,
-                iterations: iteration,
-                residual_mm: worst,
-            });
+            return done(pose, iteration, worst, state, last_lu);
         }
-        let (j, _, _) = jacobian(g, &pose);
-        let Some(lu) = Some(j.lu()).filter(|lu| lu.is_invertible()) else {
+        let Some(lu) = Lu6::new(&state.jacobian) else {
             return Err(KinematicsError::Singular);
         };
-        let Some(step) = lu.solve(&(-r)) else {
-            return Err(KinematicsError::Singular);
-        };
+        let step = lu.solve(&(-state.residual));
+        last_lu = Some(lu);
         if !step.iter().all(|s| s.is_finite()) {
             return Err(KinematicsError::Singular);
         }
@@ -180,27 +250,21 @@ pub fn forward(
             let v = Vector3::new(step[0], step[1], step[2]) * scale;
             let w = Vector3::new(step[3], step[4], step[5]) * scale;
             trial.apply_twist(&v, &w);
-            let tr = residuals(&trial);
-            let tw = tr.amax();
+            let ts = StrutState::at(g, &trial, lengths);
+            let tw = ts.residual.amax();
             if tw < worst || tw <= options.tolerance_mm {
-                accepted = Some((trial, tr, tw));
+                accepted = Some((trial, ts, tw));
                 break;
             }
             scale *= 0.5;
         }
         match accepted {
-            Some((p, nr, nw)) => {
+            Some((p, ns, nw)) => {
                 pose = p;
-                r = nr;
+                state = ns;
                 worst = nw;
             }
-            None if worst <= rounding_floor => {
-                return Ok(ForwardSolution {
-                    pose,
-                    iterations: iteration,
-                    residual_mm: worst,
-                });
-            }
+            None if worst <= rounding_floor => return done(pose, iteration, worst, state, last_lu),
             None => {
                 return Err(KinematicsError::NotConverged {
                     iterations: iteration,
@@ -210,11 +274,7 @@ pub fn forward(
         }
     }
     if worst <= options.tolerance_mm || worst <= rounding_floor {
-        return Ok(ForwardSolution {
-            pose,
-            iterations: options.max_iterations,
-            residual_mm: worst,
-        });
+        return done(pose, options.max_iterations, worst, state, last_lu);
     }
     Err(KinematicsError::NotConverged {
         iterations: options.max_iterations,

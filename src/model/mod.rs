@@ -3,6 +3,7 @@
 
 pub mod controller;
 pub mod kinematics;
+pub mod lu6;
 pub mod machine;
 pub mod params;
 pub mod pose;
