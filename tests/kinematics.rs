@@ -155,3 +155,42 @@ fn analytic_jacobian_matches_central_differences() {
         }
     }
 }
+
+#[test]
+fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
+    use hexacal::model::kinematics::forward_with_state;
+    use hexacal::model::lu6::Lu6;
+    use nalgebra::Vector6;
+    let machine = Machine::builtin();
+    let g = machine.geometry(100.0);
+    let mut rng = Rng::new(11, 3);
+    for k in 0..200 {
+        let target = random_pose(&mut rng, &machine, 20.0);
+        let lengths = inverse(&g, &target);
+        // A start and a factorisation from up to ~1 mm away, as a previous pass leaves them.
+        let offset = 10f64.powi(-(k % 4));
+        let mut near = target;
+        near.apply_twist(
+            &Vector3::new(offset, -0.5 * offset, 0.3 * offset),
+            &Vector3::new(1e-4 * offset, 0.0, -2e-4 * offset),
+        );
+        let (j_near, _, _) = jacobian(&g, &near);
+        let mut slot = Lu6::new(&j_near);
+        let (sol, state) =
+            forward_with_state(&g, &lengths, &near, &mut slot, &ForwardOptions::default())
+                .expect("converges");
+        let (dp, dr) = sol.pose.distance_to(&target);
+        assert!(dp < 1e-9 && dr < 1e-12, "pose off by {dp:e} mm, {dr:e} rad");
+        let b = Vector6::new(0.6, -0.8, 0.0, 0.0, 0.0, 0.0);
+        let w = state
+            .solve_transpose(slot.as_ref().expect("factorised"), &b)
+            .expect("regular");
+        let (j, _, _) = jacobian(&g, &sol.pose);
+        let exact = j.transpose().lu().solve(&b).expect("regular");
+        let err = (w - exact).amax() / exact.amax();
+        assert!(
+            err < 1e-12,
+            "adjoint off by {err:e} (relative) at offset {offset} mm"
+        );
+    }
+}

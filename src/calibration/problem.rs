@@ -6,12 +6,13 @@ use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::sensitivity::{radial_row_lu, tip_sensitivity};
+use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::Direction;
 use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
 use crate::model::kinematics::forward_with_state;
+use crate::model::lu6::Lu6;
 use crate::model::params::{PARAM_COUNT, ParamVector};
 use crate::model::{Geometry, KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
 
@@ -126,9 +127,23 @@ pub struct Evaluation {
     pub samples: usize,
     /// Per-trace prediction, when asked for.
     pub fits: Option<Vec<TraceFit>>,
-    /// Solved poses, for the next pass's warm start.
-    pub poses: Vec<Vec<Pose>>,
+    /// Solved poses and factorisations, for the next pass's warm start.
+    pub warm: Vec<TraceWarm>,
 }
+
+/// What one pass leaves for the next on one trace: each sample's solved pose and, when the
+/// problem is small enough to keep them, the factorised Jacobian there.
+#[derive(Clone, Debug, Default)]
+pub struct TraceWarm {
+    /// Solved pose per sample.
+    pub poses: Vec<Pose>,
+    /// Factorised Jacobian per sample (empty when not kept).
+    pub factors: Vec<Lu6>,
+}
+
+/// Factorisations are kept between passes up to this many samples (≈ 400 bytes each); beyond,
+/// each sample starts from its predecessor's, which at the ball bar's 1 kHz is just as close.
+const FACTOR_CACHE_SAMPLES: usize = 200_000;
 
 impl Problem {
     /// Prepares a trace set measured on `machine`.
@@ -187,27 +202,24 @@ impl Problem {
         self.traces.iter().map(|t| t.theta.len()).sum()
     }
 
-    /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds the
-    /// poses of a previous pass (or `None` to start from the commanded poses).
+    /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds what a
+    /// previous pass left (or `None` to start from the commanded poses); its buffers are
+    /// overwritten and handed on in the result.
     pub fn evaluate(
         &self,
         k: &ParamVector,
-        warm: Option<&[Vec<Pose>]>,
+        warm: Option<Vec<TraceWarm>>,
         want_fits: bool,
     ) -> Result<Evaluation, CalibrationError> {
         let params = KinematicParams::from_vector(k);
+        let keep_factors = self.sample_count() <= FACTOR_CACHE_SAMPLES;
+        let mut warm = warm.unwrap_or_default();
+        warm.resize_with(self.traces.len(), TraceWarm::default);
         let parts: Result<Vec<TracePass>, CalibrationError> = self
             .traces
             .par_iter()
-            .enumerate()
-            .map(|(idx, t)| {
-                self.evaluate_trace(
-                    t,
-                    &params,
-                    warm.and_then(|w| w.get(idx)).map(Vec::as_slice),
-                    want_fits,
-                )
-            })
+            .zip(warm)
+            .map(|(t, w)| self.evaluate_trace(t, &params, w, keep_factors, want_fits))
             .collect();
         let parts = parts?;
         let mut out = Evaluation {
@@ -217,7 +229,7 @@ impl Problem {
             residual_max: 0.0,
             samples: 0,
             fits: want_fits.then(Vec::new),
-            poses: Vec::with_capacity(parts.len()),
+            warm: Vec::with_capacity(parts.len()),
         };
         for p in parts {
             out.normal += p.normal;
@@ -228,20 +240,21 @@ impl Problem {
             if let (Some(f), Some(fit)) = (out.fits.as_mut(), p.fit) {
                 f.push(fit);
             }
-            out.poses.push(p.poses);
+            out.warm.push(p.warm);
         }
         Ok(out)
     }
 
     /// Predicts one trace at `params`: calls `visit(sample, predicted deviation mm, ∂R/∂K)`
-    /// for every sample, in order, and returns the solved poses.
+    /// for every sample, in order, and returns what the next pass starts from.
     fn predict_trace(
         &self,
         t: &PreparedTrace,
         params: &KinematicParams,
-        warm: Option<&[Pose]>,
+        mut warm: TraceWarm,
+        keep_factors: bool,
         mut visit: impl FnMut(usize, f64, &ParamVector),
-    ) -> Result<Vec<Pose>, CalibrationError> {
+    ) -> Result<TraceWarm, CalibrationError> {
         let g = params.apply_to(&t.nominal);
         let dl = params.dl_mm;
         let fail = |theta: f64, reason| CalibrationError::Kinematics {
@@ -250,13 +263,14 @@ impl Problem {
             angle_deg: angle_deg_normalised(theta),
             reason,
         };
-        let solve = |lengths: &[f64; STRUTS], start: &Pose| {
+        let solve = |lengths: &[f64; STRUTS], start: &Pose, factor: &mut Option<Lu6>| {
             let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);
-            forward_with_state(&g, &actual, start, &Default::default())
+            forward_with_state(&g, &actual, start, factor, &Default::default())
         };
         // Ball set under the spindle: the reference is the model's actual centre position.
         let (ball, ball_sens) = if self.scheme.ball_under_spindle() {
-            let (c, _) = solve(&t.centre_commanded, &t.centre_pose).map_err(|e| fail(0.0, e))?;
+            let (c, _) =
+                solve(&t.centre_commanded, &t.centre_pose, &mut None).map_err(|e| fail(0.0, e))?;
             let s =
                 tip_sensitivity(&g, &c.pose).ok_or_else(|| fail(0.0, KinematicsError::Singular))?;
             (c.pose.position, Some(s))
@@ -264,28 +278,58 @@ impl Problem {
             (t.fixed_ball, None)
         };
         let n = t.theta.len();
-        let mut poses = Vec::with_capacity(n);
+        // What a previous pass left for this trace, if it matches; overwritten as we go.
+        let have_poses = warm.poses.len() == n;
+        let have_factors = warm.factors.len() == n;
+        if !have_poses {
+            warm.poses.clear();
+            warm.poses.reserve(n);
+        }
+        if !keep_factors {
+            warm.factors = Vec::new();
+        } else if !have_factors {
+            warm.factors.clear();
+            warm.factors.reserve(n);
+        }
+        // The factorisation slot: the previous sample's, unless this sample has its own from
+        // the previous pass.
+        let mut factor: Option<Lu6> = None;
         let mut prev: Option<Pose> = None;
         for s in 0..n {
-            // Warm start: this sample's pose from the previous pass, else the previous sample.
-            let start = match (warm.and_then(|w| w.get(s)), prev) {
-                (Some(p), _) => *p,
-                (None, Some(p)) => p,
-                (None, None) => t.commanded_poses[s],
+            // Warm start: this sample's pose from the previous pass, else the previous sample's.
+            let start = match (have_poses, prev) {
+                (true, _) => warm.poses[s],
+                (false, Some(p)) => p,
+                (false, None) => t.commanded_poses[s],
             };
-            let (sol, state) = solve(&t.commanded[s], &start).map_err(|e| fail(t.theta[s], e))?;
+            if have_factors {
+                factor = Some(warm.factors[s]);
+            }
+            let (sol, state) =
+                solve(&t.commanded[s], &start, &mut factor).map_err(|e| fail(t.theta[s], e))?;
+            let singular = || fail(t.theta[s], KinematicsError::Singular);
+            let lu = factor.as_ref().ok_or_else(singular)?;
             let d = sol.pose.position - ball;
             let r = d.norm();
             let nrm = d / r;
-            let mut row = radial_row_lu(&state.lu, &state.units, &nrm);
+            let mut row = radial_row_solved(&state, lu, &nrm).ok_or_else(singular)?;
             if let Some(bs) = &ball_sens {
                 row -= bs.transpose() * nrm;
             }
             visit(s, r - self.radius_mm, &row);
-            poses.push(sol.pose);
+            if have_poses {
+                warm.poses[s] = sol.pose;
+            } else {
+                warm.poses.push(sol.pose);
+            }
+            if have_factors {
+                warm.factors[s] = *lu;
+            } else if keep_factors {
+                warm.factors.push(*lu);
+            }
             prev = Some(sol.pose);
         }
-        Ok(poses)
+        Ok(warm)
     }
 
     /// Predicted deviation (mm) and sensitivity row of every sample at `k`, per trace, before
@@ -297,7 +341,7 @@ impl Problem {
             .map(|t| {
                 let mut pred = Vec::with_capacity(t.theta.len());
                 let mut rows = Vec::with_capacity(t.theta.len());
-                self.predict_trace(t, &params, None, |_, p, row| {
+                self.predict_trace(t, &params, TraceWarm::default(), false, |_, p, row| {
                     pred.push(p);
                     rows.push(*row);
                 })?;
@@ -310,17 +354,18 @@ impl Problem {
         &self,
         t: &PreparedTrace,
         params: &KinematicParams,
-        warm: Option<&[Pose]>,
+        warm: TraceWarm,
+        keep_factors: bool,
         want_fit: bool,
     ) -> Result<TracePass, CalibrationError> {
         let n = t.theta.len();
         let mut acc = NormalAccumulator::default();
         let mut predicted = Vec::with_capacity(n);
-        let poses = if self.scheme.center_compensated() {
+        let warm = if self.scheme.center_compensated() {
             // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
             // sensitivity is its first-order form, the projection of the centre shift.
             let mut rows = Vec::with_capacity(n);
-            let poses = self.predict_trace(t, params, warm, |_, p, row| {
+            let next = self.predict_trace(t, params, warm, keep_factors, |_, p, row| {
                 predicted.push(p);
                 rows.push(*row);
             })?;
@@ -329,9 +374,9 @@ impl Problem {
             for (s, row) in rows.iter().enumerate() {
                 acc.add(row, t.measured_mm[s] - predicted[s]);
             }
-            poses
+            next
         } else {
-            self.predict_trace(t, params, warm, |s, p, row| {
+            self.predict_trace(t, params, warm, keep_factors, |s, p, row| {
                 predicted.push(p);
                 acc.add(row, t.measured_mm[s] - p);
             })?
@@ -354,7 +399,7 @@ impl Problem {
             residual_max,
             samples: n,
             fit,
-            poses,
+            warm,
         })
     }
 }
@@ -366,12 +411,18 @@ struct TracePass {
     residual_max: f64,
     samples: usize,
     fit: Option<TraceFit>,
-    poses: Vec<Pose>,
+    warm: TraceWarm,
 }
 
-/// Accumulates `AᵀA` (upper triangle, row-major, so the inner loop vectorises), `Aᵀr`, `rᵀr`.
+/// Rows buffered before each rank-k update of `AᵀA`: large enough for the matrix product to
+/// run at full speed, small enough to stay in cache.
+const ACCUMULATOR_CHUNK: usize = 2048;
+
+/// Accumulates `AᵀA`, `Aᵀr`, `rᵀr`. Rows are buffered and added as one matrix product per
+/// chunk, which uses the widest vector instructions the processor has.
 struct NormalAccumulator {
-    upper: [[f64; PARAM_COUNT]; PARAM_COUNT],
+    normal: [f64; PARAM_COUNT * PARAM_COUNT],
+    rows: Vec<f64>,
     gradient: ParamVector,
     residual_sq: f64,
 }
@@ -379,7 +430,8 @@ struct NormalAccumulator {
 impl Default for NormalAccumulator {
     fn default() -> Self {
         Self {
-            upper: [[0.0; PARAM_COUNT]; PARAM_COUNT],
+            normal: [0.0; PARAM_COUNT * PARAM_COUNT],
+            rows: Vec::with_capacity(ACCUMULATOR_CHUNK * PARAM_COUNT),
             gradient: ParamVector::zeros(),
             residual_sq: 0.0,
         }
@@ -389,31 +441,51 @@ impl Default for NormalAccumulator {
 impl NormalAccumulator {
     #[inline]
     fn add(&mut self, row: &ParamVector, residual: f64) {
-        let a: &[f64; PARAM_COUNT] = match row.as_slice().try_into() {
-            Ok(a) => a,
-            Err(_) => return,
-        };
-        // The full square: a fixed-length inner loop the compiler vectorises; the lower
-        // triangle is simply not read.
-        for i in 0..PARAM_COUNT {
-            let ai = a[i];
-            let dst = &mut self.upper[i];
-            for j in 0..PARAM_COUNT {
-                dst[j] += ai * a[j];
-            }
-        }
+        self.rows.extend_from_slice(row.as_slice());
         self.gradient += row * residual;
         self.residual_sq += residual * residual;
+        if self.rows.len() >= ACCUMULATOR_CHUNK * PARAM_COUNT {
+            self.flush();
+        }
     }
 
-    fn normal(&self) -> NormalMatrix {
-        NormalMatrix::from_fn(|i, j| {
-            if i <= j {
-                self.upper[i][j]
-            } else {
-                self.upper[j][i]
-            }
-        })
+    /// `normal += Bᵀ·B` for the buffered rows `B` (row-major, `PARAM_COUNT` wide).
+    fn flush(&mut self) {
+        let k = self.rows.len() / PARAM_COUNT;
+        if k == 0 {
+            return;
+        }
+        let n = PARAM_COUNT as isize;
+        let b = self.rows.as_ptr();
+        // SAFETY: `rows` holds `k` rows of `PARAM_COUNT` values, read as the k×24 matrix B
+        // (row stride 24, column stride 1) and as its transpose Bᵀ (24×k: row stride 1,
+        // column stride 24); `normal` is a separate 24×24 row-major buffer, written only.
+        unsafe {
+            matrixmultiply::dgemm(
+                PARAM_COUNT,
+                k,
+                PARAM_COUNT,
+                1.0,
+                b,
+                1,
+                n,
+                b,
+                n,
+                1,
+                1.0,
+                self.normal.as_mut_ptr(),
+                n,
+                1,
+            );
+        }
+        self.rows.clear();
+    }
+
+    fn normal(&mut self) -> NormalMatrix {
+        self.flush();
+        // Symmetrised so that the rounding of the product cannot leave it slightly skew.
+        let a = &self.normal;
+        NormalMatrix::from_fn(|i, j| 0.5 * (a[i * PARAM_COUNT + j] + a[j * PARAM_COUNT + i]))
     }
 }
 

@@ -8,6 +8,7 @@
 
 use nalgebra::{Matrix3x6, Matrix6, SMatrix, Vector3, Vector6};
 
+use crate::model::kinematics::SolvedState;
 use crate::model::kinematics::jacobian;
 use crate::model::lu6::Lu6;
 use crate::model::params::{PARAM_COUNT, ParamVector, dq_index};
@@ -40,10 +41,17 @@ pub fn radial_row(g: &Geometry, pose: &Pose, n: &Vector3<f64>) -> Option<ParamVe
     radial_row_from(&j, &u, n)
 }
 
-/// [`radial_row`] from a factorised Jacobian and strut directions already at hand.
+/// [`radial_row`] from the state a forward solve leaves (one transposed solve, refined when
+/// its factorisation came from a nearby pose).
 #[inline]
-pub fn radial_row_lu(lu: &Lu6, u: &[Vector3<f64>; STRUTS], n: &Vector3<f64>) -> ParamVector {
-    let w = lu.solve_transpose(&Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0));
+pub fn radial_row_solved(state: &SolvedState, lu: &Lu6, n: &Vector3<f64>) -> Option<ParamVector> {
+    let w = state.solve_transpose(lu, &Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0))?;
+    Some(row_from_adjoint(&w, &state.units))
+}
+
+/// `∂R/∂ΔL_i = w_i`, `∂R/∂ΔQ_i = w_i·u_i`.
+#[inline]
+fn row_from_adjoint(w: &Vector6<f64>, u: &[Vector3<f64>; STRUTS]) -> ParamVector {
     let mut row = ParamVector::zeros();
     for i in 0..STRUTS {
         row[i] = w[i];
@@ -63,12 +71,5 @@ pub fn radial_row_from(
 ) -> Option<ParamVector> {
     let rhs = Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0);
     let w = j.transpose().lu().solve(&rhs)?;
-    let mut row = ParamVector::zeros();
-    for i in 0..STRUTS {
-        row[i] = w[i];
-        row[dq_index(i, 0)] = w[i] * u[i].x;
-        row[dq_index(i, 1)] = w[i] * u[i].y;
-        row[dq_index(i, 2)] = w[i] * u[i].z;
-    }
-    Some(row)
+    Some(row_from_adjoint(&w, u))
 }

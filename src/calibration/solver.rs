@@ -18,7 +18,7 @@ pub struct SolverOptions {
     pub prior: KinematicParams,
     /// Iteration limit.
     pub max_iterations: usize,
-    /// Converged when the step is at most this (∞-norm), mm.
+    /// Converged when the next Gauss–Newton step would be at most this (∞-norm), mm.
     pub step_tolerance_mm: f64,
     /// A singular value below this fraction of the largest is a blind direction.
     pub rank_threshold: f64,
@@ -77,7 +77,7 @@ pub struct Uncertainty {
 pub struct Identification {
     /// Identified parameters.
     pub params: KinematicParams,
-    /// Whether the step fell below the tolerance.
+    /// Whether the next step fell below the tolerance.
     pub converged: bool,
     /// Every state, prior first.
     pub history: Vec<IterationRecord>,
@@ -128,17 +128,28 @@ pub fn identify(
         else {
             break;
         };
+        let step_inf = step.amax();
+        // Converged where the next step would change nothing that matters: the current
+        // state, already evaluated, is the answer (no pass is spent on a negligible step).
+        if step_inf <= options.step_tolerance_mm {
+            converged = true;
+            break;
+        }
         let trial_k = k + step;
-        let trial = problem.evaluate(&trial_k, Some(&eval.poses), options.record_traces)?;
+        let trial = problem.evaluate(
+            &trial_k,
+            Some(std::mem::take(&mut eval.warm)),
+            options.record_traces,
+        )?;
         if damping > 0.0 && trial.residual_sq > eval.residual_sq {
             // Levenberg–Marquardt: reject, damp harder, try again from the same point.
             damping *= 10.0;
+            eval.warm = trial.warm;
             if damping > 1e8 {
                 break;
             }
             continue;
         }
-        let step_inf = step.amax();
         k = trial_k;
         eval = trial;
         history.push(IterationRecord {
@@ -152,10 +163,6 @@ pub fn identify(
         });
         if damping > 0.0 {
             damping = (damping * 0.1).max(1e-12);
-        }
-        if step_inf <= options.step_tolerance_mm {
-            converged = true;
-            break;
         }
     }
     let dof = samples.saturating_sub(observability.rank).max(1);

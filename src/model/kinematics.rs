@@ -135,10 +135,10 @@ pub struct ForwardSolution {
 pub struct StrutState {
     /// Unit strut directions `u_i`.
     pub units: [Vector3<f64>; STRUTS],
+    /// Platform joints rotated into the world frame, `R·P_i`.
+    pub rotated: [Vector3<f64>; STRUTS],
     /// Strut-length residuals `|d_i| − L_i`, mm.
     pub residual: Vector6<f64>,
-    /// The Jacobian at this pose (see [`jacobian`]).
-    pub jacobian: Matrix6<f64>,
 }
 
 /// What [`forward_with_state`] leaves for a caller that differentiates the solution.
@@ -146,37 +146,110 @@ pub struct StrutState {
 pub struct SolvedState {
     /// Unit strut directions at the solution.
     pub units: [Vector3<f64>; STRUTS],
-    /// LU of the Jacobian of the last Newton step (at most one sub-nanometre step away from
-    /// the solution, which changes it by ~1e-12 relative), or at the solution itself.
-    pub lu: Lu6,
+    /// Platform joints rotated into the world frame at the solution.
+    pub rotated: [Vector3<f64>; STRUTS],
+    /// Whether the factorisation the solve left in its slot was made at the solution itself
+    /// (otherwise it comes from a nearby pose).
+    pub exact: bool,
+}
+
+impl SolvedState {
+    /// The Jacobian at the solution.
+    #[inline]
+    pub fn jacobian(&self) -> Matrix6<f64> {
+        jacobian_of(&self.units, &self.rotated)
+    }
+
+    /// Solves `Jᵀ·x = b` with the Jacobian at the solution, given the factorisation `lu` the
+    /// solve left. One from a nearby pose is corrected by iterative refinement against the
+    /// exact Jacobian (each round multiplies the error by the relative difference of the two),
+    /// or replaced when too far off, so the answer is exact to rounding either way; `None` only
+    /// when the Jacobian is singular.
+    #[inline]
+    pub fn solve_transpose(&self, lu: &Lu6, b: &Vector6<f64>) -> Option<Vector6<f64>> {
+        let mut x = lu.solve_transpose(b);
+        if self.exact {
+            return Some(x);
+        }
+        let j = self.jacobian();
+        for round in 0..3 {
+            let dx = lu.solve_transpose(&(b - j.tr_mul(&x)));
+            x += dx;
+            let ratio = max_abs(&dx) / max_abs(&x);
+            if ratio <= 1e-14 {
+                return Some(x);
+            }
+            // A first correction this large means several more rounds: factorise instead.
+            if round == 0 && ratio > 1e-5 {
+                break;
+            }
+        }
+        Lu6::new(&j).map(|lu| lu.solve_transpose(b))
+    }
+}
+
+/// Largest |v_i|, NaN when any is NaN (a plain compare chain: the NaN-aware `max` the library
+/// uses costs more than the rest of a chord step).
+#[inline]
+fn max_abs(v: &Vector6<f64>) -> f64 {
+    let mut m = 0.0f64;
+    for x in v.iter() {
+        let a = x.abs();
+        if a > m || a.is_nan() {
+            m = a;
+        }
+    }
+    m
+}
+
+/// The Jacobian from unit strut directions and rotated platform joints.
+#[inline]
+fn jacobian_of(units: &[Vector3<f64>; STRUTS], rotated: &[Vector3<f64>; STRUTS]) -> Matrix6<f64> {
+    let mut j = Matrix6::zeros();
+    for i in 0..STRUTS {
+        let u = units[i];
+        let m = rotated[i].cross(&u);
+        for k in 0..3 {
+            j[(i, k)] = u[k];
+            j[(i, k + 3)] = m[k];
+        }
+    }
+    j
 }
 
 impl StrutState {
     /// Evaluates the struts of `g` at `pose` against the target `lengths`.
     #[inline]
     pub fn at(g: &Geometry, pose: &Pose, lengths: &[f64; STRUTS]) -> Self {
-        let mut jacobian = Matrix6::zeros();
         let mut units = [Vector3::zeros(); STRUTS];
+        let mut rotated = [Vector3::zeros(); STRUTS];
         let mut residual = Vector6::zeros();
         let r = pose.rotation.matrix();
         for i in 0..STRUTS {
             let rp = r * g.platform[i];
             let d = pose.position + rp - g.base[i];
             let l = d.norm();
-            let u = d / l;
-            let m = rp.cross(&u);
-            for k in 0..3 {
-                jacobian[(i, k)] = u[k];
-                jacobian[(i, k + 3)] = m[k];
-            }
-            units[i] = u;
+            units[i] = d * (1.0 / l);
+            rotated[i] = rp;
             residual[i] = l - lengths[i];
         }
         Self {
             units,
+            rotated,
             residual,
-            jacobian,
         }
+    }
+
+    /// The Jacobian at this pose (see [`jacobian`]).
+    #[inline]
+    pub fn jacobian(&self) -> Matrix6<f64> {
+        jacobian_of(&self.units, &self.rotated)
+    }
+
+    /// The factorised Jacobian at this pose.
+    #[inline]
+    fn factorise(&self) -> Result<Lu6, KinematicsError> {
+        Lu6::new(&self.jacobian()).ok_or(KinematicsError::Singular)
     }
 }
 
@@ -188,31 +261,75 @@ pub fn forward(
     start: &Pose,
     options: &ForwardOptions,
 ) -> Result<ForwardSolution, KinematicsError> {
-    forward_with_state(g, lengths, start, options).map(|(s, _)| s)
+    solve(g, lengths, start, &mut None, options, false).map(|(s, _)| s)
 }
 
 /// [`forward`], also returning the strut state at the solution, so a caller that needs the
-/// Jacobian there (the sensitivity) does not compute it again.
+/// Jacobian there (the sensitivity) does not compute it again. `factor` holds, on entry, a
+/// factorisation from a nearby pose to start from (the same sample in a previous pass, or the
+/// previous sample) or `None`; on return, the factorisation in use at the end.
+///
+/// Newton–Raphson with a lazily refreshed Jacobian: a factorisation is reused for as long as
+/// each step still cuts the residual a thousandfold (near the solution, where the Jacobian
+/// barely changes), and refreshed otherwise, so cold starts keep their quadratic convergence
+/// while a warm solve costs one factorisation or none.
 pub fn forward_with_state(
     g: &Geometry,
     lengths: &[f64; STRUTS],
     start: &Pose,
+    factor: &mut Option<Lu6>,
     options: &ForwardOptions,
 ) -> Result<(ForwardSolution, SolvedState), KinematicsError> {
+    let (solution, state) = solve(g, lengths, start, factor, options, true)?;
+    match state {
+        Some(state) => Ok((solution, state)),
+        None => Err(KinematicsError::Singular),
+    }
+}
+
+/// The Newton–Raphson solve; the state at the solution only when `want_state`.
+fn solve(
+    g: &Geometry,
+    lengths: &[f64; STRUTS],
+    start: &Pose,
+    factor: &mut Option<Lu6>,
+    options: &ForwardOptions,
+    want_state: bool,
+) -> Result<(ForwardSolution, Option<SolvedState>), KinematicsError> {
     if lengths.iter().any(|l| !l.is_finite()) {
         return Err(KinematicsError::NotFinite("strut lengths"));
     }
     let mut pose = *start;
     let mut state = StrutState::at(g, &pose, lengths);
-    let mut worst = state.residual.amax();
+    let mut worst = max_abs(&state.residual);
     // Below this, the residual is at the rounding level of a metre-long strut: stop if the step
     // no longer improves it instead of failing on round-off.
     let rounding_floor = 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
-    let mut last_lu: Option<Lu6> = None;
-    let done = |pose: Pose, iterations: usize, worst: f64, state: StrutState, lu: Option<Lu6>| {
-        let lu = match lu {
-            Some(lu) => lu,
-            None => Lu6::new(&state.jacobian).ok_or(KinematicsError::Singular)?,
+    // Whether the factorisation in the slot belongs to the current pose, and whether it may
+    // be reused for the next step.
+    let mut lu_here = false;
+    let mut reuse = factor.is_some();
+    let done = |pose: Pose,
+                iterations: usize,
+                worst: f64,
+                state: &StrutState,
+                factor: &mut Option<Lu6>,
+                here: bool| {
+        let solved = if want_state {
+            let exact = match factor {
+                Some(_) => here,
+                None => {
+                    *factor = Some(state.factorise()?);
+                    true
+                }
+            };
+            Some(SolvedState {
+                units: state.units,
+                rotated: state.rotated,
+                exact,
+            })
+        } else {
+            None
         };
         Ok((
             ForwardSolution {
@@ -220,10 +337,7 @@ pub fn forward_with_state(
                 iterations,
                 residual_mm: worst,
             },
-            SolvedState {
-                units: state.units,
-                lu,
-            },
+            solved,
         ))
     };
     for iteration in 0..options.max_iterations {
@@ -231,13 +345,13 @@ pub fn forward_with_state(
             return Err(KinematicsError::NotFinite("forward kinematics residual"));
         }
         if worst <= options.tolerance_mm {
-            return done(pose, iteration, worst, state, last_lu);
+            return done(pose, iteration, worst, &state, factor, lu_here);
         }
-        let Some(lu) = Lu6::new(&state.jacobian) else {
-            return Err(KinematicsError::Singular);
+        let lu = match factor {
+            Some(f) if reuse => &*f,
+            _ => &*factor.insert(state.factorise()?),
         };
         let step = lu.solve(&(-state.residual));
-        last_lu = Some(lu);
         if !step.iter().all(|s| s.is_finite()) {
             return Err(KinematicsError::Singular);
         }
@@ -251,7 +365,7 @@ pub fn forward_with_state(
             let w = Vector3::new(step[3], step[4], step[5]) * scale;
             trial.apply_twist(&v, &w);
             let ts = StrutState::at(g, &trial, lengths);
-            let tw = ts.residual.amax();
+            let tw = max_abs(&ts.residual);
             if tw < worst || tw <= options.tolerance_mm {
                 accepted = Some((trial, ts, tw));
                 break;
@@ -260,11 +374,17 @@ pub fn forward_with_state(
         }
         match accepted {
             Some((p, ns, nw)) => {
+                reuse = scale == 1.0 && nw <= 1e-3 * worst;
+                lu_here = false;
                 pose = p;
                 state = ns;
                 worst = nw;
             }
-            None if worst <= rounding_floor => return done(pose, iteration, worst, state, last_lu),
+            // A stale factorisation may be what failed: refresh it before giving up.
+            None if reuse => reuse = false,
+            None if worst <= rounding_floor => {
+                return done(pose, iteration, worst, &state, factor, lu_here);
+            }
             None => {
                 return Err(KinematicsError::NotConverged {
                     iterations: iteration,
@@ -274,7 +394,7 @@ pub fn forward_with_state(
         }
     }
     if worst <= options.tolerance_mm || worst <= rounding_floor {
-        return done(pose, options.max_iterations, worst, state, last_lu);
+        return done(pose, options.max_iterations, worst, &state, factor, lu_here);
     }
     Err(KinematicsError::NotConverged {
         iterations: options.max_iterations,

@@ -53,10 +53,15 @@ impl Pose {
         }
     }
 
-    /// Applies a small world-frame twist: `p ← p + v`, `R ← exp(ω)·R`.
+    /// Applies a small world-frame twist: `p ← p + v`, `R ← cay(ω)·R` (≈ `exp(ω)·R`).
     pub fn apply_twist(&mut self, v: &Vector3<f64>, omega: &Vector3<f64>) {
         self.position += v;
-        self.rotation = Rotation3::new(*omega) * self.rotation;
+        // The Cayley rotation `(I − Ω/2)⁻¹(I + Ω/2)`: exactly orthogonal, equal to exp(Ω) up
+        // to third order (all Newton needs), and free of trigonometry.
+        let a = omega * 0.5;
+        let k = Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0);
+        let step = Matrix3::identity() + (k + k * k) * (2.0 / (1.0 + a.norm_squared()));
+        self.rotation = Rotation3::from_matrix_unchecked(step * self.rotation.matrix());
     }
 
     /// Position error (mm) and rotation error angle (rad) between two poses. The angle comes
