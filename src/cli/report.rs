@@ -333,7 +333,7 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
         let _ = writeln!(out, "\n{title}");
         let _ = write!(out, "{:<5}", "pos");
         for s in Scheme::ALL {
-            let _ = write!(out, " {:>18}", s.label());
+            let _ = write!(out, " {:^18}", s.label());
         }
         let _ = writeln!(out);
         let positions = &study.plan.evaluation.positions;
@@ -352,12 +352,11 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
                     .position(|p| p == name)
                     .and_then(|i| published.get(i))
                     .map(|v| v[col]);
-                let cell = format!(
-                    "{} | {}",
-                    ours.map_or("—".into(), |v| format!("{v:.1}")),
-                    theirs.map_or("—".into(), fmt_paper)
+                let cell = pair(
+                    &ours.map_or("—".into(), |v| format!("{v:.1}")),
+                    &theirs.map_or("—".into(), fmt_paper),
                 );
-                let _ = write!(out, " {cell:>18}");
+                let _ = write!(out, " {cell}");
             }
             let _ = writeln!(out);
         }
@@ -370,34 +369,32 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
             let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
             let pm = published.iter().skip(skip).map(|v| v[col]).sum::<f64>()
                 / published.len().saturating_sub(skip).max(1) as f64;
-            let cell = format!("{m:.1} | {pm:.1}");
-            let _ = write!(out, " {cell:>18}");
+            let cell = pair(&format!("{m:.1}"), &format!("{pm:.1}"));
+            let _ = write!(out, " {cell}");
         }
         let _ = writeln!(out);
     }
     let _ = writeln!(out, "\nFig. 7 (max − min)");
     let _ = write!(out, "{:<12}", "");
     for s in Scheme::ALL {
-        let _ = write!(out, " {:>16}", s.label());
+        let _ = write!(out, " {:^18}", s.label());
     }
     let _ = writeln!(out);
     let _ = write!(out, "{:<12}", "flatness");
     for (col, r) in study.results.iter().enumerate() {
-        let cell = format!(
-            "{:.1} | {}",
-            r.evaluation.flatness.flatness_um,
-            fmt_paper(paper.flatness_um[col])
+        let cell = pair(
+            &format!("{:.1}", r.evaluation.flatness.flatness_um),
+            &fmt_paper(paper.flatness_um[col]),
         );
-        let _ = write!(out, " {cell:>16}");
+        let _ = write!(out, " {cell}");
     }
     let _ = write!(out, "\n{:<12}", "parallelity");
     for (col, r) in study.results.iter().enumerate() {
-        let cell = format!(
-            "{:.1} | {}",
-            r.evaluation.parallelity.parallelity_um,
-            fmt_paper(paper.parallelity_um[col])
+        let cell = pair(
+            &format!("{:.1}", r.evaluation.parallelity.parallelity_um),
+            &fmt_paper(paper.parallelity_um[col]),
         );
-        let _ = write!(out, " {cell:>16}");
+        let _ = write!(out, " {cell}");
     }
     let _ = writeln!(out);
     print!("{out}");
@@ -451,4 +448,9 @@ pub fn forward(sol: &ForwardSolution, as_json: bool) -> Result<()> {
         sol.iterations, sol.residual_mm
     );
     Ok(())
+}
+
+/// One table cell: this study's value right-aligned against the bar, the paper's left-aligned.
+fn pair(ours: &str, theirs: &str) -> String {
+    format!("{ours:>8} | {theirs:<7}")
 }
