@@ -2,6 +2,9 @@
 //! Human tables by default, `--json` for machines. Thin: the work is in the library.
 
 mod report;
+mod snapshot;
+
+use snapshot::SnapshotArgs;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -41,6 +44,8 @@ enum Command {
     Inverse(InverseArgs),
     /// Forward kinematics: the pose of six strut lengths.
     Forward(ForwardArgs),
+    /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
+    Snapshot(Box<SnapshotArgs>),
 }
 
 /// The machine, plan and scenario of a study (built-ins when not given).
@@ -291,6 +296,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Reproduce(a)) => reproduce(a),
         Some(Command::Inverse(a)) => inverse_cmd(a),
         Some(Command::Forward(a)) => forward_cmd(a),
+        Some(Command::Snapshot(a)) => snapshot::run(*a),
     }
 }
 

@@ -24,4 +24,7 @@ pub mod evaluation;
 pub mod input;
 pub mod measurement;
 pub mod model;
+pub mod render;
+pub mod scene;
+pub mod snapshot;
 pub mod study;

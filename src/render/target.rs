@@ -1,0 +1,209 @@
+//! An offscreen target (MSAA colour and depth, resolved colour) with readback to RGBA.
+
+use super::{DEPTH_FORMAT, FrameTarget, RenderContext, RenderError, SAMPLE_COUNT};
+
+/// Textures of one size.
+pub struct OffscreenTarget {
+    size: (u32, u32),
+    color: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    resolve_texture: wgpu::Texture,
+    resolve: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl OffscreenTarget {
+    /// Allocates a `size` target of `format`.
+    pub fn new(
+        ctx: &RenderContext,
+        size: (u32, u32),
+        format: wgpu::TextureFormat,
+    ) -> Result<Self, RenderError> {
+        let (width, height) = size;
+        let max = ctx.max_size();
+        if !(16..=max).contains(&width) || !(16..=max).contains(&height) {
+            return Err(RenderError::Size { width, height, max });
+        }
+        let extent = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label: &str, format, samples, usage| {
+            ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = texture(
+            "msaa colour",
+            format,
+            SAMPLE_COUNT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let depth = texture(
+            "msaa depth",
+            DEPTH_FORMAT,
+            SAMPLE_COUNT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let resolve_texture = texture(
+            "resolved colour",
+            format,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let resolve = resolve_texture.create_view(&Default::default());
+        let padded_row = padded_bytes_per_row(width);
+        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            size,
+            color,
+            depth,
+            resolve_texture,
+            resolve,
+            readback,
+            padded_row,
+        })
+    }
+
+    /// Size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// The views to draw into.
+    pub fn frame_target(&self) -> FrameTarget<'_> {
+        FrameTarget {
+            color: &self.color,
+            resolve: &self.resolve,
+            depth: &self.depth,
+            size: self.size,
+        }
+    }
+
+    /// Records the copy of the resolved image into the readback buffer.
+    pub fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve_texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.size.1),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.size.0,
+                height: self.size.1,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Waits for the copy and returns the image (rows unpadded).
+    pub fn read_rgba(&self, ctx: &RenderContext) -> Result<image::RgbaImage, RenderError> {
+        let (sender, receiver) = std::sync::mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = sender.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        receiver
+            .recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let pixels = {
+            let view = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            unpad_rows(&view, self.size.0, self.size.1, self.padded_row)
+        };
+        self.readback.unmap();
+        image::RgbaImage::from_raw(self.size.0, self.size.1, pixels)
+            .ok_or_else(|| RenderError::Readback("buffer smaller than the image".into()))
+    }
+}
+
+/// Bytes per row of an RGBA8 image of `width`, rounded up to what texture copies require.
+pub fn padded_bytes_per_row(width: u32) -> u32 {
+    let unpadded = width * 4;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    unpadded.div_ceil(align) * align
+}
+
+/// Drops the padding at the end of each row: the one place row padding is handled.
+pub fn unpad_rows(padded: &[u8], width: u32, height: u32, padded_row: u32) -> Vec<u8> {
+    let row = (width * 4) as usize;
+    let stride = padded_row as usize;
+    let mut out = Vec::with_capacity(row * height as usize);
+    for r in 0..height as usize {
+        let start = r * stride;
+        if let Some(src) = padded.get(start..start + row) {
+            out.extend_from_slice(src);
+        }
+    }
+    out
+}
+
+/// PNG bytes of `image` (fast compression: snapshots are written often).
+pub fn encode_png(image: &image::RgbaImage) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    )
+    .write_image(
+        image.as_raw(),
+        image.width(),
+        image.height(),
+        image::ExtendedColorType::Rgba8,
+    )?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn padding_is_removed_row_by_row() {
+        let width = 3;
+        let padded_row = padded_bytes_per_row(width);
+        assert_eq!(padded_row, 256);
+        let mut padded = vec![0u8; padded_row as usize * 2];
+        for r in 0..2 {
+            for b in 0..12 {
+                padded[r * 256 + b] = (r * 100 + b) as u8;
+            }
+        }
+        let out = unpad_rows(&padded, width, 2, padded_row);
+        assert_eq!(out.len(), 24);
+        assert_eq!(out[12], 100);
+        assert_eq!(out[23], 111);
+    }
+}
