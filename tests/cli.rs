@@ -353,3 +353,94 @@ fn kinematics_commands_round_trip() {
         &["forward kinematics"],
     );
 }
+
+#[test]
+fn snapshot_refuses_bad_states_before_rendering_anything() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let out = d.join("x.png");
+    let out = out.to_str().expect("utf-8");
+    fails_with(
+        &["snapshot", "--size", "0x800", "--out", out],
+        d,
+        &["--size", "0x800"],
+    );
+    fails_with(
+        &["snapshot", "--size", "100000x800", "--out", out],
+        d,
+        &["--size", "16–8192"],
+    );
+    fails_with(
+        &["snapshot", "--size", "big", "--out", out],
+        d,
+        &["WIDTHxHEIGHT"],
+    );
+    fails_with(
+        &["snapshot", "--test", "z", "--out", out],
+        d,
+        &["unknown test `z`", "a, b, c"],
+    );
+    fails_with(
+        &["snapshot", "--scheme", "conv-c", "--out", out],
+        d,
+        &["--scheme", "conv-c"],
+    );
+    fails_with(
+        &["snapshot", "--camera", "side", "--out", out],
+        d,
+        &["--camera", "iso, top"],
+    );
+    fails_with(
+        &["snapshot", "--magnification", "5", "--out", out],
+        d,
+        &["--magnification"],
+    );
+    fails_with(
+        &["snapshot", "--iteration", "next", "--out", out],
+        d,
+        &["--iteration"],
+    );
+    fails_with(
+        &["snapshot", "--hide", "struts", "--out", out],
+        d,
+        &["unknown layer `struts`"],
+    );
+    fails_with(
+        &["snapshot", "--animate", "spin", "--out", out],
+        d,
+        &["--animate"],
+    );
+    fails_with(
+        &[
+            "snapshot", "--eye", "0,0,1000", "--target", "0,0,1000", "--out", out,
+        ],
+        d,
+        &["same point"],
+    );
+    assert!(!Path::new(out).exists(), "a refused snapshot wrote a file");
+}
+
+#[test]
+fn snapshot_writes_a_png_of_the_requested_size() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("shots/k.png");
+    let (code, stdout, stderr) = hexacal(
+        &[
+            "snapshot",
+            "--test",
+            "k",
+            "--scheme",
+            "default",
+            "--camera",
+            "top",
+            "--size",
+            "320x200",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let image = image::open(&out).expect("png").to_rgba8();
+    assert_eq!(image.dimensions(), (320, 200));
+}

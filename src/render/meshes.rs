@@ -126,7 +126,8 @@ mod tests {
             for t in idx.chunks(3) {
                 let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
                 let n = (b - a).cross(c - a);
-                if n.length() < 1e-9 {
+                // Pole triangles are degenerate (two vertices meet); f32 rounding gives them any sign.
+                if n.length() < 1e-6 {
                     continue;
                 }
                 let mid = (a + b + c) / 3.0;

@@ -58,7 +58,7 @@ impl Camera {
                 fov_y_deg: 30.0,
             },
             CameraPreset::Top => Self {
-                eye: Vec3::new(0.0, -1.0, 3400.0),
+                eye: Vec3::new(0.0, -1.0, 2700.0),
                 target: Vec3::new(0.0, 0.0, 0.0),
                 up: Vec3::Y,
                 fov_y_deg: 30.0,

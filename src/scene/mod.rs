@@ -329,6 +329,8 @@ pub struct TraceView {
     pub iterations: usize,
     /// Parameters at that iteration.
     pub params: KinematicParams,
+    /// Work offset applied to the jig test (zeroed at the first evaluation position), mm.
+    pub work_offset_mm: [f64; 2],
 }
 
 /// The trajectories of `test`/`direction` under `scheme` at `iteration`. Default is the
@@ -358,6 +360,7 @@ pub fn trace_view(
         iteration: 0,
         iterations: 0,
         params: KinematicParams::zero(),
+        work_offset_mm: [0.0, 0.0],
     };
     if let (Some(set), Some(id)) = (&result.traces, &result.identification) {
         view.iterations = id.iterations();
@@ -383,22 +386,51 @@ pub fn trace_view(
             }
         }
     }
-    // The jig test with the controller on this model, measured as Section IV measures it.
+    // The jig test with the controller on this model, measured as Section IV measures it:
+    // the work offset zeroed at the plan's first evaluation position (Table III).
     let sampling = SamplingOptions {
         samples_per_circle: study.plan.samples_per_circle,
         directions: vec![direction],
     };
-    let set = simulate(
-        &study.machine,
-        &study.plan,
-        std::slice::from_ref(&resolved),
-        &study.scenario,
-        Scheme::Proposed,
-        &view.params,
-        &sampling,
-        streams::EVALUATE,
-    )
-    .map_err(|e| SceneError::Simulation(e.to_string()))?;
+    let run = |t: &ResolvedTest| {
+        simulate(
+            &study.machine,
+            &study.plan,
+            std::slice::from_ref(t),
+            &study.scenario,
+            Scheme::Proposed,
+            &view.params,
+            &sampling,
+            streams::EVALUATE,
+        )
+        .map_err(|e| SceneError::Simulation(e.to_string()))
+    };
+    let mut resolved = resolved;
+    if let Some(first) = study
+        .plan
+        .evaluation
+        .positions
+        .first()
+        .and_then(|n| study.plan.resolve(n))
+    {
+        let reference = run(&first)?;
+        if let Some(t) = reference.traces.first() {
+            let pts: Vec<[f64; 2]> = t
+                .angles_deg
+                .iter()
+                .zip(&t.deviation_um)
+                .map(|(a, d)| {
+                    let r = study.plan.radius_mm + d * 1e-3;
+                    [r * a.to_radians().cos(), r * a.to_radians().sin()]
+                })
+                .collect();
+            if let Some(fit) = crate::measurement::circle::fit_circle(&pts) {
+                resolved.work_offset_mm = [-fit.center[0], -fit.center[1]];
+            }
+        }
+    }
+    view.work_offset_mm = resolved.work_offset_mm;
+    let set = run(&resolved)?;
     if let Some(t) = set.traces.first() {
         view.theta = t.angles_deg.iter().map(|a| a.to_radians()).collect();
         view.measured_um = t.deviation_um.clone();

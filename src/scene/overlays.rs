@@ -18,7 +18,7 @@ pub const TRAJECTORY_COLOUR: [f32; 4] = [0.02, 0.30, 0.95, 1.0];
 /// The model's prediction.
 pub const PREDICTED_COLOUR: [f32; 4] = [0.95, 0.40, 0.02, 1.0];
 /// The raw measurement.
-pub const MEASURED_COLOUR: [f32; 4] = [0.35, 0.35, 0.38, 1.0];
+pub const MEASURED_COLOUR: [f32; 4] = [0.50, 0.08, 0.60, 1.0];
 /// The reference circle.
 pub const REFERENCE_COLOUR: [f32; 4] = [0.08, 0.08, 0.08, 1.0];
 /// The centre deviation arrow.
@@ -193,7 +193,7 @@ pub(super) fn add_overlays(
         }
     }
     if layers.triad {
-        let o = Vec3::new(-560.0, -420.0, 0.0);
+        let o = Vec3::new(560.0, -420.0, 0.0);
         for (axis, colour, name) in [
             (Vec3::X, [0.85, 0.1, 0.1, 1.0], "X"),
             (Vec3::Y, [0.1, 0.6, 0.1, 1.0], "Y"),
@@ -295,7 +295,7 @@ fn add_text(
         ),
         (
             format!(
-                "jig test with this model: peak |ΔR| {:.1} µm · raw centre deviation {:.1} µm · errors ×{}",
+                "jig test: peak |ΔR| {:.1} µm · centre deviation {:.1} µm (offset zeroed at a) · ×{}",
                 scene.facts.peak_error_um,
                 scene.facts.center_offset_um.length(),
                 fmt_um(m)

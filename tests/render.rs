@@ -1,0 +1,424 @@
+//! Rendering on a real wgpu device (Mesa's lavapipe in CI): shader validation, goldens, and
+//! pixel tests that check what the picture means. With no adapter these tests fail; they never
+//! skip.
+
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+use glam::{Vec2, Vec3};
+use hexacal::measurement::Scheme;
+use hexacal::measurement::plan::Direction;
+use hexacal::render::{AdapterChoice, SHADERS};
+use hexacal::scene::{
+    self, Camera, CameraPreset, IterationSel, Layers, LineStrip, Scene, StripKind, ViewState,
+};
+use hexacal::snapshot::Snapshotter;
+use hexacal::study::{Study, StudyOptions};
+
+const SIZE: (u32, u32) = (640, 400);
+
+fn study() -> &'static Study {
+    static STUDY: OnceLock<Study> = OnceLock::new();
+    STUDY.get_or_init(|| {
+        let plan = hexacal::measurement::TestPlan::builtin();
+        let options = StudyOptions::standard(&plan);
+        Study::run(
+            hexacal::model::Machine::builtin(),
+            plan,
+            hexacal::measurement::Scenario::builtin(),
+            &options,
+            &|_| {},
+        )
+        .expect("built-in study")
+    })
+}
+
+/// One device for all tests (lavapipe is slow to start), used one test at a time.
+fn shots() -> MutexGuard<'static, Snapshotter> {
+    static SHOTS: OnceLock<Mutex<Snapshotter>> = OnceLock::new();
+    SHOTS
+        .get_or_init(|| {
+            let cpu = std::env::var_os("HEXACAL_REQUIRE_CPU_ADAPTER").is_some();
+            let s = Snapshotter::new(if cpu {
+                AdapterChoice::Cpu
+            } else {
+                AdapterChoice::Any
+            })
+            .unwrap_or_else(|e| panic!("rendering needs an adapter: {e}"));
+            Mutex::new(s)
+        })
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+}
+
+/// The one place that decides whether two renders are the same picture: a pixel differs when
+/// any channel is off by more than `CHANNEL_TOLERANCE`, and the images match while at most
+/// `PIXEL_FRACTION` of the pixels differ (room for rounding in a different LLVM build of the
+/// software rasteriser, not for a moved line).
+mod golden {
+    use std::path::PathBuf;
+
+    pub const CHANNEL_TOLERANCE: u8 = 40;
+    pub const PIXEL_FRACTION: f64 = 0.001;
+
+    pub fn differing_fraction(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+        if a.dimensions() != b.dimensions() {
+            return 1.0;
+        }
+        let differing = a
+            .pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| {
+                p.0.iter()
+                    .zip(q.0.iter())
+                    .any(|(x, y)| x.abs_diff(*y) > CHANNEL_TOLERANCE)
+            })
+            .count();
+        differing as f64 / (a.width() * a.height()) as f64
+    }
+
+    pub fn matches(a: &image::RgbaImage, b: &image::RgbaImage) -> bool {
+        differing_fraction(a, b) <= PIXEL_FRACTION
+    }
+
+    pub fn path(name: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("screenshots/golden")
+            .join(format!("{name}.png"))
+    }
+
+    /// Compares with `screenshots/golden/<name>.png`; `HEXACAL_UPDATE_GOLDENS=1` rewrites it.
+    pub fn check(name: &str, image: &image::RgbaImage) {
+        let path = path(name);
+        if std::env::var_os("HEXACAL_UPDATE_GOLDENS").is_some() {
+            hexacal::snapshot::write_png(image, &path).expect("write golden");
+            return;
+        }
+        let expected = image::open(&path)
+            .unwrap_or_else(|e| {
+                panic!(
+                    "{}: {e} (run with HEXACAL_UPDATE_GOLDENS=1 to create it)",
+                    path.display()
+                )
+            })
+            .to_rgba8();
+        if !matches(image, &expected) {
+            let actual = path.with_extension("actual.png");
+            let _ = hexacal::snapshot::write_png(image, &actual);
+            panic!(
+                "{name}: {:.3} % of pixels differ from {} (tolerance {:.3} %); the render is in {}",
+                100.0 * differing_fraction(image, &expected),
+                path.display(),
+                100.0 * PIXEL_FRACTION,
+                actual.display()
+            );
+        }
+    }
+}
+
+fn view(test: &str, scheme: Scheme) -> ViewState {
+    ViewState {
+        test: test.into(),
+        scheme,
+        ..ViewState::default()
+    }
+}
+
+fn focus(test: &str) -> Vec3 {
+    let c = study()
+        .plan
+        .resolve(test)
+        .expect("test")
+        .commanded_center_mm();
+    Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
+}
+
+fn render(v: &ViewState, camera: &Camera) -> image::RgbaImage {
+    shots().render(study(), v, camera, SIZE).expect("render")
+}
+
+fn render_scene(scene: &Scene, camera: &Camera) -> image::RgbaImage {
+    shots().render_scene(scene, camera, SIZE).expect("render")
+}
+
+fn pixel(img: &image::RgbaImage, p: Vec2) -> [u8; 3] {
+    let x = (p.x.round() as u32).min(img.width() - 1);
+    let y = (p.y.round() as u32).min(img.height() - 1);
+    let q = img.get_pixel(x, y).0;
+    [q[0], q[1], q[2]]
+}
+
+/// Whether any pixel within `r` px of `p` satisfies `pred`.
+fn near(img: &image::RgbaImage, p: Vec2, r: i32, pred: impl Fn([u8; 3]) -> bool) -> bool {
+    (-r..=r).any(|dy| {
+        (-r..=r).any(|dx| {
+            let q = p + Vec2::new(dx as f32, dy as f32);
+            q.x >= 0.0
+                && q.y >= 0.0
+                && (q.x as u32) < img.width()
+                && (q.y as u32) < img.height()
+                && pred(pixel(img, q))
+        })
+    })
+}
+
+fn is_blue(c: [u8; 3]) -> bool {
+    c[2] > 150 && c[2] as i32 - c[0] as i32 > 80
+}
+
+fn is_red(c: [u8; 3]) -> bool {
+    c[0] > 150 && c[0] as i32 - c[2] as i32 > 80 && c[0] as i32 - c[1] as i32 > 80
+}
+
+fn size_vec() -> Vec2 {
+    Vec2::new(SIZE.0 as f32, SIZE.1 as f32)
+}
+
+#[test]
+fn every_shader_parses_and_validates() {
+    for (name, source) in SHADERS {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    }
+    // Every file in shaders/ is one the renderer uses.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .expect("shaders folder")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let mut used: Vec<String> = SHADERS.iter().map(|(n, _)| (*n).to_string()).collect();
+    used.sort();
+    assert_eq!(files, used);
+}
+
+#[test]
+fn ci_renders_on_a_cpu_adapter() {
+    let s = shots();
+    let info = &s.context().adapter_info;
+    if std::env::var_os("HEXACAL_REQUIRE_CPU_ADAPTER").is_some() {
+        assert_eq!(info.device_type, wgpu::DeviceType::Cpu, "{info:?}");
+    }
+    assert!(!info.name.is_empty());
+}
+
+#[test]
+fn goldens_match() {
+    let cases = [
+        (
+            "d-default-iso",
+            view("d", Scheme::Default),
+            Camera::preset(CameraPreset::Iso, focus("d")),
+        ),
+        (
+            "k-proposed-top",
+            view("k", Scheme::Proposed),
+            Camera::preset(CameraPreset::Top, focus("k")),
+        ),
+        (
+            "d-conv-a-jig",
+            view("d", Scheme::ConvA),
+            Camera::preset(CameraPreset::Jig, focus("d")),
+        ),
+    ];
+    for (name, v, camera) in cases {
+        let image = render(&v, &camera);
+        golden::check(name, &image);
+    }
+}
+
+#[test]
+fn two_runs_give_the_same_image() {
+    let v = view("k", Scheme::ConvB);
+    let camera = Camera::preset(CameraPreset::Iso, focus("k"));
+    let a = render(&v, &camera);
+    let b = render(&v, &camera);
+    assert!(a.as_raw() == b.as_raw(), "renders differ");
+}
+
+#[test]
+fn the_golden_tolerance_catches_a_shifted_trajectory() {
+    let v = view("d", Scheme::Default);
+    let camera = Camera::preset(CameraPreset::Jig, focus("d"));
+    let mut scene = scene::build(study(), &v).expect("scene");
+    let reference = render_scene(&scene, &camera);
+    // The same picture again passes; the trajectory moved by 3 mm (≈ 6 µm at ×500) does not.
+    assert!(golden::matches(&render_scene(&scene, &camera), &reference));
+    for line in scene
+        .lines
+        .iter_mut()
+        .filter(|l| l.kind == StripKind::Trajectory)
+    {
+        for p in &mut line.points {
+            *p += Vec3::new(3.0, 0.0, 0.0);
+        }
+    }
+    let shifted = render_scene(&scene, &camera);
+    assert!(
+        !golden::matches(&shifted, &reference),
+        "a 3 mm shift changed only {:.4} % of pixels",
+        100.0 * golden::differing_fraction(&shifted, &reference)
+    );
+}
+
+/// A scene with nothing but a trajectory of constant ΔR and the reference circle.
+fn circle_scene(delta_um: f64, m: f32) -> Scene {
+    let theta: Vec<f64> = (0..360).map(|k| f64::from(k).to_radians()).collect();
+    let strip = |d: f64, color: [f32; 4], kind| LineStrip {
+        points: scene::trajectory_points(Vec3::ZERO, 150.0, &theta, &vec![d; 360], m),
+        color,
+        width_px: 3.0,
+        on_top: true,
+        kind,
+    };
+    Scene {
+        lines: vec![
+            strip(0.0, [0.0, 0.0, 0.0, 1.0], StripKind::ReferenceCircle),
+            strip(delta_um, [0.02, 0.30, 0.95, 1.0], StripKind::Trajectory),
+        ],
+        ..Scene::default()
+    }
+}
+
+#[test]
+fn in_a_top_view_the_trajectory_sits_at_the_magnified_radius() {
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 1200.0), Vec3::ZERO);
+    let (delta, m) = (100.0, 500.0);
+    let image = render_scene(&circle_scene(delta, m), &camera);
+    let size = size_vec();
+    let expected = 150.0 + m * delta as f32 * 1e-3;
+    for angle in [0.0f32, 90.0, 200.0, 300.0] {
+        let dir = Vec3::new(angle.to_radians().cos(), angle.to_radians().sin(), 0.0);
+        let at = |r: f32| camera.project(dir * r, size).expect("in front");
+        assert!(
+            near(&image, at(expected), 1, is_blue),
+            "no trajectory at R + M·ΔR = {expected} mm, {angle}°"
+        );
+        assert!(
+            !near(&image, at(expected - 25.0), 2, is_blue),
+            "trajectory colour 25 mm inside its radius at {angle}°"
+        );
+        assert!(
+            near(&image, at(150.0), 1, |c| c.iter().all(|v| *v < 60)),
+            "no reference circle at R at {angle}°"
+        );
+    }
+}
+
+#[test]
+fn the_centre_deviation_arrow_points_to_the_least_squares_centre() {
+    let mut v = view("k", Scheme::Default);
+    v.layers = Layers {
+        machine: false,
+        jig: false,
+        ballbar: false,
+        reference_circle: false,
+        trajectory: false,
+        predicted: false,
+        measured: false,
+        centre_arrow: true,
+        base_corrections: false,
+        triad: false,
+        scale_bar: false,
+        labels: false,
+    };
+    v.magnification = 200.0;
+    let c = focus("k");
+    let camera = Camera::look_at(c + Vec3::new(0.0, 0.0, 1200.0), c);
+    let built = scene::build(study(), &v).expect("scene");
+    let offset = built.facts.center_offset_um;
+    assert!(
+        offset.length() > 50.0,
+        "uncalibrated k should be off centre: {offset}"
+    );
+    let image = render_scene(&built, &camera);
+    let size = size_vec();
+    let dir = offset.normalize().extend(0.0);
+    let len = offset.length() * 1e-3 * v.magnification;
+    let ahead = camera.project(c + dir * len * 0.5, size).expect("ahead");
+    let behind = camera.project(c - dir * len * 0.5, size).expect("behind");
+    assert!(near(&image, ahead, 1, is_red), "no arrow along the offset");
+    assert!(
+        !near(&image, behind, 3, is_red),
+        "arrow drawn the wrong way"
+    );
+}
+
+#[test]
+fn a_struts_colour_follows_its_stroke_use() {
+    let mut a = view("d", Scheme::Default);
+    a.layers.labels = false;
+    a.layers.triad = false;
+    let mut b = a.clone();
+    a.angle_deg = 0.0;
+    b.angle_deg = 180.0;
+    let sa = scene::build(study(), &a).expect("scene");
+    let sb = scene::build(study(), &b).expect("scene");
+    // The strut whose stroke use changes most between the two ends of the circle.
+    let i = (0..6)
+        .max_by(|&i, &j| {
+            let d = |k: usize| (sa.facts.stroke_use[k] - sb.facts.stroke_use[k]).abs();
+            d(i).total_cmp(&d(j))
+        })
+        .expect("six struts");
+    let change = sa.facts.stroke_use[i] - sb.facts.stroke_use[i];
+    assert!(change.abs() > 0.02, "stroke use barely changes: {change}");
+    assert_ne!(sa.facts.strut_colors[i], sb.facts.strut_colors[i]);
+    let camera = Camera::preset(CameraPreset::Iso, focus("d"));
+    let size = size_vec();
+    let sample = |s: &Scene| {
+        let (q, p) = s.facts.strut_ends[i];
+        let mid = q + (p - q).normalize() * 200.0;
+        let image = render_scene(s, &camera);
+        pixel(&image, camera.project(mid, size).expect("visible"))
+    };
+    let (ca, cb) = (sample(&sa), sample(&sb));
+    // Longer means redder on the colour scale (blue → green → yellow → red).
+    let redness = |c: [u8; 3]| c[0] as i32 - c[2] as i32;
+    if change > 0.0 {
+        assert!(redness(ca) > redness(cb), "{ca:?} vs {cb:?}");
+    } else {
+        assert!(redness(cb) > redness(ca), "{ca:?} vs {cb:?}");
+    }
+}
+
+#[test]
+fn default_shows_a_larger_trajectory_than_proposed_at_d_and_k() {
+    for test in ["d", "k"] {
+        let peak = |scheme| {
+            scene::build(study(), &view(test, scheme))
+                .expect("scene")
+                .facts
+                .peak_error_um
+        };
+        let (default, proposed) = (peak(Scheme::Default), peak(Scheme::Proposed));
+        assert!(
+            default > 5.0 * proposed,
+            "test {test}: Default {default} µm, Proposed {proposed} µm"
+        );
+    }
+}
+
+#[test]
+fn stepping_iterations_shrinks_the_trajectory() {
+    let peaks: Vec<f32> = (0..=2)
+        .map(|i| {
+            let mut v = view("k", Scheme::Proposed);
+            v.iteration = IterationSel::Index(i);
+            v.direction = Direction::Cw;
+            scene::build(study(), &v)
+                .expect("scene")
+                .facts
+                .peak_error_um
+        })
+        .collect();
+    assert!(peaks[1] < 0.2 * peaks[0], "{peaks:?}");
+    assert!(peaks[2] <= peaks[1] * 1.05, "{peaks:?}");
+}

@@ -1,0 +1,148 @@
+//! The scene builder, without a GPU: geometry that must agree with the kinematics and the
+//! magnified trajectories.
+
+use glam::Vec3;
+use hexacal::measurement::Scheme;
+use hexacal::model::{StrutModel, inverse};
+use hexacal::scene::{self, IterationSel, SceneError, StripKind, ViewState};
+use hexacal::study::{Study, StudyOptions};
+use std::sync::OnceLock;
+
+fn study() -> &'static Study {
+    static STUDY: OnceLock<Study> = OnceLock::new();
+    STUDY.get_or_init(|| {
+        let plan = hexacal::measurement::TestPlan::builtin();
+        let options = StudyOptions::standard(&plan);
+        Study::run(
+            hexacal::model::Machine::builtin(),
+            plan,
+            hexacal::measurement::Scenario::builtin(),
+            &options,
+            &|_| {},
+        )
+        .expect("built-in study")
+    })
+}
+
+#[test]
+fn strut_ends_are_the_joints_of_the_forward_kinematics_pose() {
+    let s = study();
+    for (test, angle) in [("d", 0.0f32), ("k", 123.0), ("o", 250.0)] {
+        let v = ViewState {
+            test: test.into(),
+            scheme: Scheme::Proposed,
+            angle_deg: angle,
+            ..ViewState::default()
+        };
+        let built = scene::build(s, &v).expect("scene");
+        let t = s.plan.resolve(test).expect("test");
+        let real = StrutModel::real(
+            &s.machine,
+            t.tool_length_mm,
+            &s.scenario.truth,
+            &s.scenario.platform_errors,
+        );
+        assert_eq!(built.facts.strut_ends.len(), 6);
+        // Inverse kinematics of the real machine at the drawn platform must give the drawn
+        // strut lengths: the ends are a consistent pose, not six independent points.
+        for (i, (q, p)) in built.facts.strut_ends.iter().enumerate() {
+            let qi = real.geometry.base[i];
+            assert!((*q - Vec3::new(qi.x as f32, qi.y as f32, qi.z as f32)).length() < 1e-3);
+            assert!(((*p - *q).length() - built.facts.strut_lengths[i]).abs() < 1e-3);
+        }
+        // The pose the controller commands, realised by the real machine, puts the platform
+        // joints where the scene drew them.
+        let params = scene::trace_view(s, Scheme::Proposed, test, v.direction, IterationSel::Last)
+            .expect("trace")
+            .params;
+        let controller = StrutModel::new(&s.machine, t.tool_length_mm, &params);
+        let commanded = t.pose_at(s.plan.radius_mm, f64::from(angle).to_radians());
+        let pose = real
+            .realise(&controller.command(&commanded), &commanded)
+            .expect("reachable")
+            .pose;
+        let lengths = inverse(&real.geometry, &pose);
+        for (i, length) in lengths.iter().enumerate() {
+            let pi = pose.position + pose.rotation * real.geometry.platform[i];
+            let drawn = built.facts.strut_ends[i].1;
+            assert!((drawn - Vec3::new(pi.x as f32, pi.y as f32, pi.z as f32)).length() < 1e-3);
+            assert!((*length as f32 - built.facts.strut_lengths[i]).abs() < 1e-3);
+        }
+    }
+}
+
+#[test]
+fn the_magnified_trajectory_sits_at_r_plus_m_delta_r() {
+    let s = study();
+    for m in [10.0f32, 500.0, 10_000.0] {
+        let v = ViewState {
+            test: "f".into(),
+            scheme: Scheme::Default,
+            magnification: m,
+            ..ViewState::default()
+        };
+        let built = scene::build(s, &v).expect("scene");
+        let trace = scene::trace_view(s, Scheme::Default, "f", v.direction, IterationSel::Last)
+            .expect("trace");
+        let strip = built
+            .lines
+            .iter()
+            .find(|l| l.kind == StripKind::Trajectory)
+            .expect("trajectory");
+        let c = built.facts.circle_center;
+        for (k, (th, d)) in trace.theta.iter().zip(&trace.measured_um).enumerate() {
+            let p = strip.points[k] - c;
+            // At high magnification the radius may pass through zero: compare the point.
+            let expected = (150.0 + f64::from(m) * d * 1e-3) as f32;
+            let at = Vec3::new(
+                expected * (*th as f32).cos(),
+                expected * (*th as f32).sin(),
+                0.0,
+            );
+            assert!(
+                (p - at).length() < 1e-3 * expected.abs().max(1.0),
+                "{p} vs {at}"
+            );
+            if expected > 0.0 {
+                assert!((p.truncate().length() - expected).abs() < 1e-3 * expected);
+            }
+            assert!(p.z.abs() < 1e-3);
+        }
+    }
+}
+
+#[test]
+fn unknown_tests_and_bad_magnifications_are_refused() {
+    let s = study();
+    let bad = ViewState {
+        test: "z".into(),
+        ..ViewState::default()
+    };
+    match scene::build(s, &bad) {
+        Err(SceneError::UnknownTest { name, known }) => {
+            assert_eq!(name, "z");
+            assert!(known.contains("a, b, c"));
+        }
+        other => panic!("expected an unknown test, got {other:?}"),
+    }
+    let bad = ViewState {
+        magnification: 1e6,
+        ..ViewState::default()
+    };
+    assert!(matches!(
+        scene::build(s, &bad),
+        Err(SceneError::Magnification(_))
+    ));
+}
+
+#[test]
+fn the_scale_bar_is_a_round_length_at_the_magnification() {
+    for (m, want) in [
+        (500.0f32, 100.0f32),
+        (10.0, 5000.0),
+        (10_000.0, 5.0),
+        (50.0, 1000.0),
+    ] {
+        assert_eq!(scene::nice_scale_um(m, 50.0), want, "×{m}");
+    }
+}
