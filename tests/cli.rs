@@ -444,3 +444,23 @@ fn snapshot_writes_a_png_of_the_requested_size() {
     let image = image::open(&out).expect("png").to_rgba8();
     assert_eq!(image.dimensions(), (320, 200));
 }
+
+#[test]
+fn snapshot_without_an_adapter_says_how_to_get_one() {
+    // Only DX12 allowed: no adapter on Linux, which is what a machine without any Vulkan
+    // driver sees too.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("x.png");
+    let run = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(["snapshot", "--out", out.to_str().expect("utf-8")])
+        .env("WGPU_BACKEND", "dx12")
+        .current_dir(dir.path())
+        .output()
+        .expect("run hexacal");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_ne!(run.status.code(), Some(0), "{err}");
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists());
+}
