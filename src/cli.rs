@@ -46,10 +46,52 @@ enum Command {
     Forward(ForwardArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
+    /// Open the interactive app (what `hexacal` with no command does).
+    App(AppArgs),
+    /// Open the app in demo mode: it walks through the tests and iterations with a slow orbit.
+    Demo(AppArgs),
+}
+
+#[derive(Args, Clone, Default)]
+struct AppArgs {
+    #[command(flatten)]
+    files: StudyFiles,
+    /// Start in demo mode.
+    #[arg(long)]
+    demo: bool,
+    /// Save a screenshot of the window to this PNG after --frames frames, then exit.
+    #[arg(long, value_name = "FILE")]
+    screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    #[arg(long, default_value_t = 30)]
+    frames: u32,
+}
+
+fn app(a: AppArgs) -> Result<()> {
+    let inputs = hexacal::app::StudyInputs {
+        machine: a.files.machine.clone(),
+        plan: a.files.plan.clone(),
+        scenario: a.files.scenario.clone(),
+        scenario_override: None,
+    };
+    // Bad files are reported here, before a window opens.
+    let started = std::time::Instant::now();
+    let study = hexacal::app::compute_study(&inputs).map_err(|e| anyhow::anyhow!(e))?;
+    tracing::info!(ms = started.elapsed().as_secs_f64() * 1e3, "study computed");
+    hexacal::app::run(
+        study,
+        hexacal::app::AppOptions {
+            demo: a.demo,
+            screenshot: a.screenshot,
+            screenshot_after: a.frames,
+            inputs,
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))
 }
 
 /// The machine, plan and scenario of a study (built-ins when not given).
-#[derive(Args, Clone)]
+#[derive(Args, Clone, Default)]
 struct StudyFiles {
     /// Machine file (default: the built-in pm600-like machine).
     #[arg(long, value_name = "FILE")]
@@ -266,30 +308,9 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => {
-            eprintln!(
-                "hexacal: the interactive 3D app is not built yet; showing the built-in study instead."
-            );
-            eprintln!("Run `hexacal --help` for the commands.\n");
-            reproduce(ReproduceArgs {
-                files: StudyFiles {
-                    machine: None,
-                    plan: None,
-                    scenario: None,
-                },
-                sampling: SamplingArgs {
-                    samples: None,
-                    raw: false,
-                },
-                solver: SolverArgs {
-                    free: "all".into(),
-                    lm: false,
-                    rank_threshold: 1e-6,
-                    max_iterations: 20,
-                },
-                json: false,
-            })
-        }
+        None => app(AppArgs::default()),
+        Some(Command::App(a)) => app(a),
+        Some(Command::Demo(a)) => app(AppArgs { demo: true, ..a }),
         Some(Command::Simulate(a)) => simulate_cmd(a),
         Some(Command::Calibrate(a)) => calibrate_cmd(a),
         Some(Command::Evaluate(a)) => evaluate_cmd(a),

@@ -19,6 +19,7 @@
 // several parallel arrays would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod app;
 pub mod calibration;
 pub mod evaluation;
 pub mod input;

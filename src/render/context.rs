@@ -110,6 +110,19 @@ impl RenderContext {
         })
     }
 
+    /// Wraps a device made elsewhere (the window's).
+    pub fn from_parts(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter_info: wgpu::AdapterInfo,
+    ) -> Self {
+        Self {
+            device,
+            queue,
+            adapter_info,
+        }
+    }
+
     /// Largest texture side.
     pub fn max_size(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d

@@ -9,7 +9,7 @@ mod overlay;
 mod target;
 
 pub use context::{AdapterChoice, RenderContext, RenderError};
-pub use overlay::OverlayRaster;
+pub use overlay::{FONT, OverlayRaster};
 pub use target::{OffscreenTarget, encode_png, unpad_rows};
 
 use std::collections::HashMap;
@@ -401,42 +401,45 @@ impl SceneRenderer {
         let depth_lines = segments(false);
         let top_lines = segments(true);
 
-        // Text and legend: rasterised on the CPU at the target's size, blended last.
+        // Text and legend: rasterised on the CPU at the target's size, blended last; skipped
+        // when there is none (a window draws its own text).
         let project = |p: Vec3| camera.project(p, size);
-        let overlay_image = self.overlay.rasterise(scene, size, &project);
-        let overlay_texture = device.create_texture_with_data(
-            &ctx.queue,
-            &wgpu::TextureDescriptor {
+        let overlay_bind_group = (!scene.labels.is_empty() || !scene.rects.is_empty()).then(|| {
+            let overlay_image = self.overlay.rasterise(scene, size, &project);
+            let overlay_texture = device.create_texture_with_data(
+                &ctx.queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("overlay"),
+                    size: wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                &overlay_image,
+            );
+            let overlay_view = overlay_texture.create_view(&Default::default());
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("overlay"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            &overlay_image,
-        );
-        let overlay_view = overlay_texture.create_view(&Default::default());
-        let overlay_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("overlay"),
-            layout: &self.overlay_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&overlay_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-            ],
+                layout: &self.overlay_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&overlay_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    },
+                ],
+            })
         });
 
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -486,9 +489,11 @@ impl SceneRenderer {
                 pass.draw(0..6, 0..*count);
             }
         }
-        pass.set_pipeline(&self.overlay_pipeline);
-        pass.set_bind_group(0, &overlay_bind_group, &[]);
-        pass.draw(0..3, 0..1);
+        if let Some(bind_group) = &overlay_bind_group {
+            pass.set_pipeline(&self.overlay_pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.draw(0..3, 0..1);
+        }
     }
 }
 

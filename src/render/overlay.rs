@@ -7,7 +7,7 @@ use glam::{Vec2, Vec3};
 use crate::scene::{Anchor, Scene};
 
 /// The font shipped in `assets/fonts` (DejaVu Sans, Bitstream Vera licence).
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Keeps the parsed font between frames.
 pub struct OverlayRaster {

@@ -9,6 +9,7 @@ pub struct OffscreenTarget {
     depth: wgpu::TextureView,
     resolve_texture: wgpu::Texture,
     resolve: wgpu::TextureView,
+    resolve_gamma: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -30,6 +31,7 @@ impl OffscreenTarget {
             height,
             depth_or_array_layers: 1,
         };
+        let unorm = format.remove_srgb_suffix();
         let texture = |label: &str, format, samples, usage| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -39,7 +41,11 @@ impl OffscreenTarget {
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
-                view_formats: &[],
+                view_formats: if samples == 1 && unorm != format {
+                    std::slice::from_ref(&unorm)
+                } else {
+                    &[]
+                },
             })
         };
         let color = texture(
@@ -60,9 +66,17 @@ impl OffscreenTarget {
             "resolved colour",
             format,
             1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let resolve = resolve_texture.create_view(&Default::default());
+        // The same bytes read without sRGB decoding: what a UI that works in gamma space
+        // (egui) expects of an image it shows.
+        let resolve_gamma = resolve_texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(unorm),
+            ..Default::default()
+        });
         let padded_row = padded_bytes_per_row(width);
         let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -76,6 +90,7 @@ impl OffscreenTarget {
             depth,
             resolve_texture,
             resolve,
+            resolve_gamma,
             readback,
             padded_row,
         })
@@ -84,6 +99,11 @@ impl OffscreenTarget {
     /// Size in pixels.
     pub fn size(&self) -> (u32, u32) {
         self.size
+    }
+
+    /// The resolved image viewed without sRGB decoding, for showing in a gamma-space UI.
+    pub fn display_view(&self) -> &wgpu::TextureView {
+        &self.resolve_gamma
     }
 
     /// The views to draw into.

@@ -36,6 +36,10 @@ const BALL: Material = Material {
     color: [0.92, 0.92, 0.95],
     roughness: 0.08,
 };
+const HIGHLIGHT: Material = Material {
+    color: [0.95, 0.45, 0.05],
+    roughness: 0.5,
+};
 const ACCENT: Material = Material {
     color: [0.05, 0.30, 0.55],
     roughness: 0.45,
@@ -134,6 +138,19 @@ pub(super) fn add_machine(
         );
         for bore in &jig.bores {
             let c = Vec3::new(bore.xy_mm[0] as f32, bore.xy_mm[1] as f32, 0.0);
+            if bore.number == test.bore {
+                // The selected test's bore: an orange ring around it.
+                push(
+                    scene,
+                    Shape::Cylinder,
+                    Mat4::from_scale_rotation_translation(
+                        Vec3::new(24.0, 24.0, 0.8),
+                        Quat::IDENTITY,
+                        c - Vec3::Z * 0.5,
+                    ),
+                    HIGHLIGHT,
+                );
+            }
             push(
                 scene,
                 Shape::Cylinder,

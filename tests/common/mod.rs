@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: machines and truths the shipped assets do not contain.
 #![allow(dead_code)]
 
+pub mod golden;
+
 use std::path::Path;
 
 use hexacal::measurement::rng::Rng;

@@ -1,0 +1,586 @@
+//! The interactive diagnostic app (eframe on its wgpu renderer): a study panel, the 3D
+//! viewport drawn by [`crate::render`], and the plots; the study reruns off the UI thread when
+//! the scenario is edited. The only module that uses egui.
+
+mod panel;
+mod plots;
+mod viewport;
+mod worker;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use egui::Key;
+
+use crate::measurement::Scheme;
+use crate::measurement::plan::Direction;
+use crate::scene::{self, IterationSel, ViewState};
+use crate::study::Study;
+
+pub use viewport::OrbitCamera;
+pub use worker::{StudyInputs, compute_study};
+
+/// How the app is started.
+#[derive(Clone, Debug, Default)]
+pub struct AppOptions {
+    /// Walk through the tests and iterations with a slow orbit.
+    pub demo: bool,
+    /// Save a screenshot of the window here after `screenshot_after` frames, then exit.
+    pub screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    pub screenshot_after: u32,
+    /// Machine, plan and scenario files (built-ins where `None`).
+    pub inputs: StudyInputs,
+}
+
+/// What the plot area shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum PlotTab {
+    /// Polar error plot of the selected test.
+    Polar,
+    /// RMS residual per iteration.
+    Convergence,
+    /// Identified parameters with error bars.
+    Parameters,
+    /// Singular values and blind directions.
+    Singular,
+    /// Table III.
+    Table,
+    /// Flatness and parallelity.
+    Flatness,
+}
+
+/// A test's name, circularity and centre deviation (µm) for the test list.
+pub type TestSummary = (String, f64, f64);
+
+/// The selected test's trajectories, one per direction.
+pub type DirectionTraces = Vec<(Direction, scene::TraceView)>;
+
+/// Settings remembered between runs.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct Remembered {
+    test: String,
+    scheme: Scheme,
+    magnification: f32,
+    tab: PlotTab,
+}
+
+/// The application.
+pub struct HexacalApp {
+    study: Arc<Study>,
+    inputs: StudyInputs,
+    view: ViewState,
+    camera: OrbitCamera,
+    viewport: viewport::Viewport,
+    worker: worker::Worker,
+    tab: PlotTab,
+    playing: bool,
+    playing_motion: bool,
+    last_step: Instant,
+    demo: bool,
+    demo_started: Instant,
+    error: Option<String>,
+    status: String,
+    frames: u32,
+    options: AppOptions,
+    screenshot_requested: bool,
+    snapshot_dir: PathBuf,
+    /// Paths typed in the file fields.
+    paths: [String; 3],
+    /// Frame times, ms, for the status line.
+    frame_ms: f32,
+    last_frame: Instant,
+    /// Per-test summary for one (study, scheme).
+    summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
+    /// The scenario being edited in the what-if panel.
+    scenario_edit: Option<crate::measurement::Scenario>,
+    /// The scene of the last (study, view), rebuilt only when either changes.
+    scene_cache: Option<(usize, ViewState, Arc<scene::Scene>)>,
+    /// Both directions' trajectories of the last (study, test, scheme, iteration).
+    trace_cache: Option<(usize, ViewState, Arc<DirectionTraces>)>,
+}
+
+impl HexacalApp {
+    /// Builds the app around an already computed study.
+    pub fn new(cc: &eframe::CreationContext<'_>, study: Study, options: AppOptions) -> Self {
+        let render_state = cc.wgpu_render_state.clone();
+        install_fonts(&cc.egui_ctx);
+        let mut view = ViewState::default();
+        let mut tab = PlotTab::Polar;
+        if let Some(r) = cc
+            .storage
+            .and_then(|s| eframe::get_value::<Remembered>(s, eframe::APP_KEY))
+        {
+            if study.plan.resolve(&r.test).is_some() {
+                view.test = r.test;
+            }
+            view.scheme = r.scheme;
+            view.magnification = r.magnification.clamp(
+                crate::scene::MAGNIFICATION_RANGE.0,
+                crate::scene::MAGNIFICATION_RANGE.1,
+            );
+            tab = r.tab;
+        }
+        let focus = viewport::focus_of(&study, &view.test);
+        let paths = [
+            path_text(&options.inputs.machine),
+            path_text(&options.inputs.plan),
+            path_text(&options.inputs.scenario),
+        ];
+        Self {
+            study: Arc::new(study),
+            inputs: options.inputs.clone(),
+            view,
+            camera: OrbitCamera::framing(focus),
+            viewport: viewport::Viewport::new(render_state),
+            worker: worker::Worker::new(cc.egui_ctx.clone()),
+            tab,
+            playing: false,
+            playing_motion: false,
+            last_step: Instant::now(),
+            demo: options.demo,
+            demo_started: Instant::now(),
+            error: None,
+            status: String::new(),
+            frames: 0,
+            options,
+            screenshot_requested: false,
+            snapshot_dir: PathBuf::from("."),
+            paths,
+            frame_ms: 0.0,
+            last_frame: Instant::now(),
+            summary: (None, Vec::new()),
+            scenario_edit: None,
+            scene_cache: None,
+            trace_cache: None,
+        }
+    }
+
+    fn study_key(&self) -> usize {
+        Arc::as_ptr(&self.study) as usize
+    }
+
+    /// The scene of the current state (cached).
+    pub fn scene(&mut self) -> Result<Arc<scene::Scene>, String> {
+        let key = self.study_key();
+        if let Some((k, v, s)) = &self.scene_cache
+            && *k == key
+            && *v == self.view
+        {
+            return Ok(s.clone());
+        }
+        let s = Arc::new(scene::build(&self.study, &self.view).map_err(|e| e.to_string())?);
+        self.scene_cache = Some((key, self.view.clone(), s.clone()));
+        Ok(s)
+    }
+
+    /// CCW and CW trajectories of the selected test at the selected iteration (cached).
+    pub fn traces(&mut self) -> Arc<DirectionTraces> {
+        let key = self.study_key();
+        // Only what the trajectories depend on.
+        let mut v = self.view.clone();
+        v.angle_deg = 0.0;
+        v.magnification = 1.0;
+        v.layers = Default::default();
+        v.direction = Direction::Ccw;
+        v.colouring = Default::default();
+        if let Some((k, cached, t)) = &self.trace_cache
+            && *k == key
+            && *cached == v
+        {
+            return t.clone();
+        }
+        let t: DirectionTraces = DIRECTIONS
+            .iter()
+            .filter_map(|d| {
+                scene::trace_view(&self.study, v.scheme, &v.test, *d, v.iteration)
+                    .ok()
+                    .map(|t| (*d, t))
+            })
+            .collect();
+        let t = Arc::new(t);
+        self.trace_cache = Some((key, v, t.clone()));
+        t
+    }
+
+    /// The study shown.
+    pub fn study(&self) -> &Study {
+        &self.study
+    }
+
+    /// The view state.
+    pub fn view(&self) -> &ViewState {
+        &self.view
+    }
+
+    /// The selected plot tab.
+    pub fn tab(&self) -> PlotTab {
+        self.tab
+    }
+
+    /// The error shown in the UI, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Opens study files (as the Files section and drag and drop do): the study is recomputed
+    /// off the UI thread, and kept as it is if a file is bad.
+    pub fn open_files(
+        &mut self,
+        machine: Option<PathBuf>,
+        plan: Option<PathBuf>,
+        scenario: Option<PathBuf>,
+    ) {
+        self.paths = [path_text(&machine), path_text(&plan), path_text(&scenario)];
+        self.load_files();
+    }
+
+    /// Iterations available for the current scheme.
+    fn iterations(&self) -> usize {
+        self.study
+            .results
+            .iter()
+            .find(|r| r.scheme == self.view.scheme)
+            .and_then(|r| r.identification.as_ref())
+            .map_or(0, |id| id.iterations())
+    }
+
+    /// The iteration shown, as a number.
+    pub fn iteration(&self) -> usize {
+        match self.view.iteration {
+            IterationSel::Last => self.iterations(),
+            IterationSel::Index(i) => i.min(self.iterations()),
+        }
+    }
+
+    fn step_iteration(&mut self, delta: i64) {
+        let n = self.iterations() as i64;
+        let i = (self.iteration() as i64 + delta).clamp(0, n) as usize;
+        self.view.iteration = if i as i64 == n {
+            IterationSel::Last
+        } else {
+            IterationSel::Index(i)
+        };
+    }
+
+    fn step_test(&mut self, delta: i64) {
+        let tests: Vec<String> = self
+            .study
+            .plan
+            .tests
+            .iter()
+            .map(|t| t.name.clone())
+            .collect();
+        let i = tests.iter().position(|t| *t == self.view.test).unwrap_or(0) as i64;
+        let n = tests.len() as i64;
+        if n == 0 {
+            return;
+        }
+        let j = (i + delta).rem_euclid(n) as usize;
+        self.select_test(&tests[j].clone());
+    }
+
+    /// Selects a test and frames it.
+    pub fn select_test(&mut self, name: &str) {
+        if self.study.plan.resolve(name).is_some() {
+            self.view.test = name.to_string();
+            self.camera
+                .set_target(viewport::focus_of(&self.study, name));
+        }
+    }
+
+    /// Selects a scheme.
+    pub fn select_scheme(&mut self, scheme: Scheme) {
+        self.view.scheme = scheme;
+    }
+
+    fn keyboard(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let pressed = |k: Key| ctx.input(|i| i.key_pressed(k));
+        if pressed(Key::ArrowLeft) {
+            self.step_iteration(-1);
+        }
+        if pressed(Key::ArrowRight) {
+            self.step_iteration(1);
+        }
+        if pressed(Key::ArrowUp) {
+            self.step_test(-1);
+        }
+        if pressed(Key::ArrowDown) {
+            self.step_test(1);
+        }
+        if pressed(Key::Space) {
+            self.playing = !self.playing;
+            if self.playing && self.iteration() == self.iterations() {
+                self.view.iteration = IterationSel::Index(0);
+            }
+            self.last_step = Instant::now();
+        }
+        for (k, s) in [
+            (Key::Num1, Scheme::Default),
+            (Key::Num2, Scheme::ConvA),
+            (Key::Num3, Scheme::ConvB),
+            (Key::Num4, Scheme::Proposed),
+        ] {
+            if pressed(k) {
+                self.select_scheme(s);
+            }
+        }
+        if pressed(Key::F) {
+            self.camera = OrbitCamera::framing(viewport::focus_of(&self.study, &self.view.test));
+        }
+        if pressed(Key::S) {
+            self.save_viewport_snapshot();
+        }
+    }
+
+    fn save_viewport_snapshot(&mut self) {
+        let name = format!(
+            "hexacal-{}-{}-it{}.png",
+            self.view.test,
+            self.view.scheme.key(),
+            self.iteration()
+        );
+        let path = self.snapshot_dir.join(name);
+        match self
+            .viewport
+            .save_png(&self.study, &self.view, &self.camera.camera(), &path)
+        {
+            Ok(()) => self.status = format!("saved {}", path.display()),
+            Err(e) => self.error = Some(format!("snapshot: {e}")),
+        }
+    }
+
+    fn animate(&mut self, ctx: &egui::Context) {
+        let now = Instant::now();
+        if self.playing && now - self.last_step > Duration::from_millis(700) {
+            self.last_step = now;
+            if self.iteration() >= self.iterations() {
+                self.playing = false;
+            } else {
+                self.step_iteration(1);
+            }
+        }
+        if self.playing_motion {
+            let dt = ctx.input(|i| i.stable_dt).min(0.1);
+            self.view.angle_deg = (self.view.angle_deg + 60.0 * dt) % 360.0;
+        }
+        if self.demo {
+            // A slow orbit; a new test and the iterations from the prior every few seconds.
+            let t = self.demo_started.elapsed().as_secs_f32();
+            self.camera.yaw_deg += 6.0 * ctx.input(|i| i.stable_dt).min(0.1);
+            let phase = (t / 2.0) as usize;
+            let tests: Vec<String> = self
+                .study
+                .plan
+                .tests
+                .iter()
+                .map(|t| t.name.clone())
+                .collect();
+            let per_test = self.iterations() + 2;
+            if !tests.is_empty() {
+                let test = &tests[(phase / per_test) % tests.len()];
+                if *test != self.view.test {
+                    self.view.test = test.clone();
+                    self.camera.target = viewport::focus_of(&self.study, test);
+                }
+                let i = phase % per_test;
+                self.view.iteration = IterationSel::Index(i.min(self.iterations()));
+                self.view.scheme = Scheme::Proposed;
+            }
+            self.view.angle_deg = (t * 30.0) % 360.0;
+        }
+        if self.playing || self.playing_motion || self.demo || self.worker.busy() {
+            ctx.request_repaint();
+        }
+    }
+
+    fn take_worker_result(&mut self) {
+        if let Some(result) = self.worker.poll() {
+            match result {
+                Ok((study, inputs, ms)) => {
+                    self.study = Arc::new(study);
+                    self.inputs = inputs;
+                    self.error = None;
+                    self.status = format!("study recomputed in {ms:.0} ms");
+                    if self.inputs.scenario_override.is_none() {
+                        self.scenario_edit = None;
+                    }
+                    if self.study.plan.resolve(&self.view.test).is_none()
+                        && let Some(first) = self.study.plan.tests.first()
+                    {
+                        self.view.test = first.name.clone();
+                    }
+                }
+                // The study shown stays as it was.
+                Err(e) => self.error = Some(e),
+            }
+        }
+    }
+
+    fn handle_dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        for path in dropped {
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            // The file's own fields tell what it is.
+            let slot = if text.contains("base_joints_mm") {
+                0
+            } else if text.contains("[[tests]]") {
+                1
+            } else {
+                2
+            };
+            self.paths[slot] = path.display().to_string();
+            self.load_files();
+        }
+    }
+
+    /// Recomputes with the files named in the fields; errors leave the current study.
+    fn load_files(&mut self) {
+        let to_path = |s: &str| {
+            let s = s.trim();
+            (!s.is_empty()).then(|| PathBuf::from(s))
+        };
+        let mut inputs = self.inputs.clone();
+        inputs.machine = to_path(&self.paths[0]);
+        inputs.plan = to_path(&self.paths[1]);
+        inputs.scenario = to_path(&self.paths[2]);
+        inputs.scenario_override = None;
+        self.worker.submit(inputs);
+    }
+
+    fn screenshot_flow(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.options.screenshot.clone() else {
+            return;
+        };
+        if !self.screenshot_requested && self.frames >= self.options.screenshot_after {
+            self.screenshot_requested = true;
+            eprintln!(
+                "hexacal: {} frames, frame time {:.1} ms (smoothed), 3D view {:.1} ms",
+                self.frames, self.frame_ms, self.viewport.draw_ms
+            );
+            let closer = ctx.clone();
+            let callback = egui::ScreenshotCallback::new(move |image| {
+                let [w, h] = image.size;
+                let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                let result = image::RgbaImage::from_raw(w as u32, h as u32, bytes)
+                    .ok_or_else(|| "screenshot size mismatch".to_string())
+                    .and_then(|img| {
+                        crate::snapshot::write_png(&img, &path).map_err(|e| e.to_string())
+                    });
+                match result {
+                    Ok(()) => eprintln!(
+                        "hexacal: saved a screenshot of the window to {}",
+                        path.display()
+                    ),
+                    Err(e) => eprintln!("hexacal: screenshot failed: {e}"),
+                }
+                closer.send_viewport_cmd(egui::ViewportCommand::Close);
+            });
+            ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(callback));
+        }
+        ctx.request_repaint();
+    }
+}
+
+/// DejaVu Sans after egui's own fonts: it has the µ, arrows, sub- and superscripts the
+/// labels use, and the snapshots use it too.
+fn install_fonts(ctx: &egui::Context) {
+    let mut fonts = egui::FontDefinitions::default();
+    fonts.font_data.insert(
+        "dejavu".into(),
+        Arc::new(egui::FontData::from_static(crate::render::FONT)),
+    );
+    for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
+        fonts
+            .families
+            .entry(family)
+            .or_default()
+            .push("dejavu".into());
+    }
+    ctx.set_fonts(fonts);
+}
+
+fn path_text(p: &Option<PathBuf>) -> String {
+    p.as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
+}
+
+impl eframe::App for HexacalApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        let now = Instant::now();
+        self.frame_ms = 0.9 * self.frame_ms + 0.1 * (now - self.last_frame).as_secs_f32() * 1e3;
+        self.last_frame = now;
+        self.frames += 1;
+        self.take_worker_result();
+        self.handle_dropped_files(&ctx);
+        self.keyboard(&ctx);
+        self.animate(&ctx);
+        panel::top_bar(self, ui);
+        egui::Panel::left("study")
+            .resizable(true)
+            .default_size(300.0)
+            .show(ui, |ui| panel::study_panel(self, ui));
+        egui::Panel::right("plots")
+            .resizable(true)
+            .default_size(460.0)
+            .show(ui, |ui| plots::plot_panel(self, ui));
+        egui::CentralPanel::default().show(ui, |ui| viewport::show(self, ui));
+        self.screenshot_flow(&ctx);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(
+            storage,
+            eframe::APP_KEY,
+            &Remembered {
+                test: self.view.test.clone(),
+                scheme: self.view.scheme,
+                magnification: self.view.magnification,
+                tab: self.tab,
+            },
+        );
+    }
+}
+
+/// Opens the window on `study` and runs until it is closed.
+pub fn run(study: Study, options: AppOptions) -> eframe::Result {
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("hexacal — hexapod calibration by circular tests")
+            .with_inner_size([1280.0, 800.0])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        persist_window: options.screenshot.is_none(),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "hexacal",
+        native,
+        Box::new(move |cc| Ok(Box::new(HexacalApp::new(cc, study, options)))),
+    )
+}
+
+/// Directions of the selected test, for the polar plot.
+pub(crate) const DIRECTIONS: [Direction; 2] = [Direction::Ccw, Direction::Cw];
+
+/// The scene of the current state (for tests and snapshots of the viewport).
+pub fn current_scene(app: &HexacalApp) -> Result<scene::Scene, scene::SceneError> {
+    scene::build(&app.study, &app.view)
+}
+
+/// Builds an app for tests and embedding, from a creation context.
+pub fn app_for(cc: &eframe::CreationContext<'_>, study: Study) -> HexacalApp {
+    HexacalApp::new(cc, study, AppOptions::default())
+}

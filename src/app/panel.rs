@@ -1,0 +1,358 @@
+//! The study panel: files, tests at a glance, scheme, iteration stepper, magnification,
+//! layers, and the what-if scenario editor.
+
+use super::{HexacalApp, PlotTab, StudyInputs};
+use crate::measurement::Scheme;
+use crate::measurement::plan::Direction;
+use crate::scene::{IterationSel, MAGNIFICATION_RANGE, StrutColouring};
+
+/// Title, status and errors.
+pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    egui::Panel::top("top").show(ui, |ui| {
+        ui.horizontal(|ui| {
+            ui.heading("hexacal");
+            ui.label(format!(
+                "{} · {} · {}",
+                app.study.machine.name, app.study.plan.name, app.study.scenario.name
+            ));
+            ui.separator();
+            ui.label(format!(
+                "Test {} · {} · iteration {} of {}",
+                app.view.test,
+                app.view.scheme.label(),
+                app.iteration(),
+                app.iterations()
+            ));
+            ui.separator();
+            if app.worker.busy() {
+                ui.spinner();
+                ui.label("recomputing…");
+            } else if !app.status.is_empty() {
+                ui.label(&app.status);
+            }
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                ui.label(format!(
+                    "frame {:.1} ms · 3D {:.1} ms",
+                    app.frame_ms, app.viewport.draw_ms
+                ));
+                let demo = if app.demo { "Stop demo" } else { "Demo" };
+                if ui.button(demo).clicked() {
+                    app.demo = !app.demo;
+                    app.demo_started = std::time::Instant::now();
+                }
+            });
+        });
+        if let Some(e) = app.error.clone() {
+            ui.horizontal(|ui| {
+                ui.colored_label(egui::Color32::from_rgb(190, 30, 30), format!("Error: {e}"));
+                if ui.small_button("dismiss").clicked() {
+                    app.error = None;
+                }
+            });
+        }
+    });
+}
+
+/// Circularity and centre deviation of every test's jig measurement under a scheme's final
+/// model, computed once per study and scheme.
+fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
+    let key = (std::sync::Arc::as_ptr(&app.study) as usize, app.view.scheme);
+    if app.summary.0 == Some(key) {
+        return app.summary.1.clone();
+    }
+    let study = app.study.clone();
+    let rows: Vec<super::TestSummary> = study
+        .plan
+        .tests
+        .iter()
+        .map(|t| {
+            let view = crate::scene::trace_view(
+                &study,
+                app.view.scheme,
+                &t.name,
+                Direction::Ccw,
+                IterationSel::Last,
+            );
+            match view {
+                Ok(v) => {
+                    let trace = crate::measurement::Trace {
+                        test: t.name.clone(),
+                        direction: Direction::Ccw,
+                        holder: String::new(),
+                        tool_length_mm: 0.0,
+                        center_mm: [0.0; 3],
+                        orientation_deg: [0.0; 2],
+                        fixed_ball_mm: [0.0; 3],
+                        angles_deg: v.theta.iter().map(|a| a.to_degrees()).collect(),
+                        deviation_um: v.measured_um.clone(),
+                    };
+                    crate::evaluation::circle_metrics(&[&trace], study.plan.radius_mm)
+                        .map_or((t.name.clone(), f64::NAN, f64::NAN), |m| {
+                            (t.name.clone(), m.circularity_um, m.center_deviation_um)
+                        })
+                }
+                Err(_) => (t.name.clone(), f64::NAN, f64::NAN),
+            }
+        })
+        .collect();
+    app.summary = (Some(key), rows.clone());
+    rows
+}
+
+/// The left panel.
+pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.collapsing("Files", |ui| {
+            for (i, label) in ["Machine", "Plan", "Scenario"].iter().enumerate() {
+                ui.horizontal(|ui| {
+                    ui.label(format!("{label}:"));
+                    ui.add(
+                        egui::TextEdit::singleline(&mut app.paths[i])
+                            .hint_text("built-in")
+                            .desired_width(190.0),
+                    );
+                });
+            }
+            ui.horizontal(|ui| {
+                if ui.button("Open").clicked() {
+                    app.load_files();
+                }
+                if ui.button("Built-ins").clicked() {
+                    app.paths = Default::default();
+                    app.load_files();
+                }
+                if ui.button("Save scenario").clicked() {
+                    save_scenario(app);
+                }
+            });
+            ui.label("Or drop machine, plan or scenario files on the window.");
+        });
+        ui.separator();
+        ui.strong("Scheme");
+        ui.horizontal_wrapped(|ui| {
+            for (k, s) in Scheme::ALL.iter().enumerate() {
+                let r = ui.selectable_label(app.view.scheme == *s, format!("{} {}", k + 1, s.label()));
+                if r.clicked() {
+                    app.select_scheme(*s);
+                }
+            }
+        });
+        ui.separator();
+        ui.strong("Iteration");
+        ui.horizontal(|ui| {
+            if ui.button("<").on_hover_text("previous (left arrow)").clicked() {
+                app.step_iteration(-1);
+            }
+            let n = app.iterations();
+            let mut i = app.iteration();
+            let slider = ui.add_enabled(
+                n > 0,
+                egui::Slider::new(&mut i, 0..=n.max(1)).integer().text("step"),
+            );
+            if slider.changed() {
+                app.view.iteration = if i >= n {
+                    IterationSel::Last
+                } else {
+                    IterationSel::Index(i)
+                };
+            }
+            if ui.button(">").on_hover_text("next (right arrow)").clicked() {
+                app.step_iteration(1);
+            }
+            let play = if app.playing { "Pause" } else { "Play" };
+            if ui.button(play).on_hover_text("space").clicked() {
+                app.playing = !app.playing;
+                if app.playing && app.iteration() == app.iterations() {
+                    app.view.iteration = IterationSel::Index(0);
+                }
+            }
+        });
+        ui.label(format!("iteration {} of {}", app.iteration(), app.iterations()));
+        ui.separator();
+        ui.strong("Magnification");
+        ui.add(
+            egui::Slider::new(
+                &mut app.view.magnification,
+                MAGNIFICATION_RANGE.0..=MAGNIFICATION_RANGE.1,
+            )
+            .logarithmic(true)
+            .prefix("×")
+            .text("errors"),
+        );
+        ui.horizontal(|ui| {
+            ui.label("Trace:");
+            ui.selectable_value(&mut app.view.direction, Direction::Ccw, "CCW");
+            ui.selectable_value(&mut app.view.direction, Direction::Cw, "CW");
+            ui.separator();
+            ui.checkbox(&mut app.playing_motion, "move round the circle");
+        });
+        ui.add(egui::Slider::new(&mut app.view.angle_deg, 0.0..=360.0).text("angle °"));
+        ui.separator();
+        ui.strong("Tests");
+        let summary = test_summary(app);
+        egui::Grid::new("tests").striped(true).show(ui, |ui| {
+            ui.label("");
+            ui.label("circularity");
+            ui.label("centre dev.");
+            ui.end_row();
+            for (name, circ, cd) in summary {
+                let selected = name == app.view.test;
+                if ui.selectable_label(selected, format!("test {name}")).clicked() {
+                    app.select_test(&name);
+                }
+                ui.label(format!("{circ:.1} µm"));
+                ui.label(format!("{cd:.1} µm"));
+                ui.end_row();
+            }
+        });
+        ui.separator();
+        ui.collapsing("Layers", |ui| {
+            let l = &mut app.view.layers;
+            ui.checkbox(&mut l.machine, "machine");
+            ui.checkbox(&mut l.jig, "table, jig and balls");
+            ui.checkbox(&mut l.ballbar, "ball bar");
+            ui.checkbox(&mut l.reference_circle, "reference circle");
+            ui.checkbox(&mut l.trajectory, "jig test with this model");
+            ui.checkbox(&mut l.predicted, "model prediction of the calibration trace");
+            ui.checkbox(&mut l.measured, "calibration trace");
+            ui.checkbox(&mut l.centre_arrow, "centre deviation arrow");
+            ui.checkbox(&mut l.base_corrections, "base-joint corrections");
+            ui.checkbox(&mut l.triad, "axis triad");
+            ui.checkbox(&mut l.scale_bar, "scale bar");
+            ui.checkbox(&mut l.labels, "labels");
+            ui.horizontal(|ui| {
+                ui.label("struts by");
+                ui.selectable_value(&mut app.view.colouring, StrutColouring::StrokeUse, "stroke use");
+                ui.selectable_value(&mut app.view.colouring, StrutColouring::LengthError, "|ΔL|");
+            });
+        });
+        ui.collapsing("Scenario (what-if)", |ui| what_if(app, ui));
+        ui.separator();
+        ui.small("Keys: Left/Right iteration · Up/Down test · Space play · 1-4 scheme · F frame · S snapshot");
+        if app.tab == PlotTab::Polar {
+            ui.small("Drag to orbit, right-drag to pan, wheel to zoom; hover struts and joints.");
+        }
+    });
+}
+
+fn save_scenario(app: &mut HexacalApp) {
+    let path =
+        std::path::PathBuf::from(format!("hexacal-scenario-{}.toml", app.study.scenario.seed));
+    if path.exists() {
+        app.error = Some(format!("{}: file exists; not overwritten", path.display()));
+        return;
+    }
+    match toml::to_string_pretty(&app.study.scenario) {
+        Ok(text) => match std::fs::write(&path, text) {
+            Ok(()) => app.status = format!("saved {}", path.display()),
+            Err(e) => app.error = Some(format!("{}: {e}", path.display())),
+        },
+        Err(e) => app.error = Some(format!("scenario: {e}")),
+    }
+}
+
+/// Every injected error of the scenario, editable; a change recomputes the study off the UI
+/// thread.
+fn what_if(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let study_scenario = app.study.scenario.clone();
+    let s = app.scenario_edit.get_or_insert(study_scenario);
+    let mut changed = false;
+    let mut um = |ui: &mut egui::Ui, v: &mut f64, range: std::ops::RangeInclusive<f64>| {
+        let mut x = *v * 1e3;
+        let r = ui.add(
+            egui::DragValue::new(&mut x)
+                .speed(1.0)
+                .range(range)
+                .suffix(" µm"),
+        );
+        if r.changed() {
+            *v = x * 1e-3;
+            changed = true;
+        }
+    };
+    ui.label("True ΔL");
+    egui::Grid::new("dl").show(ui, |ui| {
+        for i in 0..6 {
+            ui.label(format!("dL{}", i + 1));
+            um(ui, &mut s.truth.dl_mm[i], -2000.0..=2000.0);
+            if i % 2 == 1 {
+                ui.end_row();
+            }
+        }
+    });
+    ui.label("True ΔQ (x, y, z)");
+    egui::Grid::new("dq").show(ui, |ui| {
+        for i in 0..6 {
+            ui.label(format!("dQ{}", i + 1));
+            for k in 0..3 {
+                um(ui, &mut s.truth.dq_mm[i][k], -2000.0..=2000.0);
+            }
+            ui.end_row();
+        }
+    });
+    ui.label("Unmodelled ΔP (x, y, z)");
+    egui::Grid::new("dp").show(ui, |ui| {
+        for i in 0..6 {
+            ui.label(format!("dP{}", i + 1));
+            for k in 0..3 {
+                um(ui, &mut s.platform_errors.dp_mm[i][k], -500.0..=500.0);
+            }
+            ui.end_row();
+        }
+    });
+    let mut plain = |ui: &mut egui::Ui, label: &str, v: &mut f64, max: f64| {
+        ui.horizontal(|ui| {
+            ui.label(label);
+            if ui
+                .add(
+                    egui::DragValue::new(v)
+                        .speed(0.05)
+                        .range(0.0..=max)
+                        .suffix(" µm"),
+                )
+                .changed()
+            {
+                changed = true;
+            }
+        });
+    };
+    plain(ui, "ball-bar noise σ", &mut s.ballbar.noise_sigma_um, 50.0);
+    plain(ui, "resolution", &mut s.ballbar.resolution_um, 10.0);
+    plain(ui, "bar length error", &mut s.ballbar.length_error_um, 50.0);
+    plain(
+        ui,
+        "fixed-ball shift σ (Conv)",
+        &mut s.setup.fixed_ball_shift_sigma_um,
+        500.0,
+    );
+    plain(
+        ui,
+        "moving-ball offset σ (Conv)",
+        &mut s.setup.moving_ball_offset_sigma_um,
+        500.0,
+    );
+    plain(
+        ui,
+        "set-up measurement (Conv-B)",
+        &mut s.setup.measurement_uncertainty_um,
+        100.0,
+    );
+    for holder in ["short", "long"] {
+        if let Some(v) = s.jig_repeatability_um.get_mut(holder) {
+            plain(ui, &format!("jig repeatability, {holder} holder"), v, 100.0);
+        }
+    }
+    ui.horizontal(|ui| {
+        ui.label("seed");
+        if ui.add(egui::DragValue::new(&mut s.seed)).changed() {
+            changed = true;
+        }
+    });
+    if changed {
+        let inputs = StudyInputs {
+            scenario_override: Some(s.clone()),
+            ..app.inputs.clone()
+        };
+        app.worker.submit(inputs);
+    }
+}

@@ -1,0 +1,427 @@
+//! The plots beside the 3D view: polar error plot (Fig. 6), convergence, identified
+//! parameters, singular values, Table III and Fig. 7.
+
+use egui::Color32;
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
+
+use super::{HexacalApp, PlotTab};
+use crate::measurement::Scheme;
+use crate::model::params::{PARAM_COUNT, param_name};
+
+fn scheme_colour(s: Scheme) -> Color32 {
+    match s {
+        Scheme::Default => Color32::from_rgb(120, 120, 120),
+        Scheme::ConvA => Color32::from_rgb(220, 120, 20),
+        Scheme::ConvB => Color32::from_rgb(150, 60, 170),
+        Scheme::Proposed => Color32::from_rgb(20, 90, 220),
+    }
+}
+
+/// The right panel.
+pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    ui.horizontal_wrapped(|ui| {
+        for (tab, label) in [
+            (PlotTab::Polar, "Polar"),
+            (PlotTab::Convergence, "Convergence"),
+            (PlotTab::Parameters, "Parameters"),
+            (PlotTab::Singular, "Singular values"),
+            (PlotTab::Table, "Table III"),
+            (PlotTab::Flatness, "Flatness · parallelity"),
+        ] {
+            ui.selectable_value(&mut app.tab, tab, label);
+        }
+    });
+    ui.separator();
+    match app.tab {
+        PlotTab::Polar => polar(app, ui),
+        PlotTab::Convergence => convergence(app, ui),
+        PlotTab::Parameters => parameters(app, ui),
+        PlotTab::Singular => singular(app, ui),
+        PlotTab::Table => table(app, ui),
+        PlotTab::Flatness => flatness(app, ui),
+    }
+}
+
+/// A round µm-per-division for a peak deviation.
+pub fn division_um(peak_um: f64) -> f64 {
+    let target = (peak_um / 3.0).max(0.5);
+    let mut best = 0.5;
+    for exp in -1..5 {
+        for base in [1.0, 2.0, 5.0] {
+            let v = base * 10f64.powi(exp);
+            if (v - target).abs() < (best - target).abs() {
+                best = v;
+            }
+        }
+    }
+    best
+}
+
+fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let traces = app.traces();
+    let layers = app.view.layers;
+    let peak = traces
+        .iter()
+        .flat_map(|(_, v)| {
+            let predicted: &[f64] = if layers.predicted {
+                &v.predicted_um
+            } else {
+                &[]
+            };
+            let calibration: &[f64] = if layers.measured {
+                &v.calibration_um
+            } else {
+                &[]
+            };
+            v.measured_um.iter().chain(predicted).chain(calibration)
+        })
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let div = division_um(peak);
+    // The reference circle sits four divisions out, so that −4 div still plots inside.
+    let r0 = 5.0 * div;
+    ui.label(format!(
+        "Test {} · {} · iteration {} — {div} µm per division, reference circle at the bold ring",
+        app.view.test,
+        app.view.scheme.label(),
+        app.iteration()
+    ));
+    let ring = |r: f64| -> PlotPoints<'static> {
+        (0..=180)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 180.0;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect()
+    };
+    let trace_points = |theta: &[f64], d: &[f64]| -> PlotPoints<'static> {
+        theta
+            .iter()
+            .zip(d)
+            .map(|(t, d)| [(r0 + d) * t.cos(), (r0 + d) * t.sin()])
+            .collect()
+    };
+    Plot::new("polar")
+        .data_aspect(1.0)
+        .show_axes(false)
+        .show_grid(false)
+        .legend(Legend::default())
+        .height(ui.available_height().min(520.0))
+        .show(ui, |plot| {
+            for k in 1..=9 {
+                let r = f64::from(k) * div;
+                let (w, c) = if k == 5 {
+                    (1.8, Color32::from_gray(40))
+                } else {
+                    (0.6, Color32::from_gray(190))
+                };
+                plot.line(Line::new("", ring(r)).width(w).color(c).allow_hover(false));
+            }
+            for (d, v) in traces.iter() {
+                let (name, colour) = match d {
+                    crate::measurement::plan::Direction::Ccw => (
+                        "jig test with this model, CCW",
+                        Color32::from_rgb(20, 90, 230),
+                    ),
+                    crate::measurement::plan::Direction::Cw => (
+                        "jig test with this model, CW",
+                        Color32::from_rgb(0, 170, 200),
+                    ),
+                };
+                plot.line(
+                    Line::new(name, trace_points(&v.theta, &v.measured_um))
+                        .width(2.0)
+                        .color(colour),
+                );
+                if !v.predicted_um.is_empty() && app.view.layers.predicted {
+                    plot.line(
+                        Line::new(
+                            format!("model prediction of the calibration trace, {}", d.as_str()),
+                            trace_points(&v.calibration_theta, &v.predicted_um),
+                        )
+                        .width(1.5)
+                        .color(Color32::from_rgb(240, 110, 10)),
+                    );
+                }
+                if !v.calibration_um.is_empty() && app.view.layers.measured {
+                    plot.line(
+                        Line::new(
+                            format!("calibration trace, {}", d.as_str()),
+                            trace_points(&v.calibration_theta, &v.calibration_um),
+                        )
+                        .width(1.0)
+                        .color(Color32::from_rgb(130, 20, 150)),
+                    );
+                }
+            }
+        });
+}
+
+fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    ui.label("RMS residual per iteration (log₁₀ µm); the selected iteration is marked.");
+    let study = app.study.clone();
+    let current = app.iteration();
+    Plot::new("convergence")
+        .legend(Legend::default())
+        .x_axis_label("iteration")
+        .y_axis_label("log₁₀ RMS residual, µm")
+        .height(ui.available_height().min(420.0))
+        .show(ui, |plot| {
+            for r in &study.results {
+                let Some(id) = &r.identification else {
+                    continue;
+                };
+                let pts: Vec<[f64; 2]> = id
+                    .history
+                    .iter()
+                    .map(|h| [h.iteration as f64, h.rms_um.max(1e-6).log10()])
+                    .collect();
+                plot.line(
+                    Line::new(r.scheme.label(), pts.clone())
+                        .color(scheme_colour(r.scheme))
+                        .width(2.0),
+                );
+                if r.scheme == app.view.scheme
+                    && let Some(p) = pts.get(current)
+                {
+                    plot.points(
+                        Points::new("selected", vec![*p])
+                            .radius(6.0)
+                            .color(scheme_colour(r.scheme)),
+                    );
+                }
+            }
+        });
+}
+
+fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let study = app.study.clone();
+    let Some(id) = study
+        .results
+        .iter()
+        .find(|r| r.scheme == app.view.scheme)
+        .and_then(|r| r.identification.as_ref())
+    else {
+        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+        return;
+    };
+    let i = app.iteration().min(id.iterations());
+    let k = id.history[i].params.to_vector();
+    let truth = study.scenario.truth.to_vector();
+    ui.label(format!(
+        "{} at iteration {i}: identified (bars, ±1σ), true injected values (red dots), µm",
+        app.view.scheme.label()
+    ));
+    let bars: Vec<Bar> = (0..PARAM_COUNT)
+        .map(|j| {
+            Bar::new(j as f64, k[j] * 1e3)
+                .name(param_name(j))
+                .width(0.7)
+        })
+        .collect();
+    Plot::new("parameters")
+        .legend(Legend::default())
+        .x_axis_formatter(|mark, _| {
+            let j = mark.value.round() as usize;
+            if (mark.value - j as f64).abs() < 1e-6 && j < PARAM_COUNT {
+                param_name(j)
+            } else {
+                String::new()
+            }
+        })
+        .height(ui.available_height().min(420.0))
+        .show(ui, |plot| {
+            plot.bar_chart(BarChart::new("identified", bars).color(scheme_colour(app.view.scheme)));
+            for j in 0..PARAM_COUNT {
+                let s = id.uncertainty.std_um[j];
+                if s > 0.0 {
+                    let y = k[j] * 1e3;
+                    plot.line(
+                        Line::new("±1σ", vec![[j as f64, y - s], [j as f64, y + s]])
+                            .color(Color32::BLACK)
+                            .width(1.5),
+                    );
+                }
+            }
+            let t: Vec<[f64; 2]> = (0..PARAM_COUNT)
+                .map(|j| [j as f64, truth[j] * 1e3])
+                .collect();
+            plot.points(
+                Points::new("true", t)
+                    .radius(3.5)
+                    .color(Color32::from_rgb(220, 30, 30)),
+            );
+        });
+}
+
+fn singular(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let study = app.study.clone();
+    let Some(id) = study
+        .results
+        .iter()
+        .find(|r| r.scheme == app.view.scheme)
+        .and_then(|r| r.identification.as_ref())
+    else {
+        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+        return;
+    };
+    let o = &id.observability;
+    ui.label(format!(
+        "{}: rank {} of {} · condition number {:.3e} · σ_min {:.3e} · noise amplification σ_min²/σ_max {:.3e}",
+        app.view.scheme.label(),
+        o.rank,
+        o.free,
+        o.condition_number,
+        o.min_singular_value,
+        o.noise_amplification
+    ));
+    let max = o
+        .singular_values
+        .iter()
+        .cloned()
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    let bars: Vec<Bar> = o
+        .singular_values
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let v = (s / max).max(1e-18).log10();
+            let bar = Bar::new(i as f64, v).width(0.7);
+            if s / max < o.relative_threshold {
+                bar.fill(Color32::from_rgb(220, 40, 40))
+            } else {
+                bar
+            }
+        })
+        .collect();
+    Plot::new("singular")
+        .y_axis_label("log₁₀ σ / σ_max")
+        .height((ui.available_height() - 120.0).clamp(160.0, 360.0))
+        .show(ui, |plot| {
+            plot.bar_chart(
+                BarChart::new("singular values", bars).color(scheme_colour(app.view.scheme)),
+            );
+            let t = o.relative_threshold.log10();
+            plot.line(
+                Line::new(
+                    "threshold",
+                    vec![[-0.5, t], [o.singular_values.len() as f64, t]],
+                )
+                .color(Color32::RED),
+            );
+        });
+    ui.strong("Blind directions");
+    if o.blind_directions.is_empty() {
+        ui.label("none: every free parameter is observable");
+    }
+    for b in &o.blind_directions {
+        ui.label(format!("• {}", b.name));
+    }
+}
+
+fn table(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let study = app.study.clone();
+    ui.label("Table III after each scheme's calibration (µm); the best per row is marked ★.");
+    for (title, get) in [
+        (
+            "(a) centre deviation",
+            (|p: &crate::evaluation::PositionResult| p.center_deviation_um) as fn(&_) -> f64,
+        ),
+        ("(b) mean radial error", |p| p.mean_radial_um),
+        ("(c) circularity", |p| p.circularity_um),
+    ] {
+        ui.strong(title);
+        egui::Grid::new(title).striped(true).show(ui, |ui| {
+            ui.label("pos");
+            for s in Scheme::ALL {
+                let text = egui::RichText::new(s.label());
+                ui.label(if s == app.view.scheme {
+                    text.strong().underline()
+                } else {
+                    text
+                });
+            }
+            ui.end_row();
+            for name in &study.plan.evaluation.positions {
+                ui.label(name);
+                let values: Vec<f64> = study
+                    .results
+                    .iter()
+                    .map(|r| {
+                        r.evaluation
+                            .positions
+                            .iter()
+                            .find(|p| &p.test == name)
+                            .map_or(f64::NAN, get)
+                    })
+                    .collect();
+                let best = values
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.is_finite())
+                    .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                    .map(|(i, _)| i);
+                for (i, v) in values.iter().enumerate() {
+                    let mut text = egui::RichText::new(format!("{v:.1}"));
+                    if Some(i) == best {
+                        text = egui::RichText::new(format!("★ {v:.1}"))
+                            .color(Color32::from_rgb(20, 130, 40))
+                            .strong();
+                    }
+                    if study
+                        .results
+                        .get(i)
+                        .is_some_and(|r| r.scheme == app.view.scheme)
+                    {
+                        text = text.underline();
+                    }
+                    ui.label(text);
+                }
+                ui.end_row();
+            }
+        });
+    }
+}
+
+fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let study = app.study.clone();
+    ui.label(
+        "Fig. 7: parallelity along +X (µm against X, mm) and flatness (max − min of 8 points)",
+    );
+    Plot::new("parallelity")
+        .legend(Legend::default())
+        .x_axis_label("X, mm")
+        .y_axis_label("Z deviation, µm")
+        .height(ui.available_height().min(300.0))
+        .show(ui, |plot| {
+            for r in &study.results {
+                let pts: Vec<[f64; 2]> = r.evaluation.parallelity.deviations_um.clone();
+                plot.line(
+                    Line::new(r.scheme.label(), pts)
+                        .color(scheme_colour(r.scheme))
+                        .width(if r.scheme == app.view.scheme {
+                            3.0
+                        } else {
+                            1.5
+                        }),
+                );
+            }
+        });
+    egui::Grid::new("fig7").striped(true).show(ui, |ui| {
+        ui.label("");
+        for r in &study.results {
+            ui.label(r.scheme.label());
+        }
+        ui.end_row();
+        ui.label("flatness");
+        for r in &study.results {
+            ui.label(format!("{:.1} µm", r.evaluation.flatness.flatness_um));
+        }
+        ui.end_row();
+        ui.label("parallelity");
+        for r in &study.results {
+            ui.label(format!("{:.1} µm", r.evaluation.parallelity.parallelity_um));
+        }
+        ui.end_row();
+    });
+}

@@ -1,0 +1,453 @@
+//! The 3D viewport: the renderer draws into an offscreen texture that egui shows, so the
+//! window and the headless snapshots share every line of drawing code. Orbit, pan, zoom,
+//! presets; hovering a strut or base joint tells its numbers; clicking a bore selects its test.
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use super::HexacalApp;
+use crate::render::{OffscreenTarget, RenderContext, SceneRenderer, render_to_image};
+use crate::scene::{Camera, CameraPreset, ViewState};
+use crate::study::Study;
+
+/// A camera orbiting a target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitCamera {
+    /// Point orbited, mm.
+    pub target: Vec3,
+    /// Azimuth of the eye about +Z, degrees from −Y.
+    pub yaw_deg: f32,
+    /// Elevation, degrees.
+    pub pitch_deg: f32,
+    /// Eye distance, mm.
+    pub distance: f32,
+}
+
+impl OrbitCamera {
+    /// The whole machine, looking at the test circle from the front right.
+    pub fn framing(focus: Vec3) -> Self {
+        Self {
+            target: Vec3::new(focus.x * 0.5, focus.y * 0.5, 450.0),
+            yaw_deg: 25.0,
+            pitch_deg: 24.0,
+            distance: 4300.0,
+        }
+    }
+
+    /// From a preset.
+    pub fn preset(preset: CameraPreset, focus: Vec3) -> Self {
+        let c = Camera::preset(preset, focus);
+        let d = c.eye - c.target;
+        let distance = d.length().max(1.0);
+        Self {
+            target: c.target,
+            yaw_deg: d.x.atan2(-d.y).to_degrees(),
+            pitch_deg: (d.z / distance).asin().to_degrees().min(89.5),
+            distance,
+        }
+    }
+
+    /// Moves the target, keeping the view direction.
+    pub fn set_target(&mut self, focus: Vec3) {
+        self.target = Vec3::new(focus.x, focus.y, self.target.z.max(focus.z));
+    }
+
+    /// The renderer's camera.
+    pub fn camera(&self) -> Camera {
+        let (yaw, pitch) = (self.yaw_deg.to_radians(), self.pitch_deg.to_radians());
+        let dir = Vec3::new(
+            yaw.sin() * pitch.cos(),
+            -yaw.cos() * pitch.cos(),
+            pitch.sin(),
+        );
+        Camera::look_at(self.target + dir * self.distance, self.target)
+    }
+}
+
+/// The test circle's centre.
+pub fn focus_of(study: &Study, test: &str) -> Vec3 {
+    study.plan.resolve(test).map_or(Vec3::ZERO, |t| {
+        let c = t.commanded_center_mm();
+        Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
+    })
+}
+
+/// The GPU side of the viewport.
+pub struct Viewport {
+    state: Option<eframe::egui_wgpu::RenderState>,
+    gpu: Option<(RenderContext, SceneRenderer)>,
+    target: Option<OffscreenTarget>,
+    snapshot_target: Option<OffscreenTarget>,
+    texture: Option<egui::TextureId>,
+    /// What the texture shows now: (scene, camera, size), to skip redrawing a still picture.
+    shown: Option<(usize, Camera, (u32, u32))>,
+    /// Time of the last draw, ms.
+    pub draw_ms: f32,
+}
+
+impl Viewport {
+    /// Uses the window's device (none in a test without wgpu: the viewport then says so).
+    pub fn new(state: Option<eframe::egui_wgpu::RenderState>) -> Self {
+        let gpu = state.as_ref().map(|s| {
+            let ctx =
+                RenderContext::from_parts(s.device.clone(), s.queue.clone(), s.adapter.get_info());
+            let renderer = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
+            (ctx, renderer)
+        });
+        Self {
+            state,
+            gpu,
+            target: None,
+            snapshot_target: None,
+            texture: None,
+            shown: None,
+            draw_ms: 0.0,
+        }
+    }
+
+    /// Draws `view` at `size` pixels and returns the texture egui shows.
+    fn draw(
+        &mut self,
+        scene: &std::sync::Arc<crate::scene::Scene>,
+        camera: &Camera,
+        size: (u32, u32),
+    ) -> Result<egui::TextureId, String> {
+        let key = (std::sync::Arc::as_ptr(scene) as usize, *camera, size);
+        if let (Some(id), Some(shown)) = (self.texture, &self.shown)
+            && *shown == key
+        {
+            return Ok(id);
+        }
+        let started = std::time::Instant::now();
+        // egui draws the text of the window; the renderer draws only the 3D part.
+        let mut scene = crate::scene::Scene::clone(scene);
+        scene.labels.clear();
+        scene.rects.clear();
+        let (Some(state), Some((ctx, renderer))) = (&self.state, &mut self.gpu) else {
+            return Err("no wgpu device: the 3D view needs the wgpu renderer".into());
+        };
+        let fresh = self.target.as_ref().is_none_or(|t| t.size() != size);
+        if fresh {
+            self.target = Some(
+                OffscreenTarget::new(ctx, size, crate::render::COLOR_FORMAT)
+                    .map_err(|e| e.to_string())?,
+            );
+        }
+        let Some(target) = &self.target else {
+            return Err("no target".into());
+        };
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("viewport"),
+            });
+        renderer.draw(ctx, &mut encoder, &scene, camera, &target.frame_target());
+        ctx.queue.submit([encoder.finish()]);
+        let mut egui_renderer = state.renderer.write();
+        let id = match (self.texture, fresh) {
+            (Some(id), false) => id,
+            (Some(id), true) => {
+                egui_renderer.update_egui_texture_from_wgpu_texture(
+                    &ctx.device,
+                    target.display_view(),
+                    wgpu::FilterMode::Linear,
+                    id,
+                );
+                id
+            }
+            (None, _) => {
+                let id = egui_renderer.register_native_texture(
+                    &ctx.device,
+                    target.display_view(),
+                    wgpu::FilterMode::Linear,
+                );
+                self.texture = Some(id);
+                id
+            }
+        };
+        self.draw_ms = started.elapsed().as_secs_f32() * 1e3;
+        self.shown = Some(key);
+        Ok(id)
+    }
+
+    /// Renders the current view at 1280×800 and writes a PNG.
+    pub fn save_png(
+        &mut self,
+        study: &Study,
+        view: &ViewState,
+        camera: &Camera,
+        path: &Path,
+    ) -> Result<(), String> {
+        let Some((ctx, renderer)) = &mut self.gpu else {
+            return Err("no wgpu device".into());
+        };
+        let scene = crate::scene::build(study, view).map_err(|e| e.to_string())?;
+        let image = render_to_image(
+            ctx,
+            renderer,
+            &mut self.snapshot_target,
+            &scene,
+            camera,
+            (1280, 800),
+        )
+        .map_err(|e| e.to_string())?;
+        crate::snapshot::write_png(&image, path).map_err(|e| e.to_string())
+    }
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
+    (a + ab * t - p).length()
+}
+
+/// The viewport in the central panel.
+pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let mut preset = None;
+    ui.horizontal(|ui| {
+        ui.label("Camera:");
+        for (label, p) in [
+            ("Iso", CameraPreset::Iso),
+            ("Top", CameraPreset::Top),
+            ("Front", CameraPreset::Front),
+            ("Jig", CameraPreset::Jig),
+        ] {
+            if ui.button(label).clicked() {
+                preset = Some(p);
+            }
+        }
+        if ui.button("Frame (F)").clicked() {
+            app.camera = OrbitCamera::framing(focus_of(&app.study, &app.view.test));
+        }
+    });
+    let (rect, response) =
+        ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+    // Orbit with the primary button, pan with the secondary or middle, zoom with the wheel.
+    if response.dragged_by(egui::PointerButton::Primary) {
+        let d = response.drag_delta();
+        app.camera.yaw_deg -= d.x * 0.3;
+        app.camera.pitch_deg = (app.camera.pitch_deg + d.y * 0.3).clamp(-5.0, 89.5);
+        app.demo = false;
+    }
+    if response.dragged_by(egui::PointerButton::Secondary)
+        || response.dragged_by(egui::PointerButton::Middle)
+    {
+        let d = response.drag_delta();
+        let cam = app.camera.camera();
+        let forward = (cam.target - cam.eye).normalize_or_zero();
+        let right = forward.cross(cam.up).normalize_or_zero();
+        let up = right.cross(forward);
+        let scale = app.camera.distance * 0.0009;
+        app.camera.target += (-right * d.x + up * d.y) * scale;
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            app.camera.distance =
+                (app.camera.distance * (-scroll * 0.002).exp()).clamp(300.0, 12000.0);
+        }
+    }
+    let ppp = ui.ctx().pixels_per_point();
+    let size = (
+        ((rect.width() * ppp) as u32).clamp(16, 8192),
+        ((rect.height() * ppp) as u32).clamp(16, 8192),
+    );
+    let camera = app.camera.camera();
+    let study = app.study.clone();
+    let scene = match app.scene() {
+        Ok(s) => s,
+        Err(e) => {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                e,
+                egui::FontId::proportional(16.0),
+                egui::Color32::from_rgb(180, 30, 30),
+            );
+            return;
+        }
+    };
+    match app.viewport.draw(&scene, &camera, size) {
+        Ok(id) => {
+            ui.painter().image(
+                id,
+                rect,
+                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                egui::Color32::WHITE,
+            );
+        }
+        Err(e) => {
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                e,
+                egui::FontId::proportional(16.0),
+                egui::Color32::from_rgb(180, 30, 30),
+            );
+        }
+    }
+    paint_labels(ui, rect, &scene, &camera);
+    if let Some(p) = preset {
+        app.camera = OrbitCamera::preset(p, focus_of(&study, &app.view.test));
+    }
+    // Hover and click: projected positions in points.
+    let Some(pointer) = response.hover_pos() else {
+        return;
+    };
+    let view_size = Vec2::new(rect.width(), rect.height());
+    let to_screen = |p: Vec3| {
+        camera
+            .project(p, view_size)
+            .map(|q| rect.min + egui::vec2(q.x, q.y))
+    };
+    let pointer_v = Vec2::new(pointer.x, pointer.y);
+    let result = study.results.iter().find(|r| r.scheme == app.view.scheme);
+    let identification = result.and_then(|r| r.identification.as_ref());
+    let params = app
+        .traces()
+        .first()
+        .map_or_else(crate::model::KinematicParams::zero, |(_, t)| t.params);
+    let mut tip: Option<String> = None;
+    // Base joints first (they sit at a strut's end).
+    for (i, (q, _)) in scene.facts.strut_ends.iter().enumerate() {
+        if let Some(s) = to_screen(*q)
+            && (Vec2::new(s.x, s.y) - pointer_v).length() < 14.0
+        {
+            let dq = params.dq_mm[i];
+            let std = identification.map(|id| {
+                (0..3)
+                    .map(|k| id.uncertainty.std_um[6 + 3 * i + k])
+                    .collect::<Vec<_>>()
+            });
+            let std_text = std.map_or(String::new(), |s| {
+                format!("\n± {:.2} / {:.2} / {:.2} µm (1σ)", s[0], s[1], s[2])
+            });
+            tip = Some(format!(
+                "base joint {}\nΔQ = ({:+.1}, {:+.1}, {:+.1}) µm{std_text}",
+                i + 1,
+                dq[0] * 1e3,
+                dq[1] * 1e3,
+                dq[2] * 1e3
+            ));
+        }
+    }
+    if tip.is_none() {
+        for (i, (q, p)) in scene.facts.strut_ends.iter().enumerate() {
+            if let (Some(a), Some(b)) = (to_screen(*q), to_screen(*p))
+                && distance_to_segment(pointer_v, Vec2::new(a.x, a.y), Vec2::new(b.x, b.y)) < 10.0
+            {
+                let std = identification.map_or(String::new(), |id| {
+                    format!(" ± {:.2}", id.uncertainty.std_um[i])
+                });
+                tip = Some(format!(
+                    "strut {}\nlength {:.3} mm\nstroke use {:.0} %\nidentified ΔL {:+.1}{std} µm",
+                    i + 1,
+                    scene.facts.strut_lengths[i],
+                    100.0 * scene.facts.stroke_use[i],
+                    params.dl_mm[i] * 1e3
+                ));
+                break;
+            }
+        }
+    }
+    // Bores: hover names the tests there; a click selects the next of them.
+    let mut clicked_bore = None;
+    for bore in &study.plan.jig.bores {
+        let c = Vec3::new(bore.xy_mm[0] as f32, bore.xy_mm[1] as f32, 0.0);
+        if let Some(s) = to_screen(c)
+            && (Vec2::new(s.x, s.y) - pointer_v).length() < 14.0
+        {
+            let tests: Vec<String> = study
+                .plan
+                .tests
+                .iter()
+                .filter(|t| t.bore == bore.number)
+                .map(|t| t.name.clone())
+                .collect();
+            if tip.is_none() {
+                tip = Some(format!("bore {}: tests {}", bore.number, tests.join(", ")));
+            }
+            if response.clicked() {
+                clicked_bore = Some(tests);
+            }
+        }
+    }
+    if let Some(tests) = clicked_bore
+        && !tests.is_empty()
+    {
+        let next = tests
+            .iter()
+            .position(|t| *t == app.view.test)
+            .map_or(0, |i| (i + 1) % tests.len());
+        app.select_test(&tests[next].clone());
+    }
+    if let Some(text) = tip {
+        let galley = ui.painter().layout_no_wrap(
+            text,
+            egui::FontId::proportional(14.0),
+            egui::Color32::from_gray(20),
+        );
+        let at = pointer + egui::vec2(16.0, 16.0);
+        let bg = egui::Rect::from_min_size(at, galley.size()).expand(6.0);
+        ui.painter().rect_filled(
+            bg,
+            4.0,
+            egui::Color32::from_rgba_unmultiplied(255, 255, 240, 235),
+        );
+        ui.painter()
+            .galley(at, galley, egui::Color32::from_gray(20));
+    }
+}
+
+/// The scene's text and legend swatches, drawn by egui over the 3D picture.
+fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, camera: &Camera) {
+    use crate::scene::Anchor;
+    let painter = ui.painter_at(rect);
+    let size = Vec2::new(rect.width(), rect.height());
+    let colour = |c: [u8; 4]| egui::Color32::from_rgba_unmultiplied(c[0], c[1], c[2], c[3]);
+    for r in &scene.rects {
+        let y = if r.from_bottom {
+            rect.max.y - r.min.y - r.size.y
+        } else {
+            rect.min.y + r.min.y
+        };
+        painter.rect_filled(
+            egui::Rect::from_min_size(
+                egui::pos2(rect.min.x + r.min.x, y),
+                egui::vec2(r.size.x, r.size.y),
+            ),
+            0.0,
+            colour(r.color),
+        );
+    }
+    for label in &scene.labels {
+        let font = egui::FontId::proportional(label.size_px * 0.85);
+        let (pos, align) = match label.anchor {
+            Anchor::World(p) => match camera.project(p, size) {
+                Some(q) => (rect.min + egui::vec2(q.x, q.y), egui::Align2::CENTER_CENTER),
+                None => continue,
+            },
+            Anchor::Screen(p) => (rect.min + egui::vec2(p.x, p.y), egui::Align2::LEFT_TOP),
+            Anchor::ScreenBottom(p) => (
+                egui::pos2(rect.min.x + p.x, rect.max.y - p.y),
+                egui::Align2::LEFT_BOTTOM,
+            ),
+        };
+        let lum: u32 = label.color[..3].iter().map(|v| u32::from(*v)).sum();
+        let halo = if lum < 384 {
+            egui::Color32::from_rgba_unmultiplied(255, 255, 255, 190)
+        } else {
+            egui::Color32::from_rgba_unmultiplied(20, 20, 20, 190)
+        };
+        for d in [
+            egui::vec2(-1.0, 0.0),
+            egui::vec2(1.0, 0.0),
+            egui::vec2(0.0, -1.0),
+            egui::vec2(0.0, 1.0),
+        ] {
+            painter.text(pos + d, align, &label.text, font.clone(), halo);
+        }
+        painter.text(pos, align, &label.text, font, colour(label.color));
+    }
+}

@@ -1,0 +1,117 @@
+//! The app driven through egui_kittest on the wgpu renderer: goldens of the whole window and
+//! interactions that must change what is shown.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use common::golden;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use hexacal::app::{HexacalApp, PlotTab};
+use hexacal::measurement::Scheme;
+use hexacal::study::Study;
+
+fn study() -> Study {
+    static STUDY: OnceLock<Study> = OnceLock::new();
+    STUDY
+        .get_or_init(|| hexacal::app::compute_study(&Default::default()).expect("built-in study"))
+        .clone()
+}
+
+fn harness() -> Harness<'static, HexacalApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| hexacal::app::app_for(cc, study()));
+    h.run_steps(4);
+    h
+}
+
+fn render(h: &mut Harness<'static, HexacalApp>) -> image::RgbaImage {
+    h.run_steps(2);
+    h.render().expect("render the window")
+}
+
+#[test]
+fn the_window_matches_its_golden_at_start() {
+    let mut h = harness();
+    assert!(h.query_all_by_label_contains("iteration 3 of 3").count() > 0);
+    let image = render(&mut h);
+    assert_eq!(image.dimensions(), (1280, 800));
+    golden::check("app-start", &image);
+}
+
+#[test]
+fn next_iteration_changes_the_label_and_the_polar_plot() {
+    let mut h = harness();
+    let last = h.state().iteration();
+    assert!(
+        last >= 2,
+        "the built-in study converges in {last} iterations"
+    );
+    // Back to the prior (the uncalibrated machine's trajectory)…
+    for _ in 0..last {
+        h.key_press(egui::Key::ArrowLeft);
+        h.run_steps(1);
+    }
+    assert_eq!(h.state().iteration(), 0);
+    assert!(
+        h.query_all_by_label_contains(&format!("iteration 0 of {last}"))
+            .count()
+            > 0
+    );
+    let prior = render(&mut h);
+    golden::check("app-iteration-0", &prior);
+    // …then one step forward: the label and the polar plot change.
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(3);
+    assert_eq!(h.state().iteration(), 1);
+    assert!(
+        h.query_all_by_label_contains(&format!("iteration 1 of {last}"))
+            .count()
+            > 0
+    );
+    let first = render(&mut h);
+    // The plot panel is the right-hand part of the window.
+    let crop =
+        |img: &image::RgbaImage| image::imageops::crop_imm(img, 830, 120, 440, 500).to_image();
+    let changed = golden::differing_fraction(&crop(&prior), &crop(&first));
+    assert!(
+        changed > 0.01,
+        "the polar plot changed on {:.3} % of its pixels",
+        100.0 * changed
+    );
+}
+
+#[test]
+fn selecting_test_k_changes_the_title_and_the_highlighted_bore() {
+    let mut h = harness();
+    let before = render(&mut h);
+    h.get_by_label("test k").click();
+    h.run_steps(3);
+    assert_eq!(h.state().view().test, "k");
+    assert!(h.query_all_by_label_contains("Test k").count() > 0);
+    let scene = hexacal::app::current_scene(h.state()).expect("scene");
+    let k = h.state().study().plan.resolve("k").expect("k");
+    assert!(scene.facts.circle_center.x.abs() < 1.0 && k.bore == 9);
+    let after = render(&mut h);
+    assert!(!golden::matches(&before, &after));
+}
+
+#[test]
+fn switching_scheme_moves_the_table_iii_highlight() {
+    let mut h = harness();
+    h.get_by_label("Table III").click();
+    h.run_steps(3);
+    assert_eq!(h.state().tab(), PlotTab::Table);
+    h.key_press(egui::Key::Num4);
+    h.run_steps(3);
+    let proposed = render(&mut h);
+    h.key_press(egui::Key::Num2);
+    h.run_steps(3);
+    assert_eq!(h.state().view().scheme, Scheme::ConvA);
+    let conv_a = render(&mut h);
+    assert!(!golden::matches(&proposed, &conv_a));
+    golden::check("app-table-conv-a", &conv_a);
+}

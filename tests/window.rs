@@ -1,0 +1,53 @@
+//! A real window under Xvfb: the binary starts, renders frames, saves a screenshot on request
+//! and exits cleanly. Needs `xvfb-run` (CI installs it); without it this test fails.
+
+use std::process::Command;
+
+#[test]
+fn the_app_opens_a_window_renders_and_saves_a_screenshot() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let shot = dir.path().join("window.png");
+    let run = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24"])
+        .arg(env!("CARGO_BIN_EXE_hexacal"))
+        .args(["app", "--frames", "10", "--screenshot"])
+        .arg(&shot)
+        .env("HEXACAL_LOG", "error")
+        .current_dir(dir.path())
+        .output()
+        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
+    assert!(err.contains("saved a screenshot"), "{err}");
+    let image = image::open(&shot).expect("screenshot png").to_rgba8();
+    assert!(
+        image.width() >= 1000 && image.height() >= 600,
+        "{:?}",
+        image.dimensions()
+    );
+    // Not a blank window: many distinct colours (the 3D view, panels and plots).
+    let mut colours: Vec<u32> = image
+        .pixels()
+        .step_by(97)
+        .map(|p| u32::from_le_bytes(p.0))
+        .collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 200, "only {} colours", colours.len());
+}
+
+#[test]
+fn a_broken_file_given_at_start_is_reported_before_any_window() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\nbase_joints_mm = [[1, 2]]\n").expect("write");
+    let run = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(["app", "--machine"])
+        .arg(&bad)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
