@@ -95,6 +95,8 @@ pub struct HexacalApp {
     summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
     /// The scenario being edited in the what-if panel.
     scenario_edit: Option<crate::measurement::Scenario>,
+    /// Whether the polar plot also shows the calibration trace and the model's prediction.
+    polar_calibration: bool,
     /// The scene of the last (study, view), rebuilt only when either changes.
     scene_cache: Option<(usize, ViewState, Arc<scene::Scene>)>,
     /// Both directions' trajectories of the last (study, test, scheme, iteration).
@@ -152,6 +154,7 @@ impl HexacalApp {
             last_frame: Instant::now(),
             summary: (None, Vec::new()),
             scenario_edit: None,
+            polar_calibration: true,
             scene_cache: None,
             trace_cache: None,
         }

@@ -59,16 +59,22 @@ pub fn division_um(peak_um: f64) -> f64 {
 
 fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let traces = app.traces();
-    let layers = app.view.layers;
+    ui.horizontal(|ui| {
+        ui.checkbox(
+            &mut app.polar_calibration,
+            "calibration trace and the model's prediction of it",
+        );
+    });
+    let with_calibration = app.polar_calibration;
     let peak = traces
         .iter()
         .flat_map(|(_, v)| {
-            let predicted: &[f64] = if layers.predicted {
+            let predicted: &[f64] = if with_calibration {
                 &v.predicted_um
             } else {
                 &[]
             };
-            let calibration: &[f64] = if layers.measured {
+            let calibration: &[f64] = if with_calibration {
                 &v.calibration_um
             } else {
                 &[]
@@ -132,7 +138,7 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         .width(2.0)
                         .color(colour),
                 );
-                if !v.predicted_um.is_empty() && app.view.layers.predicted {
+                if !v.predicted_um.is_empty() && with_calibration {
                     plot.line(
                         Line::new(
                             format!("model prediction of the calibration trace, {}", d.as_str()),
@@ -142,7 +148,7 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         .color(Color32::from_rgb(240, 110, 10)),
                     );
                 }
-                if !v.calibration_um.is_empty() && app.view.layers.measured {
+                if !v.calibration_um.is_empty() && with_calibration {
                     plot.line(
                         Line::new(
                             format!("calibration trace, {}", d.as_str()),
