@@ -28,3 +28,37 @@ fn a_broken_scenario_leaves_the_current_study_on_screen() {
     assert!(error.contains("broken.toml"), "{error}");
     assert_eq!(h.state().study().scenario.name, name);
 }
+
+#[test]
+fn a_good_scenario_file_replaces_the_study_off_the_ui_thread() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("noisier.toml");
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/default.toml"),
+    )
+    .expect("default scenario")
+    .replace("name = \"default\"", "name = \"noisier\"")
+    .replace("noise_sigma_um = 0.3", "noise_sigma_um = 2.0");
+    std::fs::write(&path, text).expect("write");
+    let study = hexacal::app::compute_study(&StudyInputs::default()).expect("study");
+    let before = study.results[3].evaluation.mean_circularity_um();
+    let mut h: Harness<'static, HexacalApp> = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
+    h.run_steps(2);
+    h.state_mut().open_files(None, None, Some(path));
+    for _ in 0..300 {
+        h.run_steps(1);
+        if h.state().study().scenario.name == "noisier" {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert_eq!(h.state().study().scenario.name, "noisier");
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+    let after = h.state().study().results[3]
+        .evaluation
+        .mean_circularity_um();
+    assert!(after > before, "more noise should show: {before} → {after}");
+}
