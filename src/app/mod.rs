@@ -388,7 +388,8 @@ impl HexacalApp {
                 let test = &tests[(phase / per_test) % tests.len()];
                 if *test != self.view.test {
                     self.view.test = test.clone();
-                    self.camera.target = viewport::focus_of(&self.study, test);
+                    self.camera
+                        .set_target(viewport::focus_of(&self.study, test));
                 }
                 let i = phase % per_test;
                 self.view.iteration = IterationSel::Index(i.min(self.iterations()));

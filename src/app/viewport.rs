@@ -248,7 +248,10 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 (app.camera.distance * (-scroll * 0.002).exp()).clamp(300.0, 12000.0);
         }
     }
-    let ppp = ui.ctx().pixels_per_point();
+    // While the picture moves, half resolution (a quarter of the software rasteriser's work);
+    // full resolution as soon as it is still.
+    let moving = response.dragged() || app.demo || app.playing_motion;
+    let ppp = ui.ctx().pixels_per_point() * if moving { 0.5 } else { 1.0 };
     let size = (
         ((rect.width() * ppp) as u32).clamp(16, 8192),
         ((rect.height() * ppp) as u32).clamp(16, 8192),
