@@ -540,7 +540,10 @@ impl eframe::App for HexacalApp {
             .resizable(true)
             .default_size(460.0)
             .show(ui, |ui| plots::plot_panel(self, ui));
-        egui::CentralPanel::default().show(ui, |ui| viewport::show(self, ui));
+        // No fill under the 3D picture, which covers it (a software rasteriser pays per layer).
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE.inner_margin(4.0))
+            .show(ui, |ui| viewport::show(self, ui));
         self.screenshot_flow(&ctx);
     }
 

@@ -107,6 +107,9 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
             .collect()
     };
     Plot::new("polar")
+        // The panel behind is already filled: one full-area layer fewer for a software
+        // rasteriser.
+        .show_background(false)
         .data_aspect(1.0)
         .show_axes(false)
         .show_grid(false)
@@ -167,6 +170,9 @@ fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
     let current = app.iteration();
     Plot::new("convergence")
+        // The panel behind is already filled: one full-area layer fewer for a software
+        // rasteriser.
+        .show_background(false)
         .legend(Legend::default())
         .x_axis_label("iteration")
         .y_axis_label("log₁₀ RMS residual, µm")
@@ -225,6 +231,9 @@ fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
         })
         .collect();
     Plot::new("parameters")
+        // The panel behind is already filled: one full-area layer fewer for a software
+        // rasteriser.
+        .show_background(false)
         .legend(Legend::default())
         .x_axis_formatter(|mark, _| {
             let j = mark.value.round() as usize;
@@ -301,6 +310,9 @@ fn singular(app: &mut HexacalApp, ui: &mut egui::Ui) {
         })
         .collect();
     Plot::new("singular")
+        // The panel behind is already filled: one full-area layer fewer for a software
+        // rasteriser.
+        .show_background(false)
         .y_axis_label("log₁₀ σ / σ_max")
         .height((ui.available_height() - 120.0).clamp(160.0, 360.0))
         .show(ui, |plot| {
@@ -395,6 +407,9 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
         "Fig. 7: parallelity along +X (µm against X, mm) and flatness (max − min of 8 points)",
     );
     Plot::new("parallelity")
+        // The panel behind is already filled: one full-area layer fewer for a software
+        // rasteriser.
+        .show_background(false)
         .legend(Legend::default())
         .x_axis_label("X, mm")
         .y_axis_label("Z deviation, µm")
