@@ -41,7 +41,7 @@ fn snapshots(c: &mut Criterion) {
         })
     });
     let dir = tempfile::tempdir().expect("tempdir");
-    let tests: Vec<String> = study.plan.tests.iter().map(|t| t.name.clone()).collect();
+    let tests = study.plan.test_names();
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(60));

@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::sync::OnceLock;
-
 use common::golden;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -13,10 +11,7 @@ use hexacal::measurement::Scheme;
 use hexacal::study::Study;
 
 fn study() -> Study {
-    static STUDY: OnceLock<Study> = OnceLock::new();
-    STUDY
-        .get_or_init(|| hexacal::app::compute_study(&Default::default()).expect("built-in study"))
-        .clone()
+    common::builtin_study().clone()
 }
 
 fn harness() -> Harness<'static, HexacalApp> {

@@ -13,7 +13,7 @@ use hexacal::scene::{
     self, Camera, CameraPreset, IterationSel, Layers, LineStrip, Scene, StripKind, ViewState,
 };
 use hexacal::snapshot::Snapshotter;
-use hexacal::study::{Study, StudyOptions};
+use hexacal::study::Study;
 
 mod common;
 use common::golden;
@@ -21,19 +21,7 @@ use common::golden;
 const SIZE: (u32, u32) = (640, 400);
 
 fn study() -> &'static Study {
-    static STUDY: OnceLock<Study> = OnceLock::new();
-    STUDY.get_or_init(|| {
-        let plan = hexacal::measurement::TestPlan::builtin();
-        let options = StudyOptions::standard(&plan);
-        Study::run(
-            hexacal::model::Machine::builtin(),
-            plan,
-            hexacal::measurement::Scenario::builtin(),
-            &options,
-            &|_| {},
-        )
-        .expect("built-in study")
-    })
+    common::builtin_study()
 }
 
 /// One device for all tests (lavapipe is slow to start), used one test at a time.
@@ -63,12 +51,7 @@ fn view(test: &str, scheme: Scheme) -> ViewState {
 }
 
 fn focus(test: &str) -> Vec3 {
-    let c = study()
-        .plan
-        .resolve(test)
-        .expect("test")
-        .commanded_center_mm();
-    Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
+    scene::test_focus(&study().plan, test)
 }
 
 fn render(v: &ViewState, camera: &Camera) -> image::RgbaImage {

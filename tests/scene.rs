@@ -5,23 +5,12 @@ use glam::Vec3;
 use hexacal::measurement::Scheme;
 use hexacal::model::{StrutModel, inverse};
 use hexacal::scene::{self, IterationSel, SceneError, StripKind, ViewState};
-use hexacal::study::{Study, StudyOptions};
-use std::sync::OnceLock;
+use hexacal::study::Study;
+
+mod common;
 
 fn study() -> &'static Study {
-    static STUDY: OnceLock<Study> = OnceLock::new();
-    STUDY.get_or_init(|| {
-        let plan = hexacal::measurement::TestPlan::builtin();
-        let options = StudyOptions::standard(&plan);
-        Study::run(
-            hexacal::model::Machine::builtin(),
-            plan,
-            hexacal::measurement::Scenario::builtin(),
-            &options,
-            &|_| {},
-        )
-        .expect("built-in study")
-    })
+    common::builtin_study()
 }
 
 #[test]

@@ -268,13 +268,7 @@ impl HexacalApp {
     }
 
     fn step_test(&mut self, delta: i64) {
-        let tests: Vec<String> = self
-            .study
-            .plan
-            .tests
-            .iter()
-            .map(|t| t.name.clone())
-            .collect();
+        let tests = self.study.plan.test_names();
         let i = tests.iter().position(|t| *t == self.view.test).unwrap_or(0) as i64;
         let n = tests.len() as i64;
         if n == 0 {
@@ -376,13 +370,7 @@ impl HexacalApp {
             let t = self.demo_started.elapsed().as_secs_f32();
             self.camera.yaw_deg += 6.0 * ctx.input(|i| i.stable_dt).min(0.1);
             let phase = (t / 2.0) as usize;
-            let tests: Vec<String> = self
-                .study
-                .plan
-                .tests
-                .iter()
-                .map(|t| t.name.clone())
-                .collect();
+            let tests = self.study.plan.test_names();
             let per_test = self.iterations() + 2;
             if !tests.is_empty() {
                 let test = &tests[(phase / per_test) % tests.len()];

@@ -17,6 +17,12 @@ fn scheme_colour(s: Scheme) -> Color32 {
     }
 }
 
+/// A plot without its own background: the panel behind is already filled, and a software
+/// rasteriser pays for every full-area layer.
+fn plot(id: &str) -> Plot<'static> {
+    Plot::new(id).show_background(false)
+}
+
 /// The right panel.
 pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     ui.horizontal_wrapped(|ui| {
@@ -106,10 +112,7 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
             .map(|(t, d)| [(r0 + d) * t.cos(), (r0 + d) * t.sin()])
             .collect()
     };
-    Plot::new("polar")
-        // The panel behind is already filled: one full-area layer fewer for a software
-        // rasteriser.
-        .show_background(false)
+    plot("polar")
         .data_aspect(1.0)
         .show_axes(false)
         .show_grid(false)
@@ -169,10 +172,7 @@ fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
     ui.label("RMS residual per iteration (log₁₀ µm); the selected iteration is marked.");
     let study = app.study.clone();
     let current = app.iteration();
-    Plot::new("convergence")
-        // The panel behind is already filled: one full-area layer fewer for a software
-        // rasteriser.
-        .show_background(false)
+    plot("convergence")
         .legend(Legend::default())
         .x_axis_label("iteration")
         .y_axis_label("log₁₀ RMS residual, µm")
@@ -230,10 +230,7 @@ fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 .width(0.7)
         })
         .collect();
-    Plot::new("parameters")
-        // The panel behind is already filled: one full-area layer fewer for a software
-        // rasteriser.
-        .show_background(false)
+    plot("parameters")
         .legend(Legend::default())
         .x_axis_formatter(|mark, _| {
             let j = mark.value.round() as usize;
@@ -309,10 +306,7 @@ fn singular(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
         })
         .collect();
-    Plot::new("singular")
-        // The panel behind is already filled: one full-area layer fewer for a software
-        // rasteriser.
-        .show_background(false)
+    plot("singular")
         .y_axis_label("log₁₀ σ / σ_max")
         .height((ui.available_height() - 120.0).clamp(160.0, 360.0))
         .show(ui, |plot| {
@@ -406,10 +400,7 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
     ui.label(
         "Fig. 7: parallelity along +X (µm against X, mm) and flatness (max − min of 8 points)",
     );
-    Plot::new("parallelity")
-        // The panel behind is already filled: one full-area layer fewer for a software
-        // rasteriser.
-        .show_background(false)
+    plot("parallelity")
         .legend(Legend::default())
         .x_axis_label("X, mm")
         .y_axis_label("Z deviation, µm")

@@ -67,10 +67,7 @@ impl OrbitCamera {
 
 /// The test circle's centre.
 pub fn focus_of(study: &Study, test: &str) -> Vec3 {
-    study.plan.resolve(test).map_or(Vec3::ZERO, |t| {
-        let c = t.commanded_center_mm();
-        Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
-    })
+    crate::scene::test_focus(&study.plan, test)
 }
 
 /// The GPU side of the viewport.
@@ -261,13 +258,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let scene = match app.scene() {
         Ok(s) => s,
         Err(e) => {
-            ui.painter().text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                e,
-                egui::FontId::proportional(16.0),
-                egui::Color32::from_rgb(180, 30, 30),
-            );
+            paint_error(ui, rect, e);
             return;
         }
     };
@@ -280,15 +271,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 egui::Color32::WHITE,
             );
         }
-        Err(e) => {
-            ui.painter().text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                e,
-                egui::FontId::proportional(16.0),
-                egui::Color32::from_rgb(180, 30, 30),
-            );
-        }
+        Err(e) => paint_error(ui, rect, e),
     }
     paint_labels(ui, rect, &scene, &camera);
     if let Some(p) = preset {
@@ -453,4 +436,15 @@ fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, ca
         }
         painter.text(pos, align, &label.text, font, colour(label.color));
     }
+}
+
+/// Why the picture is missing, in its place.
+fn paint_error(ui: &egui::Ui, rect: egui::Rect, message: String) {
+    ui.painter().text(
+        rect.center(),
+        egui::Align2::CENTER_CENTER,
+        message,
+        egui::FontId::proportional(16.0),
+        egui::Color32::from_rgb(180, 30, 30),
+    );
 }

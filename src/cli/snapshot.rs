@@ -11,6 +11,7 @@ use hexacal::measurement::plan::Direction;
 use hexacal::render::AdapterChoice;
 use hexacal::scene::{
     Camera, CameraPreset, IterationSel, Layers, MAGNIFICATION_RANGE, StrutColouring, ViewState,
+    test_focus,
 };
 use hexacal::snapshot::{Animation, Snapshotter, all_file_name, write_gif};
 use hexacal::study::{Study, StudyOptions};
@@ -215,14 +216,13 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;
     if plan.resolve(&view.test).is_none() {
-        let known: Vec<&str> = plan.tests.iter().map(|t| t.name.as_str()).collect();
         bail!(
             "--test: unknown test `{}`; the plan has {}",
             view.test,
-            known.join(", ")
+            plan.test_names().join(", ")
         );
     }
-    let camera = parse_camera(&a, focus_of(&plan, &view.test))?;
+    let camera = parse_camera(&a, test_focus(&plan, &view.test))?;
     let started = Instant::now();
     let options = StudyOptions::standard(&plan);
     let study =
@@ -234,7 +234,7 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     })?;
     tracing::info!(adapter = %shots.context().describe(), "rendering");
     if a.all {
-        let tests: Vec<String> = study.plan.tests.iter().map(|t| t.name.clone()).collect();
+        let tests = study.plan.test_names();
         let total = tests.len() * Scheme::ALL.len();
         let pb = indicatif::ProgressBar::new(total as u64);
         pb.set_style(
@@ -244,7 +244,7 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
         std::fs::create_dir_all(&a.out)
             .with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
         for test in &tests {
-            let camera = parse_camera(&a, focus_of(&study.plan, test))?;
+            let camera = parse_camera(&a, test_focus(&study.plan, test))?;
             for scheme in Scheme::ALL {
                 let mut v = view.clone();
                 v.test = test.clone();
@@ -285,11 +285,4 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
         shots.context().describe()
     );
     Ok(())
-}
-
-fn focus_of(plan: &hexacal::measurement::TestPlan, test: &str) -> glam::Vec3 {
-    plan.resolve(test).map_or(glam::Vec3::ZERO, |t| {
-        let c = t.commanded_center_mm();
-        glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
-    })
 }

@@ -354,6 +354,11 @@ impl TestPlan {
         self.resolve_spec(t)
     }
 
+    /// The test names, in plan order.
+    pub fn test_names(&self) -> Vec<String> {
+        self.tests.iter().map(|t| t.name.clone()).collect()
+    }
+
     /// Resolves every test, in plan order.
     pub fn resolved_tests(&self) -> Vec<ResolvedTest> {
         self.tests

@@ -441,14 +441,17 @@ pub fn trace_view(
 fn unknown_test(study: &Study, name: &str) -> SceneError {
     SceneError::UnknownTest {
         name: name.to_string(),
-        known: study
-            .plan
-            .tests
-            .iter()
-            .map(|t| t.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
+        known: study.plan.test_names().join(", "),
     }
+}
+
+/// The commanded centre of a test's circle, mm (the origin for an unknown test): what the
+/// cameras frame.
+pub fn test_focus(plan: &crate::measurement::TestPlan, test: &str) -> Vec3 {
+    plan.resolve(test).map_or(Vec3::ZERO, |t| {
+        let c = t.commanded_center_mm();
+        Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)
+    })
 }
 
 /// Builds the scene of `view` on `study`.

@@ -114,14 +114,20 @@ pub(super) fn add_overlays(
     scene.facts.circle_center = center;
     let layers = view.layers;
     let circle_theta: Vec<f64> = (0..360).map(|k| f64::from(k).to_radians()).collect();
+    // A trace drawn about the circle centre at ×M, over the machine.
+    let magnified = |theta: &[f64], deviation_um: &[f64], (color, width_px, kind)| LineStrip {
+        points: trajectory_points(center, radius, theta, deviation_um, m),
+        color,
+        width_px,
+        on_top: true,
+        kind,
+    };
     if layers.reference_circle {
-        scene.lines.push(LineStrip {
-            points: trajectory_points(center, radius, &circle_theta, &[0.0; 360], m),
-            color: REFERENCE_COLOUR,
-            width_px: 1.5,
-            on_top: true,
-            kind: StripKind::ReferenceCircle,
-        });
+        scene.lines.push(magnified(
+            &circle_theta,
+            &[0.0; 360],
+            (REFERENCE_COLOUR, 1.5, StripKind::ReferenceCircle),
+        ));
     }
     scene.facts.iteration = t.iteration;
     scene.facts.iterations = t.iterations;
@@ -140,31 +146,25 @@ pub(super) fn add_overlays(
             Vec2::new((fit.center[0] * 1e3) as f32, (fit.center[1] * 1e3) as f32);
     }
     if layers.measured && !t.calibration_um.is_empty() {
-        scene.lines.push(LineStrip {
-            points: trajectory_points(center, radius, &t.calibration_theta, &t.calibration_um, m),
-            color: MEASURED_COLOUR,
-            width_px: 1.5,
-            on_top: true,
-            kind: StripKind::Measured,
-        });
+        scene.lines.push(magnified(
+            &t.calibration_theta,
+            &t.calibration_um,
+            (MEASURED_COLOUR, 1.5, StripKind::Measured),
+        ));
     }
     if layers.predicted && !t.predicted_um.is_empty() {
-        scene.lines.push(LineStrip {
-            points: trajectory_points(center, radius, &t.calibration_theta, &t.predicted_um, m),
-            color: PREDICTED_COLOUR,
-            width_px: 2.0,
-            on_top: true,
-            kind: StripKind::Predicted,
-        });
+        scene.lines.push(magnified(
+            &t.calibration_theta,
+            &t.predicted_um,
+            (PREDICTED_COLOUR, 2.0, StripKind::Predicted),
+        ));
     }
     if layers.trajectory {
-        scene.lines.push(LineStrip {
-            points: trajectory_points(center, radius, &t.theta, &t.measured_um, m),
-            color: TRAJECTORY_COLOUR,
-            width_px: 3.0,
-            on_top: true,
-            kind: StripKind::Trajectory,
-        });
+        scene.lines.push(magnified(
+            &t.theta,
+            &t.measured_um,
+            (TRAJECTORY_COLOUR, 3.0, StripKind::Trajectory),
+        ));
     }
     if layers.centre_arrow {
         let off = scene.facts.center_offset_um * 1e-3 * m;
