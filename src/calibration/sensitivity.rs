@@ -34,15 +34,8 @@ pub fn tip_sensitivity(g: &Geometry, pose: &Pose) -> Option<SMatrix<f64, 3, PARA
 }
 
 /// The row `∂R/∂K` of a sample whose bar runs from the fixed ball to the tool tip along the
-/// unit vector `n`, at a solved pose. `None` when the Jacobian is singular.
-#[inline]
-pub fn radial_row(g: &Geometry, pose: &Pose, n: &Vector3<f64>) -> Option<ParamVector> {
-    let (j, u, _) = jacobian(g, pose);
-    radial_row_from(&j, &u, n)
-}
-
-/// [`radial_row`] from the state a forward solve leaves (one transposed solve, refined when
-/// its factorisation came from a nearby pose).
+/// unit vector `n`, from the state a forward solve leaves (one transposed solve, refined when
+/// its factorisation came from a nearby pose). `None` when the Jacobian is singular.
 #[inline]
 pub fn radial_row_solved(state: &SolvedState, lu: &Lu6, n: &Vector3<f64>) -> Option<ParamVector> {
     let w = state.solve_transpose(lu, &Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0))?;
@@ -60,16 +53,4 @@ fn row_from_adjoint(w: &Vector6<f64>, u: &[Vector3<f64>; STRUTS]) -> ParamVector
         row[dq_index(i, 2)] = w[i] * u[i].z;
     }
     row
-}
-
-/// [`radial_row`] from a Jacobian and strut directions already at hand.
-#[inline]
-pub fn radial_row_from(
-    j: &Matrix6<f64>,
-    u: &[Vector3<f64>; STRUTS],
-    n: &Vector3<f64>,
-) -> Option<ParamVector> {
-    let rhs = Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0);
-    let w = j.transpose().lu().solve(&rhs)?;
-    Some(row_from_adjoint(&w, u))
 }
