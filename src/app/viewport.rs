@@ -89,7 +89,9 @@ impl Viewport {
         let gpu = state.as_ref().map(|s| {
             let ctx =
                 RenderContext::from_parts(s.device.clone(), s.queue.clone(), s.adapter.get_info());
-            let renderer = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
+            let mut renderer = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
+            // egui draws the scene's text in the window (see `paint_labels`).
+            renderer.draw_text = false;
             (ctx, renderer)
         });
         Self {
@@ -117,10 +119,6 @@ impl Viewport {
             return Ok(id);
         }
         let started = std::time::Instant::now();
-        // egui draws the text of the window; the renderer draws only the 3D part.
-        let mut scene = crate::scene::Scene::clone(scene);
-        scene.labels.clear();
-        scene.rects.clear();
         let (Some(state), Some((ctx, renderer))) = (&self.state, &mut self.gpu) else {
             return Err("no wgpu device: the 3D view needs the wgpu renderer".into());
         };
@@ -139,7 +137,7 @@ impl Viewport {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("viewport"),
             });
-        renderer.draw(ctx, &mut encoder, &scene, camera, &target.frame_target());
+        renderer.draw(ctx, &mut encoder, scene, camera, &target.frame_target());
         ctx.queue.submit([encoder.finish()]);
         let mut egui_renderer = state.renderer.write();
         let id = match (self.texture, fresh) {
@@ -180,6 +178,8 @@ impl Viewport {
             return Err("no wgpu device".into());
         };
         let scene = crate::scene::build(study, view).map_err(|e| e.to_string())?;
+        // A saved image explains itself as a headless snapshot does: with its text.
+        renderer.draw_text = true;
         let image = render_to_image(
             ctx,
             renderer,
@@ -187,8 +187,9 @@ impl Viewport {
             &scene,
             camera,
             (1280, 800),
-        )
-        .map_err(|e| e.to_string())?;
+        );
+        renderer.draw_text = false;
+        let image = image.map_err(|e| e.to_string())?;
         crate::snapshot::write_png(&image, path).map_err(|e| e.to_string())
     }
 }

@@ -58,6 +58,9 @@ pub struct SceneRenderer {
     sampler: wgpu::Sampler,
     meshes: HashMap<Shape, GpuMesh>,
     overlay: OverlayRaster,
+    /// Whether the scene's labels and legend are drawn (a window with its own text draws them
+    /// itself and turns this off).
+    pub draw_text: bool,
 }
 
 /// The views one frame is drawn into.
@@ -316,6 +319,7 @@ impl SceneRenderer {
             sampler,
             meshes,
             overlay: OverlayRaster::new(),
+            draw_text: true,
         }
     }
 
@@ -402,9 +406,10 @@ impl SceneRenderer {
         let top_lines = segments(true);
 
         // Text and legend: rasterised on the CPU at the target's size, blended last; skipped
-        // when there is none (a window draws its own text).
+        // when there is none or the caller draws its own.
         let project = |p: Vec3| camera.project(p, size);
-        let overlay_bind_group = (!scene.labels.is_empty() || !scene.rects.is_empty()).then(|| {
+        let has_text = !scene.labels.is_empty() || !scene.rects.is_empty();
+        let overlay_bind_group = (self.draw_text && has_text).then(|| {
             let overlay_image = self.overlay.rasterise(scene, size, &project);
             let overlay_texture = device.create_texture_with_data(
                 &ctx.queue,
