@@ -59,6 +59,9 @@ struct AppArgs {
     /// Start in demo mode.
     #[arg(long)]
     demo: bool,
+    /// Start with the camera turning slowly round the machine (a turntable).
+    #[arg(long)]
+    orbit: bool,
     /// Save a screenshot of the window to this PNG after --frames frames, then exit.
     #[arg(long, value_name = "FILE")]
     screenshot: Option<PathBuf>,
@@ -82,6 +85,7 @@ fn app(a: AppArgs) -> Result<()> {
         study,
         hexacal::app::AppOptions {
             demo: a.demo,
+            orbit: a.orbit,
             screenshot: a.screenshot,
             screenshot_after: a.frames,
             inputs,

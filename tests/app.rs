@@ -23,9 +23,23 @@ fn harness() -> Harness<'static, HexacalApp> {
     h
 }
 
+/// The window as it appears: the harness clears to transparent, the window to the app's
+/// clear colour (the panels leave it showing instead of filling themselves).
 fn render(h: &mut Harness<'static, HexacalApp>) -> image::RgbaImage {
+    use eframe::App as _;
     h.run_steps(2);
-    h.render().expect("render the window")
+    let mut image = h.render().expect("render the window");
+    let clear = h.state().clear_color(&h.ctx.global_style().visuals);
+    for p in image.pixels_mut() {
+        // The harness's pixels are premultiplied: over an opaque colour, add what shows through.
+        let a = f32::from(p[3]) / 255.0;
+        for c in 0..3 {
+            let under = clear[c] * 255.0 * (1.0 - a);
+            p[c] = (f32::from(p[c]) + under).round().min(255.0) as u8;
+        }
+        p[3] = 255;
+    }
+    image
 }
 
 #[test]

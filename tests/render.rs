@@ -343,3 +343,149 @@ fn stepping_iterations_shrinks_the_trajectory() {
     assert!(peaks[1] < 0.2 * peaks[0], "{peaks:?}");
     assert!(peaks[2] <= peaks[1] * 1.05, "{peaks:?}");
 }
+
+/// Draws into a one-sample target of `format` with `record`, cleared to transparent black,
+/// and reads it back.
+fn draw_into(
+    ctx: &hexacal::render::RenderContext,
+    format: wgpu::TextureFormat,
+    size: (u32, u32),
+    record: impl FnOnce(&mut wgpu::RenderPass<'_>),
+) -> image::RgbaImage {
+    let target =
+        hexacal::render::OffscreenTarget::with_samples(ctx, size, format, 1).expect("target");
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: None,
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target.frame_target().color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        record(&mut pass);
+    }
+    target.copy_to_readback(&mut encoder);
+    ctx.queue.submit([encoder.finish()]);
+    target.read_rgba(ctx).expect("read back")
+}
+
+#[test]
+fn a_stroke_covers_its_width_and_keeps_its_colour_in_either_colour_space() {
+    use hexacal::render::{Segment2d, Strokes};
+    let s = shots();
+    let ctx = s.context();
+    let segment = Segment2d {
+        a: [20.0, 50.0],
+        b: [180.0, 50.0],
+        width_px: 5.0,
+        color: [200, 30, 30, 255],
+    };
+    for format in [
+        wgpu::TextureFormat::Rgba8UnormSrgb,
+        wgpu::TextureFormat::Rgba8Unorm,
+    ] {
+        let strokes = Strokes::new(ctx, format);
+        let batch = strokes
+            .upload(&ctx.device, &[segment], [200.0, 100.0])
+            .expect("one segment");
+        let img = draw_into(ctx, format, (200, 100), |pass| strokes.draw(pass, &batch));
+        let at = |x: u32, y: u32| img.get_pixel(x, y).0;
+        // Pixel centres sit at y + 0.5: rows 48 to 51 lie inside the 5 px band round y = 50,
+        // rows 47 and 52 half inside, rows beyond outside.
+        for y in 48..=51 {
+            let p = at(100, y);
+            for (c, want) in p.iter().zip([200u8, 30, 30, 255]) {
+                assert!(c.abs_diff(want) <= 2, "{format:?} row {y}: {p:?}");
+            }
+        }
+        for y in [47, 52] {
+            let a = at(100, y)[3];
+            assert!(a.abs_diff(128) <= 8, "{format:?} row {y}: alpha {a}");
+        }
+        for y in [45, 54, 80] {
+            assert_eq!(at(100, y)[3], 0, "{format:?} row {y} is outside the stroke");
+        }
+        // Round ends: half a width past the end points, no further.
+        assert_eq!(at(181, 50)[3], 255, "{format:?}");
+        // (182.5, 50.5) is 2.55 px from the end point (180, 50): 0.45 covered.
+        let cover = 3.0 - 2.5f64.hypot(0.5);
+        let a = at(182, 50)[3];
+        assert!(
+            (f64::from(a) - cover * 255.0).abs() <= 3.0,
+            "{format:?}: alpha {a}"
+        );
+        assert_eq!(at(184, 50)[3], 0, "{format:?}");
+        assert_eq!(at(15, 50)[3], 0, "{format:?}");
+        // Premultiplied: in a gamma-space target a half-covered pixel has half the colour.
+        if format == wgpu::TextureFormat::Rgba8Unorm {
+            let edge = at(100, 52);
+            assert!(edge[0].abs_diff(100) <= 6, "{edge:?}");
+        }
+    }
+}
+
+#[test]
+fn the_blit_shows_a_snapshot_unchanged() {
+    use hexacal::render::{Blit, COLOR_FORMAT, OffscreenTarget, SceneRenderer};
+    let s = shots();
+    let ctx = s.context();
+    let scene = scene::build(study(), &view("k", Scheme::Default)).expect("scene");
+    let camera = Camera::preset(CameraPreset::Iso, focus("k"));
+    let mut renderer = SceneRenderer::new(ctx, COLOR_FORMAT);
+    let mut source: Option<OffscreenTarget> = None;
+    let original =
+        hexacal::render::render_to_image(ctx, &mut renderer, &mut source, &scene, &camera, SIZE)
+            .expect("render");
+    let source = source.expect("the target drawn into");
+    // An sRGB pass (the image decoded and encoded again) and a gamma-space one (bytes as
+    // they are, as egui's pass is).
+    for format in [COLOR_FORMAT, wgpu::TextureFormat::Rgba8Unorm] {
+        let blit = Blit::new(ctx, format);
+        let bind_group = blit.bind(ctx, &source);
+        let shown = draw_into(ctx, format, SIZE, |pass| blit.draw(pass, &bind_group));
+        let worst = original
+            .pixels()
+            .zip(shown.pixels())
+            .flat_map(|(a, b)| (0..4).map(move |c| a[c].abs_diff(b[c])))
+            .max()
+            .unwrap_or(0);
+        assert!(worst <= 1, "{format:?}: a channel differs by {worst}");
+    }
+}
+
+#[test]
+fn without_msaa_the_picture_is_the_same_but_for_its_edges() {
+    use hexacal::render::{COLOR_FORMAT, SceneRenderer};
+    let s = shots();
+    let ctx = s.context();
+    let scene = scene::build(study(), &view("d", Scheme::Default)).expect("scene");
+    let camera = Camera::preset(CameraPreset::Iso, focus("d"));
+    let render = |samples| {
+        let mut renderer = SceneRenderer::with_samples(ctx, COLOR_FORMAT, samples);
+        let mut target = None;
+        hexacal::render::render_to_image(ctx, &mut renderer, &mut target, &scene, &camera, SIZE)
+            .expect("render")
+    };
+    let (smooth, sharp) = (render(4), render(1));
+    let differing = smooth
+        .pixels()
+        .zip(sharp.pixels())
+        .filter(|(a, b)| (0..3).any(|c| a[c].abs_diff(b[c]) > 40))
+        .count();
+    let share = differing as f64 / f64::from(SIZE.0 * SIZE.1);
+    // Only edge pixels differ, and some do (the samples are really taken).
+    assert!(share < 0.03, "{:.2} % of pixels differ", share * 100.0);
+    assert!(differing > 0, "MSAA changed nothing");
+}

@@ -2,6 +2,8 @@
 //! viewport drawn by [`crate::render`], and the plots; the study reruns off the UI thread when
 //! the scenario is edited. The only module that uses egui.
 
+mod curves;
+mod frames;
 mod panel;
 mod plots;
 mod viewport;
@@ -26,6 +28,8 @@ pub use worker::{StudyInputs, compute_study};
 pub struct AppOptions {
     /// Walk through the tests and iterations with a slow orbit.
     pub demo: bool,
+    /// Turn the camera slowly round the machine (a turntable).
+    pub orbit: bool,
     /// Save a screenshot of the window here after `screenshot_after` frames, then exit.
     pub screenshot: Option<PathBuf>,
     /// Frames to render before the screenshot.
@@ -88,9 +92,10 @@ pub struct HexacalApp {
     snapshot_dir: PathBuf,
     /// Paths typed in the file fields.
     paths: [String; 3],
-    /// Frame times, ms, for the status line.
-    frame_ms: f32,
-    last_frame: Instant,
+    /// Frame times, for the status line and the logged figure.
+    frame_times: frames::FrameTimes,
+    /// Whether the camera turns slowly round the machine.
+    turntable: bool,
     /// Per-test summary for one (study, scheme).
     summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
     /// The scenario being edited in the what-if panel.
@@ -125,6 +130,7 @@ impl HexacalApp {
             tab = r.tab;
         }
         let focus = viewport::focus_of(&study, &view.test);
+        let turntable = options.orbit;
         let paths = [
             path_text(&options.inputs.machine),
             path_text(&options.inputs.plan),
@@ -150,8 +156,8 @@ impl HexacalApp {
             screenshot_requested: false,
             snapshot_dir: PathBuf::from("."),
             paths,
-            frame_ms: 0.0,
-            last_frame: Instant::now(),
+            frame_times: frames::FrameTimes::new(),
+            turntable,
             summary: (None, Vec::new()),
             scenario_edit: None,
             polar_calibration: true,
@@ -385,7 +391,11 @@ impl HexacalApp {
             }
             self.view.angle_deg = (t * 30.0) % 360.0;
         }
-        if self.playing || self.playing_motion || self.demo || self.worker.busy() {
+        if self.turntable {
+            self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
+        }
+        if self.playing || self.playing_motion || self.demo || self.turntable || self.worker.busy()
+        {
             ctx.request_repaint();
         }
     }
@@ -456,9 +466,15 @@ impl HexacalApp {
         };
         if !self.screenshot_requested && self.frames >= self.options.screenshot_after {
             self.screenshot_requested = true;
+            let q = |p| self.frame_times.quantile(p).unwrap_or(f32::NAN);
             eprintln!(
-                "hexacal: {} frames, frame time {:.1} ms (smoothed), 3D view {:.1} ms",
-                self.frames, self.frame_ms, self.viewport.draw_ms
+                "hexacal: {} frames; frame time over the last {}: median {:.1} ms, 90th \
+                 percentile {:.1} ms; 3D view recorded in {:.1} ms",
+                self.frames,
+                self.frame_times.len(),
+                q(0.5),
+                q(0.9),
+                self.viewport.draw_ms
             );
             let closer = ctx.clone();
             let callback = egui::ScreenshotCallback::new(move |image| {
@@ -508,23 +524,38 @@ fn path_text(p: &Option<PathBuf>) -> String {
         .unwrap_or_default()
 }
 
+/// A side or top panel without a fill: the window is cleared with the panel colour instead
+/// (see `clear_color`), which a software rasteriser does almost for free, while a fill is
+/// shaded pixel by pixel.
+pub(crate) fn panel_frame(style: &egui::Style) -> egui::Frame {
+    egui::Frame::side_top_panel(style).fill(egui::Color32::TRANSPARENT)
+}
+
 impl eframe::App for HexacalApp {
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        let now = Instant::now();
-        self.frame_ms = 0.9 * self.frame_ms + 0.1 * (now - self.last_frame).as_secs_f32() * 1e3;
-        self.last_frame = now;
+        self.frame_times.tick(Instant::now());
         self.frames += 1;
+        // The first frames set up the device, fonts and shaders: not the app's frame time.
+        if self.frames == 5 {
+            self.frame_times.clear();
+        }
         self.take_worker_result();
         self.handle_dropped_files(&ctx);
         self.keyboard(&ctx);
         self.animate(&ctx);
         panel::top_bar(self, ui);
         egui::Panel::left("study")
+            .frame(panel_frame(ui.style()))
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| panel::study_panel(self, ui));
         egui::Panel::right("plots")
+            .frame(panel_frame(ui.style()))
             .resizable(true)
             .default_size(460.0)
             .show(ui, |ui| plots::plot_panel(self, ui));

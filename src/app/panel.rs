@@ -8,49 +8,58 @@ use crate::scene::{IterationSel, MAGNIFICATION_RANGE, StrutColouring};
 
 /// Title, status and errors.
 pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
-    egui::Panel::top("top").show(ui, |ui| {
-        ui.horizontal(|ui| {
-            ui.heading("hexacal");
-            ui.label(format!(
-                "{} · {} · {}",
-                app.study.machine.name, app.study.plan.name, app.study.scenario.name
-            ));
-            ui.separator();
-            ui.label(format!(
-                "Test {} · {} · iteration {} of {}",
-                app.view.test,
-                app.view.scheme.label(),
-                app.iteration(),
-                app.iterations()
-            ));
-            ui.separator();
-            if app.worker.busy() {
-                ui.spinner();
-                ui.label("recomputing…");
-            } else if !app.status.is_empty() {
-                ui.label(&app.status);
-            }
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                ui.label(format!(
-                    "frame {:.1} ms · 3D {:.1} ms",
-                    app.frame_ms, app.viewport.draw_ms
-                ));
-                let demo = if app.demo { "Stop demo" } else { "Demo" };
-                if ui.button(demo).clicked() {
-                    app.demo = !app.demo;
-                    app.demo_started = std::time::Instant::now();
-                }
-            });
-        });
-        if let Some(e) = app.error.clone() {
+    egui::Panel::top("top")
+        .frame(super::panel_frame(ui.style()))
+        .show_separator_line(false)
+        .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.colored_label(egui::Color32::from_rgb(190, 30, 30), format!("Error: {e}"));
-                if ui.small_button("dismiss").clicked() {
-                    app.error = None;
+                ui.heading("hexacal");
+                ui.label(format!(
+                    "{} · {} · {}",
+                    app.study.machine.name, app.study.plan.name, app.study.scenario.name
+                ));
+                ui.separator();
+                ui.label(format!(
+                    "Test {} · {} · iteration {} of {}",
+                    app.view.test,
+                    app.view.scheme.label(),
+                    app.iteration(),
+                    app.iterations()
+                ));
+                ui.separator();
+                if app.worker.busy() {
+                    ui.spinner();
+                    ui.label("recomputing…");
+                } else if !app.status.is_empty() {
+                    ui.label(&app.status);
                 }
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    if let Some(ms) = app.frame_times.quantile(0.5) {
+                        ui.label(format!(
+                            "frame {ms:.0} ms · 3D {:.1} ms",
+                            app.viewport.draw_ms
+                        ))
+                        .on_hover_text(
+                            "median time between frames while the window repaints, and the time \
+                         to record the 3D view's last redraw",
+                        );
+                    }
+                    let demo = if app.demo { "Stop demo" } else { "Demo" };
+                    if ui.button(demo).clicked() {
+                        app.demo = !app.demo;
+                        app.demo_started = std::time::Instant::now();
+                    }
+                });
             });
-        }
-    });
+            if let Some(e) = app.error.clone() {
+                ui.horizontal(|ui| {
+                    ui.colored_label(egui::Color32::from_rgb(190, 30, 30), format!("Error: {e}"));
+                    if ui.small_button("dismiss").clicked() {
+                        app.error = None;
+                    }
+                });
+            }
+        });
 }
 
 /// Circularity and centre deviation of every test's jig measurement under a scheme's final
@@ -190,7 +199,8 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         ui.separator();
         ui.strong("Tests");
         let summary = test_summary(app);
-        egui::Grid::new("tests").striped(true).show(ui, |ui| {
+        // No stripes: fifteen blended row-wide fills cost more than all the text in the panel.
+        egui::Grid::new("tests").show(ui, |ui| {
             ui.label("");
             ui.label("circularity");
             ui.label("centre dev.");

@@ -2,8 +2,9 @@
 //! parameters, singular values, Table III and Fig. 7.
 
 use egui::Color32;
-use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, Points};
 
+use super::curves::Curve;
 use super::{HexacalApp, PlotTab};
 use crate::measurement::Scheme;
 use crate::model::params::{PARAM_COUNT, param_name};
@@ -21,6 +22,12 @@ fn scheme_colour(s: Scheme) -> Color32 {
 /// rasteriser pays for every full-area layer.
 fn plot(id: &str) -> Plot<'static> {
     Plot::new(id).show_background(false)
+}
+
+/// A legend without a filled box: the box is a large blended area, paid for pixel by pixel on
+/// a software rasteriser, and the text reads well over the thin lines behind it.
+fn legend() -> Legend {
+    Legend::default().background_alpha(0.0)
 }
 
 /// The right panel.
@@ -63,6 +70,47 @@ pub fn division_um(peak_um: f64) -> f64 {
     best
 }
 
+/// The fewest of `points` (first and last kept) whose polyline stays within `tolerance` of
+/// every one of them (Douglas–Peucker).
+pub(crate) fn simplify_polyline(points: &[[f64; 2]], tolerance: f64) -> Vec<[f64; 2]> {
+    if points.len() < 3 {
+        return points.to_vec();
+    }
+    let distance = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 {
+            (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+    };
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut spans = vec![(0, points.len() - 1)];
+    while let Some((i, j)) = spans.pop() {
+        let (mut worst, mut at) = (0.0, i);
+        for k in i + 1..j {
+            let d = distance(points[k], points[i], points[j]);
+            if d > worst {
+                (worst, at) = (d, k);
+            }
+        }
+        if worst > tolerance {
+            keep[at] = true;
+            spans.push((i, at));
+            spans.push((at, j));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
+        .collect()
+}
+
 fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let traces = app.traces();
     ui.horizontal(|ui| {
@@ -97,27 +145,37 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
         app.view.scheme.label(),
         app.iteration()
     ));
-    let ring = |r: f64| -> PlotPoints<'static> {
-        (0..=180)
+    // 72 chords keep the outer ring within a fifth of a pixel of a circle on a plot of a few
+    // hundred pixels; every vertex more is triangles a software rasteriser sets up each frame.
+    let gpu = app.viewport.curve_gpu();
+    let ring = |r: f64| -> Vec<[f64; 2]> {
+        (0..=72)
             .map(|k| {
-                let a = f64::from(k) * std::f64::consts::TAU / 180.0;
+                let a = f64::from(k) * std::f64::consts::TAU / 72.0;
                 [r * a.cos(), r * a.sin()]
             })
             .collect()
     };
-    let trace_points = |theta: &[f64], d: &[f64]| -> PlotPoints<'static> {
-        theta
+    // The rings reach nine divisions out; egui_plot adds a margin. A trace is drawn through
+    // the fewest of its points that keep it within a quarter of a pixel of every sample: a
+    // software rasteriser pays for each short segment it sets up.
+    let height = ui.available_height().min(520.0);
+    let px_per_um = ui.available_width().min(height) / (18.0 * 1.1 * div as f32);
+    let tolerance_um = 0.25 / f64::from(px_per_um.max(1e-6));
+    let trace_points = |theta: &[f64], d: &[f64]| -> Vec<[f64; 2]> {
+        let points: Vec<[f64; 2]> = theta
             .iter()
             .zip(d)
             .map(|(t, d)| [(r0 + d) * t.cos(), (r0 + d) * t.sin()])
-            .collect()
+            .collect();
+        simplify_polyline(&points, tolerance_um)
     };
     plot("polar")
         .data_aspect(1.0)
         .show_axes(false)
         .show_grid(false)
-        .legend(Legend::default())
-        .height(ui.available_height().min(520.0))
+        .legend(legend())
+        .height(height)
         .show(ui, |plot| {
             for k in 1..=9 {
                 let r = f64::from(k) * div;
@@ -126,7 +184,12 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 } else {
                     (0.6, Color32::from_gray(190))
                 };
-                plot.line(Line::new("", ring(r)).width(w).color(c).allow_hover(false));
+                plot.add(
+                    Curve::new("", ring(r), gpu.clone())
+                        .width(w)
+                        .color(c)
+                        .allow_hover(false),
+                );
             }
             for (d, v) in traces.iter() {
                 let (name, colour) = match d {
@@ -139,26 +202,29 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         Color32::from_rgb(0, 170, 200),
                     ),
                 };
-                plot.line(
-                    Line::new(name, trace_points(&v.theta, &v.measured_um))
+                plot.add(
+                    Curve::new(name, trace_points(&v.theta, &v.measured_um), gpu.clone())
                         .width(2.0)
                         .color(colour),
                 );
+                // One legend entry for both directions of the same colour.
                 if !v.predicted_um.is_empty() && with_calibration {
-                    plot.line(
-                        Line::new(
-                            format!("model prediction of the calibration trace, {}", d.as_str()),
+                    plot.add(
+                        Curve::new(
+                            "model prediction of the calibration trace",
                             trace_points(&v.calibration_theta, &v.predicted_um),
+                            gpu.clone(),
                         )
                         .width(1.5)
                         .color(Color32::from_rgb(240, 110, 10)),
                     );
                 }
                 if !v.calibration_um.is_empty() && with_calibration {
-                    plot.line(
-                        Line::new(
-                            format!("calibration trace, {}", d.as_str()),
+                    plot.add(
+                        Curve::new(
+                            "calibration trace",
                             trace_points(&v.calibration_theta, &v.calibration_um),
+                            gpu.clone(),
                         )
                         .width(1.0)
                         .color(Color32::from_rgb(130, 20, 150)),
@@ -173,7 +239,7 @@ fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
     let current = app.iteration();
     plot("convergence")
-        .legend(Legend::default())
+        .legend(legend())
         .x_axis_label("iteration")
         .y_axis_label("log₁₀ RMS residual, µm")
         .height(ui.available_height().min(420.0))
@@ -231,7 +297,7 @@ fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
         })
         .collect();
     plot("parameters")
-        .legend(Legend::default())
+        .legend(legend())
         .x_axis_formatter(|mark, _| {
             let j = mark.value.round() as usize;
             if (mark.value - j as f64).abs() < 1e-6 && j < PARAM_COUNT {
@@ -401,7 +467,7 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
         "Fig. 7: parallelity along +X (µm against X, mm) and flatness (max − min of 8 points)",
     );
     plot("parallelity")
-        .legend(Legend::default())
+        .legend(legend())
         .x_axis_label("X, mm")
         .y_axis_label("Z deviation, µm")
         .height(ui.available_height().min(300.0))
@@ -436,4 +502,55 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
         }
         ui.end_row();
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::simplify_polyline;
+
+    fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
+        line.windows(2)
+            .map(|s| {
+                let (a, b) = (s[0], s[1]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                    .clamp(0.0, 1.0);
+                (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_smooth_curve_keeps_few_points_within_the_tolerance() {
+        // A circle of radius 100 with a small third harmonic, sampled every degree.
+        let points: Vec<[f64; 2]> = (0..=360)
+            .map(|k| {
+                let a = f64::from(k).to_radians();
+                let r = 100.0 + 2.0 * (3.0 * a).cos();
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let tolerance = 0.05;
+        let simple = simplify_polyline(&points, tolerance);
+        // A chord of 3.6° stays within 0.05 of a circle of radius 100: about a hundred points.
+        assert!(
+            simple.len() < points.len() / 2,
+            "{} points kept",
+            simple.len()
+        );
+        assert_eq!(simple.first(), points.first());
+        assert_eq!(simple.last(), points.last());
+        for p in &points {
+            assert!(distance_to_polyline(*p, &simple) <= tolerance + 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_spike_is_kept() {
+        let mut points: Vec<[f64; 2]> = (0..100).map(|k| [f64::from(k), 0.0]).collect();
+        points[40][1] = 3.0;
+        let simple = simplify_polyline(&points, 0.5);
+        assert!(simple.contains(&[40.0, 3.0]));
+        assert!(simple.len() <= 5, "{simple:?}");
+    }
 }

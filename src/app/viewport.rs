@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use super::HexacalApp;
-use crate::render::{OffscreenTarget, RenderContext, SceneRenderer, render_to_image};
+use crate::render::{Blit, OffscreenTarget, RenderContext, SceneRenderer, render_to_image};
 use crate::scene::{Camera, CameraPreset, ViewState};
 use crate::study::Study;
 
@@ -70,15 +70,47 @@ pub fn focus_of(study: &Study, test: &str) -> Vec3 {
     crate::scene::test_focus(&study.plan, test)
 }
 
+/// The renderers of the viewport: with MSAA for a still picture and saved images, without
+/// for a moving one (a software rasteriser pays several times over for the samples).
+struct Gpu {
+    ctx: RenderContext,
+    still: SceneRenderer,
+    moving: SceneRenderer,
+    /// Copies the picture into egui's pass (see `render::Blit` for why not an egui image).
+    blit: std::sync::Arc<Blit>,
+    /// Draws the plot curves in egui's pass.
+    curves: std::sync::Arc<super::curves::CurveGpu>,
+}
+
+/// The picture as an egui paint callback: the blit of the target's image into the
+/// callback's rectangle of egui's pass.
+struct Picture {
+    blit: std::sync::Arc<Blit>,
+    bind_group: wgpu::BindGroup,
+}
+
+impl eframe::egui_wgpu::CallbackTrait for Picture {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        _resources: &eframe::egui_wgpu::CallbackResources,
+    ) {
+        self.blit.draw(render_pass, &self.bind_group);
+    }
+}
+
 /// The GPU side of the viewport.
 pub struct Viewport {
-    state: Option<eframe::egui_wgpu::RenderState>,
-    gpu: Option<(RenderContext, SceneRenderer)>,
-    target: Option<OffscreenTarget>,
+    gpu: Option<Gpu>,
+    /// Targets of the still and the moving picture.
+    targets: [Option<OffscreenTarget>; 2],
     snapshot_target: Option<OffscreenTarget>,
-    texture: Option<egui::TextureId>,
-    /// What the texture shows now: (scene, camera, size), to skip redrawing a still picture.
-    shown: Option<(usize, Camera, (u32, u32))>,
+    /// Binds the target shown now.
+    bind_group: Option<wgpu::BindGroup>,
+    /// What the texture shows now: (scene, camera, size, moving), to skip redrawing a still
+    /// picture.
+    shown: Option<(usize, Camera, (u32, u32), bool)>,
     /// Time of the last draw, ms.
     pub draw_ms: f32,
 }
@@ -89,49 +121,88 @@ impl Viewport {
         let gpu = state.as_ref().map(|s| {
             let ctx =
                 RenderContext::from_parts(s.device.clone(), s.queue.clone(), s.adapter.get_info());
-            let mut renderer = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
+            let mut still = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
+            let mut moving = SceneRenderer::with_samples(&ctx, crate::render::COLOR_FORMAT, 1);
             // egui draws the scene's text in the window (see `paint_labels`).
-            renderer.draw_text = false;
-            (ctx, renderer)
+            still.draw_text = false;
+            moving.draw_text = false;
+            let blit = std::sync::Arc::new(Blit::new(&ctx, s.target_format));
+            let curves = std::sync::Arc::new(super::curves::CurveGpu::new(&ctx, s.target_format));
+            Gpu {
+                ctx,
+                still,
+                moving,
+                blit,
+                curves,
+            }
         });
         Self {
-            state,
             gpu,
-            target: None,
+            targets: [None, None],
             snapshot_target: None,
-            texture: None,
+            bind_group: None,
             shown: None,
             draw_ms: 0.0,
         }
     }
 
-    /// Draws `view` at `size` pixels and returns the texture egui shows.
+    /// What draws the plot curves (none without a wgpu device: egui draws them then).
+    pub fn curve_gpu(&self) -> Option<std::sync::Arc<super::curves::CurveGpu>> {
+        self.gpu.as_ref().map(|g| g.curves.clone())
+    }
+
+    /// Draws `view` at `size` pixels (without MSAA when `moving`) and returns the paint
+    /// callback that shows it.
     fn draw(
         &mut self,
         scene: &std::sync::Arc<crate::scene::Scene>,
         camera: &Camera,
         size: (u32, u32),
-    ) -> Result<egui::TextureId, String> {
-        let key = (std::sync::Arc::as_ptr(scene) as usize, *camera, size);
-        if let (Some(id), Some(shown)) = (self.texture, &self.shown)
-            && *shown == key
-        {
-            return Ok(id);
-        }
-        let started = std::time::Instant::now();
-        let (Some(state), Some((ctx, renderer))) = (&self.state, &mut self.gpu) else {
+        moving: bool,
+    ) -> Result<Picture, String> {
+        let key = (
+            std::sync::Arc::as_ptr(scene) as usize,
+            *camera,
+            size,
+            moving,
+        );
+        let Some(gpu) = &mut self.gpu else {
             return Err("no wgpu device: the 3D view needs the wgpu renderer".into());
         };
-        let fresh = self.target.as_ref().is_none_or(|t| t.size() != size);
-        if fresh {
-            self.target = Some(
-                OffscreenTarget::new(ctx, size, crate::render::COLOR_FORMAT)
-                    .map_err(|e| e.to_string())?,
+        if let (Some(bind_group), Some(shown)) = (&self.bind_group, &self.shown)
+            && *shown == key
+        {
+            return Ok(Picture {
+                blit: gpu.blit.clone(),
+                bind_group: bind_group.clone(),
+            });
+        }
+        let started = std::time::Instant::now();
+        let ctx = &gpu.ctx;
+        let renderer = if moving {
+            &mut gpu.moving
+        } else {
+            &mut gpu.still
+        };
+        let slot = &mut self.targets[usize::from(moving)];
+        let resized = slot.as_ref().is_none_or(|t| t.size() != size);
+        if resized {
+            *slot = Some(
+                OffscreenTarget::with_samples(
+                    ctx,
+                    size,
+                    crate::render::COLOR_FORMAT,
+                    renderer.samples(),
+                )
+                .map_err(|e| e.to_string())?,
             );
         }
-        let Some(target) = &self.target else {
+        let Some(target) = slot.as_ref() else {
             return Err("no target".into());
         };
+        // The bind group must point at the other target when the picture starts or stops
+        // moving, as well as when it is resized.
+        let fresh = resized || self.shown.is_none_or(|s| s.3 != moving);
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -139,31 +210,17 @@ impl Viewport {
             });
         renderer.draw(ctx, &mut encoder, scene, camera, &target.frame_target());
         ctx.queue.submit([encoder.finish()]);
-        let mut egui_renderer = state.renderer.write();
-        let id = match (self.texture, fresh) {
-            (Some(id), false) => id,
-            (Some(id), true) => {
-                egui_renderer.update_egui_texture_from_wgpu_texture(
-                    &ctx.device,
-                    target.display_view(),
-                    wgpu::FilterMode::Linear,
-                    id,
-                );
-                id
-            }
-            (None, _) => {
-                let id = egui_renderer.register_native_texture(
-                    &ctx.device,
-                    target.display_view(),
-                    wgpu::FilterMode::Linear,
-                );
-                self.texture = Some(id);
-                id
-            }
+        let bind_group = match (&self.bind_group, fresh) {
+            (Some(b), false) => b.clone(),
+            _ => gpu.blit.bind(ctx, target),
         };
+        self.bind_group = Some(bind_group.clone());
         self.draw_ms = started.elapsed().as_secs_f32() * 1e3;
         self.shown = Some(key);
-        Ok(id)
+        Ok(Picture {
+            blit: gpu.blit.clone(),
+            bind_group,
+        })
     }
 
     /// Renders the current view at 1280×800 and writes a PNG.
@@ -174,7 +231,12 @@ impl Viewport {
         camera: &Camera,
         path: &Path,
     ) -> Result<(), String> {
-        let Some((ctx, renderer)) = &mut self.gpu else {
+        let Some(Gpu {
+            ctx,
+            still: renderer,
+            ..
+        }) = &mut self.gpu
+        else {
             return Err("no wgpu device".into());
         };
         let scene = crate::scene::build(study, view).map_err(|e| e.to_string())?;
@@ -218,6 +280,8 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         if ui.button("Frame (F)").clicked() {
             app.camera = OrbitCamera::framing(focus_of(&app.study, &app.view.test));
         }
+        ui.checkbox(&mut app.turntable, "Turntable")
+            .on_hover_text("turn the camera slowly round the machine");
     });
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
@@ -246,9 +310,9 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 (app.camera.distance * (-scroll * 0.002).exp()).clamp(300.0, 12000.0);
         }
     }
-    // While the picture moves, half resolution (a quarter of the software rasteriser's work);
-    // full resolution as soon as it is still.
-    let moving = response.dragged() || app.demo || app.playing_motion;
+    // While the picture moves, half resolution and no MSAA (a small part of the software
+    // rasteriser's work); full resolution with MSAA as soon as it is still.
+    let moving = response.dragged() || app.demo || app.playing_motion || app.turntable;
     let ppp = ui.ctx().pixels_per_point() * if moving { 0.5 } else { 1.0 };
     let size = (
         ((rect.width() * ppp) as u32).clamp(16, 8192),
@@ -263,14 +327,12 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             return;
         }
     };
-    match app.viewport.draw(&scene, &camera, size) {
-        Ok(id) => {
-            ui.painter().image(
-                id,
-                rect,
-                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                egui::Color32::WHITE,
-            );
+    match app.viewport.draw(&scene, &camera, size, moving) {
+        Ok(picture) => {
+            ui.painter()
+                .add(eframe::egui_wgpu::Callback::new_paint_callback(
+                    rect, picture,
+                ));
         }
         Err(e) => paint_error(ui, rect, e),
     }
@@ -421,19 +483,24 @@ fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, ca
                 egui::Align2::LEFT_BOTTOM,
             ),
         };
-        let lum: u32 = label.color[..3].iter().map(|v| u32::from(*v)).sum();
-        let halo = if lum < 384 {
-            egui::Color32::from_rgba_unmultiplied(255, 255, 255, 190)
-        } else {
-            egui::Color32::from_rgba_unmultiplied(20, 20, 20, 190)
-        };
-        for d in [
-            egui::vec2(-1.0, 0.0),
-            egui::vec2(1.0, 0.0),
-            egui::vec2(0.0, -1.0),
-            egui::vec2(0.0, 1.0),
-        ] {
-            painter.text(pos + d, align, &label.text, font.clone(), halo);
+        // Numbers on the machine get a halo against whatever is behind them; the title and
+        // legend sit on the plain background and do without (each copy of a text is paid for
+        // pixel by pixel on a software rasteriser).
+        if matches!(label.anchor, Anchor::World(_)) {
+            let lum: u32 = label.color[..3].iter().map(|v| u32::from(*v)).sum();
+            let halo = if lum < 384 {
+                egui::Color32::from_rgba_unmultiplied(255, 255, 255, 190)
+            } else {
+                egui::Color32::from_rgba_unmultiplied(20, 20, 20, 190)
+            };
+            for d in [
+                egui::vec2(-1.0, 0.0),
+                egui::vec2(1.0, 0.0),
+                egui::vec2(0.0, -1.0),
+                egui::vec2(0.0, 1.0),
+            ] {
+                painter.text(pos + d, align, &label.text, font.clone(), halo);
+            }
         }
         painter.text(pos, align, &label.text, font, colour(label.color));
     }

@@ -3,6 +3,9 @@
 use crate::scene::Shape;
 
 const SEGMENTS: usize = 40;
+/// Segments round a sphere: the balls and joints are small on screen, and every triangle
+/// costs a software rasteriser its set-up.
+const SPHERE_SEGMENTS: usize = 24;
 
 /// Vertices (6 floats each) and counter-clockwise triangle indices of `shape`.
 pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
@@ -14,10 +17,11 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
         v.extend_from_slice(&n);
         i
     };
-    let ring = |k: usize| {
-        let a = std::f32::consts::TAU * k as f32 / SEGMENTS as f32;
+    let ring_of = |k: usize, segments: usize| {
+        let a = std::f32::consts::TAU * k as f32 / segments as f32;
         (a.cos(), a.sin())
     };
+    let ring = |k: usize| ring_of(k, SEGMENTS);
     match shape {
         Shape::Cube => {
             let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
@@ -83,18 +87,18 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
             }
         }
         Shape::Sphere => {
-            let rings = SEGMENTS / 2;
+            let rings = SPHERE_SEGMENTS / 2;
             for r in 0..=rings {
                 let phi = std::f32::consts::PI * r as f32 / rings as f32;
-                for k in 0..=SEGMENTS {
-                    let (c, s) = ring(k);
+                for k in 0..=SPHERE_SEGMENTS {
+                    let (c, s) = ring_of(k, SPHERE_SEGMENTS);
                     let p = [phi.sin() * c, phi.sin() * s, phi.cos()];
                     vert(&mut v, p, p);
                 }
             }
-            let row = (SEGMENTS + 1) as u32;
+            let row = (SPHERE_SEGMENTS + 1) as u32;
             for r in 0..rings as u32 {
-                for k in 0..SEGMENTS as u32 {
+                for k in 0..SPHERE_SEGMENTS as u32 {
                     let a = r * row + k;
                     let b = a + row;
                     idx.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);

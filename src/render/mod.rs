@@ -3,13 +3,17 @@
 //! readback to RGBA and PNG. Knows nothing of egui: the window and the headless snapshots share
 //! every line of drawing code.
 
+mod blit;
 mod context;
 mod meshes;
 mod overlay;
+mod strokes;
 mod target;
 
+pub use blit::Blit;
 pub use context::{AdapterChoice, RenderContext, RenderError};
 pub use overlay::{FONT, OverlayRaster};
+pub use strokes::{Segment2d, StrokeBatch, Strokes};
 pub use target::{OffscreenTarget, encode_png, unpad_rows};
 
 use std::collections::HashMap;
@@ -19,7 +23,7 @@ use wgpu::util::DeviceExt;
 
 use crate::scene::{Camera, Scene, Shape};
 
-/// MSAA sample count of every pipeline.
+/// MSAA sample count of snapshots and of a still picture in the app.
 pub const SAMPLE_COUNT: u32 = 4;
 /// Colour format of the offscreen target (sRGB, so PNG bytes come out as displayed).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -27,10 +31,11 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrg
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The WGSL sources, by file name (validated by a test).
-pub const SHADERS: [(&str, &str); 3] = [
+pub const SHADERS: [(&str, &str); 4] = [
     ("mesh.wgsl", include_str!("../../shaders/mesh.wgsl")),
     ("line.wgsl", include_str!("../../shaders/line.wgsl")),
     ("overlay.wgsl", include_str!("../../shaders/overlay.wgsl")),
+    ("strokes.wgsl", include_str!("../../shaders/strokes.wgsl")),
 ];
 
 /// Floats per mesh instance: a 4×4 transform and colour + roughness.
@@ -47,6 +52,7 @@ struct GpuMesh {
 /// Pipelines and static geometry for one colour format.
 pub struct SceneRenderer {
     format: wgpu::TextureFormat,
+    samples: u32,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     mesh_pipeline: wgpu::RenderPipeline,
@@ -65,19 +71,26 @@ pub struct SceneRenderer {
 
 /// The views one frame is drawn into.
 pub struct FrameTarget<'a> {
-    /// Multisampled colour attachment.
+    /// Colour attachment (multisampled, or the final image with one sample).
     pub color: &'a wgpu::TextureView,
-    /// Where the samples are resolved (the texture that is shown or read back).
-    pub resolve: &'a wgpu::TextureView,
-    /// Multisampled depth attachment.
+    /// Where the samples are resolved (the texture that is shown or read back); none when
+    /// `color` has one sample and is that texture itself.
+    pub resolve: Option<&'a wgpu::TextureView>,
+    /// Depth attachment, with as many samples as `color`.
     pub depth: &'a wgpu::TextureView,
     /// Size in pixels.
     pub size: (u32, u32),
 }
 
 impl SceneRenderer {
-    /// Builds the pipelines for targets of `format`.
+    /// Builds the pipelines for targets of `format` with `SAMPLE_COUNT` samples.
     pub fn new(ctx: &RenderContext, format: wgpu::TextureFormat) -> Self {
+        Self::with_samples(ctx, format, SAMPLE_COUNT)
+    }
+
+    /// Builds the pipelines for targets of `format` with `samples` samples per pixel (1 for
+    /// no MSAA: what a moving picture on a software rasteriser can afford).
+    pub fn with_samples(ctx: &RenderContext, format: wgpu::TextureFormat, samples: u32) -> Self {
         let device = &ctx.device;
         let module = |name: &str, src: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -116,27 +129,7 @@ impl SceneRenderer {
                 resource: frame_buffer.as_entire_binding(),
             }],
         });
-        let overlay_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("overlay"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let overlay_layout = texture_layout(device, "overlay");
         let layout_with = |layouts: &[Option<&wgpu::BindGroupLayout>]| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: None,
@@ -149,7 +142,7 @@ impl SceneRenderer {
         let empty_pl = layout_with(&[]);
 
         let multisample = wgpu::MultisampleState {
-            count: SAMPLE_COUNT,
+            count: samples,
             mask: !0,
             alpha_to_coverage_enabled: false,
         };
@@ -308,6 +301,7 @@ impl SceneRenderer {
             .collect();
         Self {
             format,
+            samples,
             frame_buffer,
             frame_bind_group,
             mesh_pipeline,
@@ -326,6 +320,11 @@ impl SceneRenderer {
     /// The colour format this renderer draws.
     pub fn format(&self) -> wgpu::TextureFormat {
         self.format
+    }
+
+    /// Samples per pixel of its pipelines (and of the targets it draws into).
+    pub fn samples(&self) -> u32 {
+        self.samples
     }
 
     /// Records the drawing of `scene` from `camera` into `target` on `encoder`.
@@ -431,20 +430,13 @@ impl SceneRenderer {
                 &overlay_image,
             );
             let overlay_view = overlay_texture.create_view(&Default::default());
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("overlay"),
-                layout: &self.overlay_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&overlay_view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(&self.sampler),
-                    },
-                ],
-            })
+            texture_bind_group(
+                device,
+                &self.overlay_layout,
+                &overlay_view,
+                &self.sampler,
+                "overlay",
+            )
         });
 
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -452,10 +444,15 @@ impl SceneRenderer {
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: target.color,
                 depth_slice: None,
-                resolve_target: Some(target.resolve),
+                resolve_target: target.resolve,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                    store: wgpu::StoreOp::Discard,
+                    // The samples are needed only until they are resolved.
+                    store: if target.resolve.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -502,6 +499,55 @@ impl SceneRenderer {
     }
 }
 
+/// The layout of one filtered 2D texture and its sampler, for the fragment stage.
+fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// Binds `view` and `sampler` for a `texture_layout`.
+fn texture_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    view: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
+    label: &str,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    })
+}
+
 /// Renders `scene` from `camera` into a fresh `width`×`height` image: what `hexacal snapshot`
 /// and the image tests use.
 pub fn render_to_image(
@@ -512,9 +558,16 @@ pub fn render_to_image(
     camera: &Camera,
     size: (u32, u32),
 ) -> Result<image::RgbaImage, RenderError> {
-    let reuse = target.as_ref().is_some_and(|t| t.size() == size);
+    let reuse = target
+        .as_ref()
+        .is_some_and(|t| t.size() == size && t.samples() == renderer.samples());
     if !reuse {
-        *target = Some(OffscreenTarget::new(ctx, size, renderer.format())?);
+        *target = Some(OffscreenTarget::with_samples(
+            ctx,
+            size,
+            renderer.format(),
+            renderer.samples(),
+        )?);
     }
     let Some(t) = target.as_ref() else {
         return Err(RenderError::Readback("no target".into()));

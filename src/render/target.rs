@@ -1,11 +1,14 @@
-//! An offscreen target (MSAA colour and depth, resolved colour) with readback to RGBA.
+//! An offscreen target (MSAA colour and depth, resolved colour; or one-sample colour and
+//! depth) with readback to RGBA.
 
 use super::{DEPTH_FORMAT, FrameTarget, RenderContext, RenderError, SAMPLE_COUNT};
 
 /// Textures of one size.
 pub struct OffscreenTarget {
     size: (u32, u32),
-    color: wgpu::TextureView,
+    samples: u32,
+    /// The multisampled colour attachment; none with one sample (the image is drawn directly).
+    color: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     resolve_texture: wgpu::Texture,
     resolve: wgpu::TextureView,
@@ -15,11 +18,21 @@ pub struct OffscreenTarget {
 }
 
 impl OffscreenTarget {
-    /// Allocates a `size` target of `format`.
+    /// Allocates a `size` target of `format` with `SAMPLE_COUNT` samples.
     pub fn new(
         ctx: &RenderContext,
         size: (u32, u32),
         format: wgpu::TextureFormat,
+    ) -> Result<Self, RenderError> {
+        Self::with_samples(ctx, size, format, SAMPLE_COUNT)
+    }
+
+    /// Allocates a `size` target of `format` with `samples` samples per pixel.
+    pub fn with_samples(
+        ctx: &RenderContext,
+        size: (u32, u32),
+        format: wgpu::TextureFormat,
+        samples: u32,
     ) -> Result<Self, RenderError> {
         let (width, height) = size;
         let max = ctx.max_size();
@@ -32,40 +45,47 @@ impl OffscreenTarget {
             depth_or_array_layers: 1,
         };
         let unorm = format.remove_srgb_suffix();
-        let texture = |label: &str, format, samples, usage| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
+        let texture =
+            |label: &str, format, samples, view_formats: &[wgpu::TextureFormat], usage| {
+                ctx.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats,
+                })
+            };
+        let color = (samples > 1).then(|| {
+            texture(
+                "msaa colour",
                 format,
-                usage,
-                view_formats: if samples == 1 && unorm != format {
-                    std::slice::from_ref(&unorm)
-                } else {
-                    &[]
-                },
-            })
-        };
-        let color = texture(
-            "msaa colour",
-            format,
-            SAMPLE_COUNT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
+                samples,
+                &[],
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
         let depth = texture(
-            "msaa depth",
+            "depth",
             DEPTH_FORMAT,
-            SAMPLE_COUNT,
+            samples,
+            &[],
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         )
         .create_view(&Default::default());
+        let gamma_formats = if unorm != format {
+            std::slice::from_ref(&unorm)
+        } else {
+            &[]
+        };
         let resolve_texture = texture(
             "resolved colour",
             format,
             1,
+            gamma_formats,
             wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
@@ -86,6 +106,7 @@ impl OffscreenTarget {
         });
         Ok(Self {
             size,
+            samples,
             color,
             depth,
             resolve_texture,
@@ -101,6 +122,16 @@ impl OffscreenTarget {
         self.size
     }
 
+    /// Samples per pixel of its attachments.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The resolved image in its own (sRGB) format.
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.resolve
+    }
+
     /// The resolved image viewed without sRGB decoding, for showing in a gamma-space UI.
     pub fn display_view(&self) -> &wgpu::TextureView {
         &self.resolve_gamma
@@ -108,9 +139,13 @@ impl OffscreenTarget {
 
     /// The views to draw into.
     pub fn frame_target(&self) -> FrameTarget<'_> {
+        let (color, resolve) = match &self.color {
+            Some(msaa) => (msaa, Some(&self.resolve)),
+            None => (&self.resolve, None),
+        };
         FrameTarget {
-            color: &self.color,
-            resolve: &self.resolve,
+            color,
+            resolve,
             depth: &self.depth,
             size: self.size,
         }
