@@ -1,6 +1,7 @@
 //! One study: a machine, a test plan and an error scenario, with the measurement, identification
 //! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::calibration::{CalibrationError, Identification, Problem, SolverOptions, identify};
@@ -89,16 +90,24 @@ impl Study {
         progress: &(dyn Fn(&str) + Sync),
     ) -> Result<Self, StudyError> {
         let tests = plan.resolved_tests();
-        for t in &tests {
-            check_test_reachable(
-                &machine,
-                t,
-                plan.radius_mm,
-                options.sampling.samples_per_circle.min(720),
-            )?;
+        // In plan order, so that the first unreachable test is the one reported.
+        let reachable: Vec<Result<(), SimulationError>> = tests
+            .par_iter()
+            .map(|t| {
+                check_test_reachable(
+                    &machine,
+                    t,
+                    plan.radius_mm,
+                    options.sampling.samples_per_circle.min(720),
+                )
+            })
+            .collect();
+        for r in reachable {
+            r?;
         }
-        let mut results = Vec::new();
-        for (k, scheme) in Scheme::ALL.into_iter().enumerate() {
+        // The schemes are independent: computed side by side (each one parallel inside too),
+        // in Scheme::ALL order in the result.
+        let run_scheme = |(k, scheme): (usize, Scheme)| -> Result<SchemeResult, StudyError> {
             let (traces, identification, model) = if scheme == Scheme::Default {
                 (None, None, KinematicParams::zero())
             } else {
@@ -140,14 +149,21 @@ impl Study {
                 streams::EVALUATE + k as u64,
             )?;
             progress(&format!("{}: evaluated", scheme.label()));
-            results.push(SchemeResult {
+            Ok(SchemeResult {
                 scheme,
                 traces,
                 identification,
                 model,
                 evaluation,
-            });
-        }
+            })
+        };
+        let results = Scheme::ALL
+            .into_iter()
+            .enumerate()
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(run_scheme)
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             machine,
             plan,

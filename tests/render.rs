@@ -473,7 +473,8 @@ fn without_msaa_the_picture_is_the_same_but_for_its_edges() {
     let scene = scene::build(study(), &view("d", Scheme::Default)).expect("scene");
     let camera = Camera::preset(CameraPreset::Iso, focus("d"));
     let render = |samples| {
-        let mut renderer = SceneRenderer::with_samples(ctx, COLOR_FORMAT, samples);
+        let mut renderer =
+            SceneRenderer::with_quality(ctx, COLOR_FORMAT, samples, hexacal::render::Detail::Full);
         let mut target = None;
         hexacal::render::render_to_image(ctx, &mut renderer, &mut target, &scene, &camera, SIZE)
             .expect("render")

@@ -51,3 +51,30 @@ fn a_broken_file_given_at_start_is_reported_before_any_window() {
     assert!(err.contains("bad.toml"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn orbiting_logs_its_frame_times() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let shot = dir.path().join("orbit.png");
+    let run = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24"])
+        .arg(env!("CARGO_BIN_EXE_hexacal"))
+        .args(["app", "--orbit", "--frames", "20", "--screenshot"])
+        .arg(&shot)
+        .env("HEXACAL_LOG", "error")
+        .current_dir(dir.path())
+        .output()
+        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
+    // The figure the README reports: a median and a 90th percentile of measured frames.
+    let median: f64 = err
+        .split("median ")
+        .nth(1)
+        .and_then(|rest| rest.split(" ms").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no median frame time in: {err}"));
+    assert!(median.is_finite() && median > 0.0, "{err}");
+    assert!(err.contains("90th percentile"), "{err}");
+    assert!(shot.exists());
+}

@@ -113,6 +113,7 @@ impl HexacalApp {
     pub fn new(cc: &eframe::CreationContext<'_>, study: Study, options: AppOptions) -> Self {
         let render_state = cc.wgpu_render_state.clone();
         install_fonts(&cc.egui_ctx);
+        square_widgets(&cc.egui_ctx);
         let mut view = ViewState::default();
         let mut tab = PlotTab::Polar;
         if let Some(r) = cc
@@ -500,6 +501,24 @@ impl HexacalApp {
     }
 }
 
+/// Square corners on buttons, sliders and selections: a rounded rectangle is tessellated as a
+/// fan of long thin triangles, each of which a software rasteriser walks block by block, so a
+/// rounded button costs several times its area every frame; a square one about its area.
+fn square_widgets(ctx: &egui::Context) {
+    ctx.global_style_mut(|style| {
+        let w = &mut style.visuals.widgets;
+        for v in [
+            &mut w.noninteractive,
+            &mut w.inactive,
+            &mut w.hovered,
+            &mut w.active,
+            &mut w.open,
+        ] {
+            v.corner_radius = egui::CornerRadius::ZERO;
+        }
+    });
+}
+
 /// DejaVu Sans after egui's own fonts: it has the µ, arrows, sub- and superscripts the
 /// labels use, and the snapshots use it too.
 fn install_fonts(ctx: &egui::Context) {
@@ -549,13 +568,16 @@ impl eframe::App for HexacalApp {
         self.keyboard(&ctx);
         self.animate(&ctx);
         panel::top_bar(self, ui);
+        // No separator lines either: the 3D picture's edge divides the window.
         egui::Panel::left("study")
             .frame(panel_frame(ui.style()))
+            .show_separator_line(false)
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| panel::study_panel(self, ui));
         egui::Panel::right("plots")
             .frame(panel_frame(ui.style()))
+            .show_separator_line(false)
             .resizable(true)
             .default_size(460.0)
             .show(ui, |ui| plots::plot_panel(self, ui));

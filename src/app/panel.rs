@@ -136,7 +136,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             });
             ui.label("Or drop machine, plan or scenario files on the window.");
         });
-        ui.separator();
+        section_gap(ui);
         ui.strong("Scheme");
         ui.horizontal_wrapped(|ui| {
             for (k, s) in Scheme::ALL.iter().enumerate() {
@@ -146,7 +146,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 }
             }
         });
-        ui.separator();
+        section_gap(ui);
         ui.strong("Iteration");
         ui.horizontal(|ui| {
             if ui.button("<").on_hover_text("previous (left arrow)").clicked() {
@@ -177,7 +177,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
         });
         ui.label(format!("iteration {} of {}", app.iteration(), app.iterations()));
-        ui.separator();
+        section_gap(ui);
         ui.strong("Magnification");
         ui.add(
             egui::Slider::new(
@@ -196,26 +196,26 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.checkbox(&mut app.playing_motion, "move round the circle");
         });
         ui.add(egui::Slider::new(&mut app.view.angle_deg, 0.0..=360.0).text("angle °"));
-        ui.separator();
+        section_gap(ui);
         ui.strong("Tests");
         let summary = test_summary(app);
         // No stripes: fifteen blended row-wide fills cost more than all the text in the panel.
         egui::Grid::new("tests").show(ui, |ui| {
             ui.label("");
-            ui.label("circularity");
-            ui.label("centre dev.");
+            ui.label("circularity, µm");
+            ui.label("centre dev., µm");
             ui.end_row();
             for (name, circ, cd) in summary {
                 let selected = name == app.view.test;
                 if ui.selectable_label(selected, format!("test {name}")).clicked() {
                     app.select_test(&name);
                 }
-                ui.label(format!("{circ:.1} µm"));
-                ui.label(format!("{cd:.1} µm"));
+                ui.label(format!("{circ:.1}"));
+                ui.label(format!("{cd:.1}"));
                 ui.end_row();
             }
         });
-        ui.separator();
+        section_gap(ui);
         ui.collapsing("Layers", |ui| {
             let l = &mut app.view.layers;
             ui.checkbox(&mut l.machine, "machine");
@@ -237,7 +237,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             });
         });
         ui.collapsing("Scenario (what-if)", |ui| what_if(app, ui));
-        ui.separator();
+        section_gap(ui);
         ui.small("Keys: Left/Right iteration · Up/Down test · Space play · 1-4 scheme · F frame · S snapshot");
         if app.tab == PlotTab::Polar {
             ui.small("Drag to orbit, right-drag to pan, wheel to zoom; hover struts and joints.");
@@ -365,4 +365,10 @@ fn what_if(app: &mut HexacalApp, ui: &mut egui::Ui) {
         };
         app.worker.submit(inputs);
     }
+}
+
+/// Space between the panel's sections. Not a separator line: a thin feathered line is many
+/// narrow triangles, which a software rasteriser sets up and shades block by block each frame.
+pub(crate) fn section_gap(ui: &mut egui::Ui) {
+    ui.add_space(10.0);
 }

@@ -18,10 +18,13 @@ fn scheme_colour(s: Scheme) -> Color32 {
     }
 }
 
-/// A plot without its own background: the panel behind is already filled, and a software
-/// rasteriser pays for every full-area layer.
+/// A plot without its own background (the window behind is already that colour) and with
+/// grid lines no closer than 40 px: on a software rasteriser every blended layer and every
+/// long faint line is paid for pixel by pixel, each frame.
 fn plot(id: &str) -> Plot<'static> {
-    Plot::new(id).show_background(false)
+    Plot::new(id)
+        .show_background(false)
+        .grid_spacing(egui::Rangef::new(40.0, 300.0))
 }
 
 /// A legend without a filled box: the box is a large blended area, paid for pixel by pixel on
@@ -44,7 +47,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.selectable_value(&mut app.tab, tab, label);
         }
     });
-    ui.separator();
+    super::panel::section_gap(ui);
     match app.tab {
         PlotTab::Polar => polar(app, ui),
         PlotTab::Convergence => convergence(app, ui),
@@ -409,7 +412,7 @@ fn table(app: &mut HexacalApp, ui: &mut egui::Ui) {
         ("(c) circularity", |p| p.circularity_um),
     ] {
         ui.strong(title);
-        egui::Grid::new(title).striped(true).show(ui, |ui| {
+        egui::Grid::new(title).show(ui, |ui| {
             ui.label("pos");
             for s in Scheme::ALL {
                 let text = egui::RichText::new(s.label());
@@ -485,7 +488,7 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 );
             }
         });
-    egui::Grid::new("fig7").striped(true).show(ui, |ui| {
+    egui::Grid::new("fig7").show(ui, |ui| {
         ui.label("");
         for r in &study.results {
             ui.label(r.scheme.label());

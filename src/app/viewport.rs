@@ -70,8 +70,9 @@ pub fn focus_of(study: &Study, test: &str) -> Vec3 {
     crate::scene::test_focus(&study.plan, test)
 }
 
-/// The renderers of the viewport: with MSAA for a still picture and saved images, without
-/// for a moving one (a software rasteriser pays several times over for the samples).
+/// The renderers of the viewport: with MSAA and full detail for a still picture and saved
+/// images, without MSAA and with coarser round shapes for a moving one (a software rasteriser
+/// pays several times over for the samples, and for every triangle).
 struct Gpu {
     ctx: RenderContext,
     still: SceneRenderer,
@@ -122,7 +123,12 @@ impl Viewport {
             let ctx =
                 RenderContext::from_parts(s.device.clone(), s.queue.clone(), s.adapter.get_info());
             let mut still = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
-            let mut moving = SceneRenderer::with_samples(&ctx, crate::render::COLOR_FORMAT, 1);
+            let mut moving = SceneRenderer::with_quality(
+                &ctx,
+                crate::render::COLOR_FORMAT,
+                1,
+                crate::render::Detail::Coarse,
+            );
             // egui draws the scene's text in the window (see `paint_labels`).
             still.draw_text = false;
             moving.draw_text = false;

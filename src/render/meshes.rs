@@ -2,13 +2,30 @@
 
 use crate::scene::Shape;
 
-const SEGMENTS: usize = 40;
-/// Segments round a sphere: the balls and joints are small on screen, and every triangle
-/// costs a software rasteriser its set-up.
-const SPHERE_SEGMENTS: usize = 24;
+/// How finely round shapes are divided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Detail {
+    /// Snapshots and a still picture: 40 segments round a cylinder, 24 round a sphere (the
+    /// balls and joints are small on screen).
+    Full,
+    /// A moving picture at reduced resolution: 16 and 12. Every triangle costs a software
+    /// rasteriser its set-up, on one thread, before any pixel is drawn.
+    Coarse,
+}
+
+impl Detail {
+    /// Segments round a cylinder or cone, and round a sphere.
+    fn segments(self) -> (usize, usize) {
+        match self {
+            Detail::Full => (40, 24),
+            Detail::Coarse => (16, 12),
+        }
+    }
+}
 
 /// Vertices (6 floats each) and counter-clockwise triangle indices of `shape`.
-pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
+pub fn build(shape: Shape, detail: Detail) -> (Vec<f32>, Vec<u32>) {
+    let (segments, sphere_segments) = detail.segments();
     let mut v: Vec<f32> = Vec::new();
     let mut idx: Vec<u32> = Vec::new();
     let vert = |v: &mut Vec<f32>, p: [f32; 3], n: [f32; 3]| -> u32 {
@@ -21,7 +38,7 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
         let a = std::f32::consts::TAU * k as f32 / segments as f32;
         (a.cos(), a.sin())
     };
-    let ring = |k: usize| ring_of(k, SEGMENTS);
+    let ring = |k: usize| ring_of(k, segments);
     match shape {
         Shape::Cube => {
             let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
@@ -56,12 +73,12 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
             };
             let top_r = if cone { 0.0 } else { 1.0 };
             let start = (v.len() / 6) as u32;
-            for k in 0..=SEGMENTS {
+            for k in 0..=segments {
                 let (c, s) = ring(k);
                 vert(&mut v, [c, s, 0.0], [c * nr, s * nr, nz]);
                 vert(&mut v, [c * top_r, s * top_r, 1.0], [c * nr, s * nr, nz]);
             }
-            for k in 0..SEGMENTS as u32 {
+            for k in 0..segments as u32 {
                 let a = start + 2 * k;
                 idx.extend_from_slice(&[a, a + 2, a + 1, a + 1, a + 2, a + 3]);
             }
@@ -72,11 +89,11 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
                 }
                 let centre = vert(&mut v, [0.0, 0.0, z], [0.0, 0.0, n]);
                 let first = (v.len() / 6) as u32;
-                for k in 0..=SEGMENTS {
+                for k in 0..=segments {
                     let (c, s) = ring(k);
                     vert(&mut v, [c, s, z], [0.0, 0.0, n]);
                 }
-                for k in 0..SEGMENTS as u32 {
+                for k in 0..segments as u32 {
                     let (a, b) = (first + k, first + k + 1);
                     if flip {
                         idx.extend_from_slice(&[centre, b, a]);
@@ -87,18 +104,18 @@ pub fn build(shape: Shape) -> (Vec<f32>, Vec<u32>) {
             }
         }
         Shape::Sphere => {
-            let rings = SPHERE_SEGMENTS / 2;
+            let rings = sphere_segments / 2;
             for r in 0..=rings {
                 let phi = std::f32::consts::PI * r as f32 / rings as f32;
-                for k in 0..=SPHERE_SEGMENTS {
-                    let (c, s) = ring_of(k, SPHERE_SEGMENTS);
+                for k in 0..=sphere_segments {
+                    let (c, s) = ring_of(k, sphere_segments);
                     let p = [phi.sin() * c, phi.sin() * s, phi.cos()];
                     vert(&mut v, p, p);
                 }
             }
-            let row = (SPHERE_SEGMENTS + 1) as u32;
+            let row = (sphere_segments + 1) as u32;
             for r in 0..rings as u32 {
-                for k in 0..SPHERE_SEGMENTS as u32 {
+                for k in 0..sphere_segments as u32 {
                     let a = r * row + k;
                     let b = a + row;
                     idx.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
@@ -116,8 +133,11 @@ mod tests {
     /// Every triangle must face outwards (back faces are culled).
     #[test]
     fn triangles_wind_outwards() {
-        for shape in [Shape::Cube, Shape::Cylinder, Shape::Cone, Shape::Sphere] {
-            let (v, idx) = build(shape);
+        for (shape, detail) in [Shape::Cube, Shape::Cylinder, Shape::Cone, Shape::Sphere]
+            .into_iter()
+            .flat_map(|s| [(s, Detail::Full), (s, Detail::Coarse)])
+        {
+            let (v, idx) = build(shape, detail);
             let p = |i: u32| {
                 let o = i as usize * 6;
                 glam::Vec3::new(v[o], v[o + 1], v[o + 2])

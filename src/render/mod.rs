@@ -12,6 +12,7 @@ mod target;
 
 pub use blit::Blit;
 pub use context::{AdapterChoice, RenderContext, RenderError};
+pub use meshes::Detail;
 pub use overlay::{FONT, OverlayRaster};
 pub use strokes::{Segment2d, StrokeBatch, Strokes};
 pub use target::{OffscreenTarget, encode_png, unpad_rows};
@@ -83,14 +84,21 @@ pub struct FrameTarget<'a> {
 }
 
 impl SceneRenderer {
-    /// Builds the pipelines for targets of `format` with `SAMPLE_COUNT` samples.
+    /// Builds the pipelines for targets of `format` with `SAMPLE_COUNT` samples and full
+    /// detail: what snapshots and a still picture use.
     pub fn new(ctx: &RenderContext, format: wgpu::TextureFormat) -> Self {
-        Self::with_samples(ctx, format, SAMPLE_COUNT)
+        Self::with_quality(ctx, format, SAMPLE_COUNT, Detail::Full)
     }
 
-    /// Builds the pipelines for targets of `format` with `samples` samples per pixel (1 for
-    /// no MSAA: what a moving picture on a software rasteriser can afford).
-    pub fn with_samples(ctx: &RenderContext, format: wgpu::TextureFormat, samples: u32) -> Self {
+    /// Builds the pipelines for targets of `format` with `samples` samples per pixel and round
+    /// shapes of `detail` (1 and coarse: what a moving picture on a software rasteriser can
+    /// afford).
+    pub fn with_quality(
+        ctx: &RenderContext,
+        format: wgpu::TextureFormat,
+        samples: u32,
+        detail: Detail,
+    ) -> Self {
         let device = &ctx.device;
         let module = |name: &str, src: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -278,7 +286,7 @@ impl SceneRenderer {
         let meshes = [Shape::Cylinder, Shape::Sphere, Shape::Cube, Shape::Cone]
             .into_iter()
             .map(|shape| {
-                let (v, i) = meshes::build(shape);
+                let (v, i) = meshes::build(shape, detail);
                 let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("mesh vertices"),
                     contents: bytemuck::cast_slice(&v),
