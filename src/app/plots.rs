@@ -151,6 +151,8 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // 72 chords keep the outer ring within a fifth of a pixel of a circle on a plot of a few
     // hundred pixels; every vertex more is triangles a software rasteriser sets up each frame.
     let gpu = app.viewport.curve_gpu();
+    // The reference ring in the strong text colour: it reads on a dark theme as on a light one.
+    let strong = ui.visuals().strong_text_color();
     let ring = |r: f64| -> Vec<[f64; 2]> {
         (0..=72)
             .map(|k| {
@@ -183,7 +185,7 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
             for k in 1..=9 {
                 let r = f64::from(k) * div;
                 let (w, c) = if k == 5 {
-                    (1.8, Color32::from_gray(40))
+                    (1.8, strong)
                 } else {
                     (0.6, Color32::from_gray(190))
                 };

@@ -443,15 +443,27 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             egui::FontId::proportional(14.0),
             egui::Color32::from_gray(20),
         );
-        let at = pointer + egui::vec2(16.0, 16.0);
-        let bg = egui::Rect::from_min_size(at, galley.size()).expand(6.0);
-        ui.painter().rect_filled(
+        // Below right of the pointer, or flipped to stay inside the view near its edges; on the
+        // tooltip layer, so that nothing clips or covers it.
+        let size = galley.size();
+        let mut at = pointer + egui::vec2(16.0, 16.0);
+        if at.x + size.x + 6.0 > rect.max.x {
+            at.x = pointer.x - 16.0 - size.x;
+        }
+        if at.y + size.y + 6.0 > rect.max.y {
+            at.y = pointer.y - 16.0 - size.y;
+        }
+        let bg = egui::Rect::from_min_size(at, size).expand(6.0);
+        let painter = ui.ctx().layer_painter(egui::LayerId::new(
+            egui::Order::Tooltip,
+            egui::Id::unique("viewport tooltip"),
+        ));
+        painter.rect_filled(
             bg,
-            4.0,
+            0.0,
             egui::Color32::from_rgba_unmultiplied(255, 255, 240, 235),
         );
-        ui.painter()
-            .galley(at, galley, egui::Color32::from_gray(20));
+        painter.galley(at, galley, egui::Color32::from_gray(20));
     }
 }
 
