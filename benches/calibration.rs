@@ -101,6 +101,11 @@ fn reproduce(c: &mut Criterion) {
             .expect("study")
         })
     });
+    // What a what-if edit in the app reruns: the same study with every iteration's fitted
+    // traces kept for the iteration stepper.
+    group.bench_function("what_if_rerun_in_the_app", |b| {
+        b.iter(|| hexacal::app::compute_study(&Default::default()).expect("study"))
+    });
     group.finish();
 }
 

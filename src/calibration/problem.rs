@@ -2,7 +2,7 @@
 //! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
 //! the normal equations (with the centre shift projected out for Conv-A).
 
-use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix2, Rotation3, SMatrix, Vector2, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -294,13 +294,19 @@ impl Problem {
         // The factorisation slot: the previous sample's, unless this sample has its own from
         // the previous pass.
         let mut factor: Option<Lu6> = None;
-        let mut prev: Option<Pose> = None;
+        // The previous sample's error (solved pose against commanded pose).
+        let mut prev_error: Option<(Vector3<f64>, Rotation3<f64>)> = None;
         for s in 0..n {
-            // Warm start: this sample's pose from the previous pass, else the previous sample's.
-            let start = match (have_poses, prev) {
+            // Warm start: this sample's pose from the previous pass; else its commanded pose
+            // carrying the previous sample's error, which is micrometres from the answer.
+            let cmd = &t.commanded_poses[s];
+            let start = match (have_poses, prev_error) {
                 (true, _) => warm.poses[s],
-                (false, Some(p)) => p,
-                (false, None) => t.commanded_poses[s],
+                (false, Some((dp, dr))) => Pose {
+                    position: cmd.position + dp,
+                    rotation: dr * cmd.rotation,
+                },
+                (false, None) => *cmd,
             };
             if have_factors {
                 factor = Some(warm.factors[s]);
@@ -327,7 +333,10 @@ impl Problem {
             } else if keep_factors {
                 warm.factors.push(*lu);
             }
-            prev = Some(sol.pose);
+            prev_error = Some((
+                sol.pose.position - cmd.position,
+                sol.pose.rotation * cmd.rotation.inverse(),
+            ));
         }
         Ok(warm)
     }

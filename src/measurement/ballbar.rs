@@ -184,20 +184,28 @@ pub fn simulate(
             let mut noise = Rng::new(setup.noise_seed, direction as u64 + 1);
             let bb = &scenario.ballbar;
             let angles = sample_angles(sampling.samples_per_circle, direction);
-            let mut warm: Pose = centre_actual.pose;
+            // The machine's error changes little from one sample to the next: each solve starts
+            // from the commanded pose carrying the previous sample's error (micrometres from
+            // the answer) rather than from the previous pose (a sample's step away).
+            let mut error = (
+                centre_actual.pose.position - centre_cmd.position,
+                centre_actual.pose.rotation * centre_cmd.rotation.inverse(),
+            );
             let mut angles_deg = Vec::with_capacity(angles.len());
             let mut deviation_um = Vec::with_capacity(angles.len());
             for &theta in &angles {
                 let cmd_pose = test.pose_at(radius, theta);
-                let start = if angles_deg.is_empty() {
-                    cmd_pose
-                } else {
-                    warm
+                let start = Pose {
+                    position: cmd_pose.position + error.0,
+                    rotation: error.1 * cmd_pose.rotation,
                 };
                 let sol = real
                     .realise(&ctrl.command(&cmd_pose), &start)
                     .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
-                warm = sol.pose;
+                error = (
+                    sol.pose.position - cmd_pose.position,
+                    sol.pose.rotation * cmd_pose.rotation.inverse(),
+                );
                 let moving = sol.pose.position + sol.pose.rotation * setup.moving_offset;
                 let length = (moving - ball).norm();
                 let mut dev = (length - radius) * 1e3
