@@ -96,6 +96,9 @@ pub struct HexacalApp {
     frame_times: frames::FrameTimes,
     /// Whether the camera turns slowly round the machine.
     turntable: bool,
+    /// A new study arrived: when it was asked for, and its computing time (ms), until the
+    /// frame that shows it has been drawn.
+    update_pending: Option<(Instant, f64)>,
     /// Per-test summary for one (study, scheme).
     summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
     /// The scenario being edited in the what-if panel.
@@ -159,6 +162,7 @@ impl HexacalApp {
             paths,
             frame_times: frames::FrameTimes::new(),
             turntable,
+            update_pending: None,
             summary: (None, Vec::new()),
             scenario_edit: None,
             polar_calibration: true,
@@ -395,13 +399,16 @@ impl HexacalApp {
         if self.turntable {
             self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
         }
-        if self.playing || self.playing_motion || self.demo || self.turntable || self.worker.busy()
-        {
+        if self.playing || self.playing_motion || self.demo || self.turntable {
             ctx.request_repaint();
+        } else if self.worker.busy() {
+            // The status line at ten frames a second: the cores are the study's meanwhile (the
+            // worker wakes the window when its answer is ready).
+            ctx.request_repaint_after(Duration::from_millis(100));
         }
     }
 
-    fn take_worker_result(&mut self) {
+    fn take_worker_result(&mut self, ctx: &egui::Context) {
         if let Some(result) = self.worker.poll() {
             match result {
                 Ok((study, inputs, ms)) => {
@@ -409,6 +416,9 @@ impl HexacalApp {
                     self.inputs = inputs;
                     self.error = None;
                     self.status = format!("study recomputed in {ms:.0} ms");
+                    self.update_pending = Some((self.worker.submitted(), ms));
+                    // Draw it now, and the next frame straight after, which ends the timing.
+                    ctx.request_repaint();
                     if self.inputs.scenario_override.is_none() {
                         self.scenario_edit = None;
                     }
@@ -557,13 +567,22 @@ impl eframe::App for HexacalApp {
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        self.frame_times.tick(Instant::now());
+        let now = Instant::now();
+        self.frame_times.tick(now);
         self.frames += 1;
+        // The frame before this one showed the new study: the edit reached every view.
+        if let Some((asked, ms)) = self.update_pending.take() {
+            let total = (now - asked).as_secs_f64() * 1e3;
+            self.status = format!(
+                "study recomputed in {ms:.0} ms; views updated {total:.0} ms after the edit"
+            );
+            tracing::info!(target: "hexacal", "{}", self.status);
+        }
         // The first frames set up the device, fonts and shaders: not the app's frame time.
         if self.frames == 5 {
             self.frame_times.clear();
         }
-        self.take_worker_result();
+        self.take_worker_result(&ctx);
         self.handle_dropped_files(&ctx);
         self.keyboard(&ctx);
         self.animate(&ctx);

@@ -28,7 +28,8 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ));
                 ui.separator();
                 if app.worker.busy() {
-                    ui.spinner();
+                    // No spinner: it repaints the window as fast as it can, which on a
+                    // software rasteriser takes the cores from the study being computed.
                     ui.label("recomputing…");
                 } else if !app.status.is_empty() {
                     ui.label(&app.status);

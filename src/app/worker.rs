@@ -52,13 +52,22 @@ pub fn compute_study(inputs: &StudyInputs) -> Result<Study, String> {
 
 type Outcome = Result<(Study, StudyInputs, f64), String>;
 
-/// One background thread per request; only the newest request's answer is taken.
+/// One computation at a time, off the UI thread. Requests made while one runs are coalesced:
+/// only the newest waits, and starts when the running one ends (a drag of a value asks many
+/// times a second; each study would otherwise compete with the next for the cores). Every
+/// answer is shown as it arrives, so the views follow the edit.
 pub struct Worker {
     ctx: egui::Context,
     sender: Sender<(u64, Outcome)>,
     receiver: Receiver<(u64, Outcome)>,
+    /// Number of the newest request.
     generation: u64,
-    pending: bool,
+    /// Whether a computation is running.
+    running: bool,
+    /// The newest request made while one was running.
+    queued: Option<(u64, StudyInputs)>,
+    /// When the newest request was made.
+    submitted: Instant,
 }
 
 impl Worker {
@@ -70,15 +79,25 @@ impl Worker {
             sender,
             receiver,
             generation: 0,
-            pending: false,
+            running: false,
+            queued: None,
+            submitted: Instant::now(),
         }
     }
 
-    /// Starts computing a study for `inputs`.
+    /// Asks for a study of `inputs`: started now, or as soon as the running one ends.
     pub fn submit(&mut self, inputs: StudyInputs) {
         self.generation += 1;
-        self.pending = true;
-        let generation = self.generation;
+        self.submitted = Instant::now();
+        if self.running {
+            self.queued = Some((self.generation, inputs));
+        } else {
+            self.start(self.generation, inputs);
+        }
+    }
+
+    fn start(&mut self, generation: u64, inputs: StudyInputs) {
+        self.running = true;
         let sender = self.sender.clone();
         let ctx = self.ctx.clone();
         std::thread::spawn(move || {
@@ -90,20 +109,72 @@ impl Worker {
         });
     }
 
-    /// Whether a request is running.
-    pub fn busy(&self) -> bool {
-        self.pending
+    /// When the newest request was made.
+    pub fn submitted(&self) -> Instant {
+        self.submitted
     }
 
-    /// The newest request's answer, once.
+    /// Whether a request is running or waiting.
+    pub fn busy(&self) -> bool {
+        self.running || self.queued.is_some()
+    }
+
+    /// The answer that arrived since the last call, if any; the waiting request, if any, is
+    /// started then. A failure is returned only for the newest request (an older one's is
+    /// overtaken by the request after it).
     pub fn poll(&mut self) -> Option<Outcome> {
-        let mut newest = None;
+        let mut answer = None;
         while let Ok((generation, outcome)) = self.receiver.try_recv() {
-            if generation == self.generation {
-                newest = Some(outcome);
-                self.pending = false;
+            self.running = false;
+            if outcome.is_ok() || generation == self.generation {
+                answer = Some(outcome);
             }
         }
-        newest
+        if !self.running
+            && let Some((generation, inputs)) = self.queued.take()
+        {
+            self.start(generation, inputs);
+        }
+        answer
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wait_for(worker: &mut Worker) -> Outcome {
+        let started = Instant::now();
+        loop {
+            if let Some(outcome) = worker.poll() {
+                return outcome;
+            }
+            assert!(started.elapsed().as_secs() < 120, "no answer");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
+
+    #[test]
+    fn requests_made_while_one_runs_are_coalesced_into_the_newest() {
+        let mut worker = Worker::new(egui::Context::default());
+        let with_seed = |seed| {
+            let mut scenario = Scenario::builtin();
+            scenario.seed = seed;
+            StudyInputs {
+                scenario_override: Some(scenario),
+                ..StudyInputs::default()
+            }
+        };
+        worker.submit(with_seed(1));
+        // Three more while the first runs: only the last is computed after it.
+        worker.submit(with_seed(2));
+        worker.submit(with_seed(3));
+        worker.submit(with_seed(4));
+        assert!(worker.busy());
+        let first = wait_for(&mut worker).expect("study");
+        assert_eq!(first.0.scenario.seed, 1);
+        let second = wait_for(&mut worker).expect("study");
+        assert_eq!(second.0.scenario.seed, 4);
+        assert!(!worker.busy());
     }
 }
