@@ -1,23 +1,33 @@
 //! A real window under Xvfb: the binary starts, renders frames, saves a screenshot on request
 //! and exits cleanly. Needs `xvfb-run` (CI installs it); without it this test fails.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// Runs `hexacal app <args> --screenshot <dir>/<name>` under Xvfb; asserts a clean exit and
+/// returns the screenshot's path and what the app wrote on stderr.
+fn app_under_xvfb(dir: &Path, name: &str, args: &[&str]) -> (PathBuf, String) {
+    let shot = dir.join(name);
+    let run = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24"])
+        .arg(env!("CARGO_BIN_EXE_hexacal"))
+        .arg("app")
+        .args(args)
+        .arg("--screenshot")
+        .arg(&shot)
+        .env("HEXACAL_LOG", "error")
+        .current_dir(dir)
+        .output()
+        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
+    let err = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
+    (shot, err)
+}
 
 #[test]
 fn the_app_opens_a_window_renders_and_saves_a_screenshot() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let shot = dir.path().join("window.png");
-    let run = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24"])
-        .arg(env!("CARGO_BIN_EXE_hexacal"))
-        .args(["app", "--frames", "10", "--screenshot"])
-        .arg(&shot)
-        .env("HEXACAL_LOG", "error")
-        .current_dir(dir.path())
-        .output()
-        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
+    let (shot, err) = app_under_xvfb(dir.path(), "window.png", &["--frames", "10"]);
     assert!(err.contains("saved a screenshot"), "{err}");
     let image = image::open(&shot).expect("screenshot png").to_rgba8();
     assert!(
@@ -55,18 +65,7 @@ fn a_broken_file_given_at_start_is_reported_before_any_window() {
 #[test]
 fn orbiting_logs_its_frame_times() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let shot = dir.path().join("orbit.png");
-    let run = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24"])
-        .arg(env!("CARGO_BIN_EXE_hexacal"))
-        .args(["app", "--orbit", "--frames", "20", "--screenshot"])
-        .arg(&shot)
-        .env("HEXACAL_LOG", "error")
-        .current_dir(dir.path())
-        .output()
-        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
+    let (shot, err) = app_under_xvfb(dir.path(), "orbit.png", &["--orbit", "--frames", "20"]);
     // The figure the README reports: a median and a 90th percentile of measured frames.
     let median: f64 = err
         .split("median ")
