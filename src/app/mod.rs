@@ -399,12 +399,11 @@ impl HexacalApp {
         if self.turntable {
             self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
         }
+        // Nothing repaints while a study is computed: a frame on a software rasteriser takes
+        // both cores for tens of milliseconds, which the study needs (the worker wakes the
+        // window when its answer is ready).
         if self.playing || self.playing_motion || self.demo || self.turntable {
             ctx.request_repaint();
-        } else if self.worker.busy() {
-            // The status line at ten frames a second: the cores are the study's meanwhile (the
-            // worker wakes the window when its answer is ready).
-            ctx.request_repaint_after(Duration::from_millis(100));
         }
     }
 
@@ -526,6 +525,10 @@ fn square_widgets(ctx: &egui::Context) {
         ] {
             v.corner_radius = egui::CornerRadius::ZERO;
         }
+        // Solid scroll bars: a floating one fades in and out under the pointer, and every
+        // frame of that fade is a full repaint, which takes the cores from a study being
+        // recomputed.
+        style.spacing.scroll = egui::style::ScrollStyle::solid();
     });
 }
 
