@@ -84,18 +84,20 @@ impl Curve {
 struct CurvePaint {
     gpu: Arc<CurveGpu>,
     batch: StrokeBatch,
-    window_px: [f32; 2],
 }
 
 impl eframe::egui_wgpu::CallbackTrait for CurvePaint {
     fn paint(
         &self,
-        _info: egui::PaintCallbackInfo,
+        info: egui::PaintCallbackInfo,
         render_pass: &mut wgpu::RenderPass<'static>,
         _resources: &eframe::egui_wgpu::CallbackResources,
     ) {
-        // The segments are in window pixels; egui's scissor still clips them to the plot.
-        render_pass.set_viewport(0.0, 0.0, self.window_px[0], self.window_px[1], 0.0, 1.0);
+        // The segments are in window pixels; egui's scissor still clips them to the plot. The
+        // viewport is the target's own size (which the window's size in points times the
+        // scale may exceed by a rounding, and a viewport must not).
+        let [w, h] = info.screen_size_px;
+        render_pass.set_viewport(0.0, 0.0, w as f32, h as f32, 0.0, 1.0);
         self.gpu.strokes.draw(render_pass, &self.batch);
     }
 }
@@ -140,7 +142,6 @@ impl PlotItem for Curve {
                     CurvePaint {
                         gpu: gpu.clone(),
                         batch,
-                        window_px,
                     },
                 ),
             ));
