@@ -276,15 +276,22 @@ fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
         });
 }
 
+/// The scheme's identification, or a line saying that it has none (Default).
+fn identification_or_say<'a>(
+    study: &'a crate::study::Study,
+    scheme: Scheme,
+    ui: &mut egui::Ui,
+) -> Option<&'a crate::calibration::Identification> {
+    let id = study.result(scheme).and_then(|r| r.identification.as_ref());
+    if id.is_none() {
+        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+    }
+    id
+}
+
 fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
-    let Some(id) = study
-        .results
-        .iter()
-        .find(|r| r.scheme == app.view.scheme)
-        .and_then(|r| r.identification.as_ref())
-    else {
-        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+    let Some(id) = identification_or_say(&study, app.view.scheme, ui) else {
         return;
     };
     let i = app.iteration().min(id.iterations());
@@ -338,13 +345,7 @@ fn parameters(app: &mut HexacalApp, ui: &mut egui::Ui) {
 
 fn singular(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
-    let Some(id) = study
-        .results
-        .iter()
-        .find(|r| r.scheme == app.view.scheme)
-        .and_then(|r| r.identification.as_ref())
-    else {
-        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+    let Some(id) = identification_or_say(&study, app.view.scheme, ui) else {
         return;
     };
     let o = &id.observability;
