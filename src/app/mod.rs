@@ -6,6 +6,8 @@ mod curves;
 mod frames;
 mod panel;
 mod plots;
+mod screenshot;
+mod style;
 mod viewport;
 mod worker;
 
@@ -115,8 +117,8 @@ impl HexacalApp {
     /// Builds the app around an already computed study.
     pub fn new(cc: &eframe::CreationContext<'_>, study: Study, options: AppOptions) -> Self {
         let render_state = cc.wgpu_render_state.clone();
-        install_fonts(&cc.egui_ctx);
-        square_widgets(&cc.egui_ctx);
+        style::install_fonts(&cc.egui_ctx);
+        style::square_widgets(&cc.egui_ctx);
         let mut view = ViewState::default();
         let mut tab = PlotTab::Polar;
         if let Some(r) = cc
@@ -469,98 +471,12 @@ impl HexacalApp {
         inputs.scenario_override = None;
         self.worker.submit(inputs);
     }
-
-    fn screenshot_flow(&mut self, ctx: &egui::Context) {
-        let Some(path) = self.options.screenshot.clone() else {
-            return;
-        };
-        if !self.screenshot_requested && self.frames >= self.options.screenshot_after {
-            self.screenshot_requested = true;
-            let q = |p| self.frame_times.quantile(p).unwrap_or(f32::NAN);
-            eprintln!(
-                "hexacal: {} frames; frame time over the last {}: median {:.1} ms, 90th \
-                 percentile {:.1} ms; 3D view recorded in {:.1} ms",
-                self.frames,
-                self.frame_times.len(),
-                q(0.5),
-                q(0.9),
-                self.viewport.draw_ms
-            );
-            let closer = ctx.clone();
-            let callback = egui::ScreenshotCallback::new(move |image| {
-                let [w, h] = image.size;
-                let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                let result = image::RgbaImage::from_raw(w as u32, h as u32, bytes)
-                    .ok_or_else(|| "screenshot size mismatch".to_string())
-                    .and_then(|img| {
-                        crate::snapshot::write_png(&img, &path).map_err(|e| e.to_string())
-                    });
-                match result {
-                    Ok(()) => eprintln!(
-                        "hexacal: saved a screenshot of the window to {}",
-                        path.display()
-                    ),
-                    Err(e) => eprintln!("hexacal: screenshot failed: {e}"),
-                }
-                closer.send_viewport_cmd(egui::ViewportCommand::Close);
-            });
-            ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(callback));
-        }
-        ctx.request_repaint();
-    }
-}
-
-/// Square corners on buttons, sliders and selections: a rounded rectangle is tessellated as a
-/// fan of long thin triangles, each of which a software rasteriser walks block by block, so a
-/// rounded button costs several times its area every frame; a square one about its area.
-fn square_widgets(ctx: &egui::Context) {
-    ctx.global_style_mut(|style| {
-        let w = &mut style.visuals.widgets;
-        for v in [
-            &mut w.noninteractive,
-            &mut w.inactive,
-            &mut w.hovered,
-            &mut w.active,
-            &mut w.open,
-        ] {
-            v.corner_radius = egui::CornerRadius::ZERO;
-        }
-        // Solid scroll bars: a floating one fades in and out under the pointer, and every
-        // frame of that fade is a full repaint, which takes the cores from a study being
-        // recomputed.
-        style.spacing.scroll = egui::style::ScrollStyle::solid();
-    });
-}
-
-/// DejaVu Sans after egui's own fonts: it has the µ, arrows, sub- and superscripts the
-/// labels use, and the snapshots use it too.
-fn install_fonts(ctx: &egui::Context) {
-    let mut fonts = egui::FontDefinitions::default();
-    fonts.font_data.insert(
-        "dejavu".into(),
-        Arc::new(egui::FontData::from_static(crate::render::FONT)),
-    );
-    for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
-        fonts
-            .families
-            .entry(family)
-            .or_default()
-            .push("dejavu".into());
-    }
-    ctx.set_fonts(fonts);
 }
 
 fn path_text(p: &Option<PathBuf>) -> String {
     p.as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_default()
-}
-
-/// A side or top panel without a fill: the window is cleared with the panel colour instead
-/// (see `clear_color`), which a software rasteriser does almost for free, while a fill is
-/// shaded pixel by pixel.
-pub(crate) fn panel_frame(style: &egui::Style) -> egui::Frame {
-    egui::Frame::side_top_panel(style).fill(egui::Color32::TRANSPARENT)
 }
 
 impl eframe::App for HexacalApp {
@@ -592,13 +508,13 @@ impl eframe::App for HexacalApp {
         panel::top_bar(self, ui);
         // No separator lines either: the 3D picture's edge divides the window.
         egui::Panel::left("study")
-            .frame(panel_frame(ui.style()))
+            .frame(style::panel_frame(ui.style()))
             .show_separator_line(false)
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| panel::study_panel(self, ui));
         egui::Panel::right("plots")
-            .frame(panel_frame(ui.style()))
+            .frame(style::panel_frame(ui.style()))
             .show_separator_line(false)
             .resizable(true)
             .default_size(460.0)

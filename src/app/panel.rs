@@ -9,7 +9,7 @@ use crate::scene::{IterationSel, MAGNIFICATION_RANGE, StrutColouring};
 /// Title, status and errors.
 pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
     egui::Panel::top("top")
-        .frame(super::panel_frame(ui.style()))
+        .frame(super::style::panel_frame(ui.style()))
         .show_separator_line(false)
         .show(ui, |ui| {
             ui.horizontal(|ui| {
