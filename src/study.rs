@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::calibration::{CalibrationError, Identification, Problem, SolverOptions, identify};
 use crate::evaluation::{SchemeEvaluation, evaluate_scheme};
 use crate::measurement::ballbar::{
-    SamplingOptions, SimulationError, check_test_reachable, simulate,
+    SamplingOptions, SimulationError, check_test_reachable, measure, realise_circles,
 };
 use crate::measurement::scenario::streams;
 use crate::measurement::{Scenario, Scheme, TestPlan, TraceSet};
@@ -105,22 +105,32 @@ impl Study {
         for r in reachable {
             r?;
         }
+        // Every calibration scheme measures the same circles with the controller on the
+        // nominal model: the machine is solved along them once.
+        let realised = realise_circles(
+            &machine,
+            &plan,
+            &tests,
+            &scenario,
+            &KinematicParams::zero(),
+            &options.sampling,
+        )?;
         // The schemes are independent: computed side by side (each one parallel inside too),
         // in Scheme::ALL order in the result.
         let run_scheme = |(k, scheme): (usize, Scheme)| -> Result<SchemeResult, StudyError> {
             let (traces, identification, model) = if scheme == Scheme::Default {
                 (None, None, KinematicParams::zero())
             } else {
-                let set = simulate(
+                let set = measure(
                     &machine,
                     &plan,
                     &tests,
                     &scenario,
                     scheme,
-                    &KinematicParams::zero(),
-                    &options.sampling,
+                    &options.sampling.directions,
+                    &realised,
                     streams::MEASURE + k as u64,
-                )?;
+                );
                 progress(&format!(
                     "{}: measured {} samples",
                     scheme.label(),

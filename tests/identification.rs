@@ -5,10 +5,14 @@
 mod common;
 
 use hexacal::calibration::{CalibrationError, Problem, SolverOptions, identify};
+use hexacal::measurement::ballbar::angle_deg_normalised;
 use hexacal::measurement::scenario::streams;
-use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
+use hexacal::measurement::{
+    Direction, SamplingOptions, Scenario, Scheme, TestPlan, TraceSet, simulate,
+};
 use hexacal::model::params::ParamSet;
-use hexacal::model::{KinematicParams, Machine};
+use hexacal::model::{KinematicParams, Machine, StrutModel};
+use nalgebra::Vector3;
 
 fn run(
     machine: &Machine,
@@ -249,4 +253,122 @@ fn a_held_blind_shift_leaves_only_its_cross_term() {
         (1.7..2.3).contains(&ratio),
         "error ratio {ratio}, expected ≈ 2 (cross term)"
     );
+}
+
+/// The traces of one direction only.
+fn one_direction(set: &hexacal::measurement::TraceSet, direction: Direction) -> TraceSet {
+    let mut out = set.clone();
+    out.traces.retain(|t| t.direction == direction);
+    out
+}
+
+#[test]
+fn both_directions_share_their_poses_and_sum_their_normal_equations() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let scenario = Scenario::builtin();
+    let sampling = SamplingOptions {
+        samples_per_circle: 90,
+        directions: plan.directions.clone(),
+    };
+    let k = common::random_truth(7, 30.0, 60.0).to_vector();
+    for scheme in [Scheme::ConvA, Scheme::ConvB, Scheme::Proposed] {
+        let set = simulate(
+            &machine,
+            &plan,
+            &plan.resolved_tests(),
+            &scenario,
+            scheme,
+            &KinematicParams::zero(),
+            &sampling,
+            streams::MEASURE,
+        )
+        .expect("simulate");
+        let both = Problem::new(&machine, &set).expect("problem");
+        assert_eq!(both.traces().len(), 2 * plan.tests.len());
+        assert_eq!(both.solved_trace_count(), plan.tests.len(), "{scheme}");
+        let whole = both.evaluate(&k, None, true).expect("both");
+        let mut sum = None::<hexacal::calibration::problem::Evaluation>;
+        for direction in [Direction::Ccw, Direction::Cw] {
+            let alone = Problem::new(&machine, &one_direction(&set, direction)).expect("one");
+            assert_eq!(alone.solved_trace_count(), plan.tests.len());
+            let e = alone.evaluate(&k, None, false).expect("one direction");
+            sum = Some(match sum {
+                None => e,
+                Some(mut s) => {
+                    s.normal += e.normal;
+                    s.gradient += e.gradient;
+                    s.residual_sq += e.residual_sq;
+                    s.residual_max = s.residual_max.max(e.residual_max);
+                    s
+                }
+            });
+        }
+        let sum = sum.expect("two directions");
+        let scale = sum.normal.amax();
+        assert!(
+            (whole.normal - sum.normal).amax() <= 1e-9 * scale,
+            "{scheme}"
+        );
+        assert!(
+            (whole.gradient - sum.gradient).amax() <= 1e-9 * sum.gradient.amax(),
+            "{scheme}"
+        );
+        assert!((whole.residual_sq - sum.residual_sq).abs() <= 1e-9 * sum.residual_sq);
+        assert!((whole.residual_max - sum.residual_max).abs() <= 1e-12);
+        // Each trace's own prediction, in the order of the set.
+        let fits = whole.fits.expect("fits");
+        for (fit, trace) in fits.iter().zip(&set.traces) {
+            assert_eq!((&fit.test, fit.direction), (&trace.test, trace.direction));
+        }
+    }
+}
+
+#[test]
+fn a_cw_trace_reads_the_machine_solved_at_its_own_angles() {
+    // The CW trace reuses the poses solved along the CCW circle; check it against the real
+    // machine solved afresh at each CW command.
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let scenario = Scenario::noise_free("cw", common::random_truth(3, 50.0, 100.0));
+    let sampling = SamplingOptions {
+        samples_per_circle: 72,
+        directions: vec![Direction::Cw],
+    };
+    let tests = plan.resolved_tests();
+    let set = simulate(
+        &machine,
+        &plan,
+        &tests,
+        &scenario,
+        Scheme::Proposed,
+        &KinematicParams::zero(),
+        &sampling,
+        streams::MEASURE,
+    )
+    .expect("simulate");
+    assert_eq!(set.traces.len(), tests.len());
+    for (test, trace) in tests.iter().zip(&set.traces) {
+        assert_eq!(trace.direction, Direction::Cw);
+        let ctrl = StrutModel::new(&machine, test.tool_length_mm, &KinematicParams::zero());
+        let real = StrutModel::real(
+            &machine,
+            test.tool_length_mm,
+            &scenario.truth,
+            &scenario.platform_errors,
+        );
+        for (k, (angle, dev)) in trace.angles_deg.iter().zip(&trace.deviation_um).enumerate() {
+            let theta = -(k as f64) * std::f64::consts::TAU / 72.0;
+            assert!((angle - angle_deg_normalised(theta)).abs() < 1e-9);
+            let cmd = test.pose_at(plan.radius_mm, theta);
+            let pose = real.realise(&ctrl.command(&cmd), &cmd).expect("solve").pose;
+            let expected =
+                ((pose.position - Vector3::from(test.center_mm)).norm() - plan.radius_mm) * 1e3;
+            assert!(
+                (dev - expected).abs() < 1e-6,
+                "{} sample {k}: {dev} vs {expected}",
+                test.name
+            );
+        }
+    }
 }

@@ -76,6 +76,8 @@ pub struct PreparedTrace {
     pub fixed_ball: Vector3<f64>,
     /// Commanded angles, rad.
     pub theta: Vec<f64>,
+    /// `(cos θ, sin θ)` of each sample (the centre compensation's basis).
+    pub unit: Vec<[f64; 2]>,
     /// Strut lengths the controller commanded at each sample, mm.
     pub commanded: Vec<[f64; STRUTS]>,
     /// Commanded poses (warm starts for the first prediction).
@@ -96,7 +98,86 @@ pub struct Problem {
     /// Reference radius, mm.
     pub radius_mm: f64,
     /// Traces.
-    pub traces: Vec<PreparedTrace>,
+    traces: Vec<PreparedTrace>,
+    /// The traces grouped by the poses they visit.
+    groups: Vec<TraceGroup>,
+}
+
+/// Traces that visit the same poses of one test (the CCW and CW runs of a circle sample the
+/// same angles). The model's prediction depends on the pose alone, so it is solved once, for
+/// the first trace, and its deviations and rows serve the others.
+#[derive(Clone, Debug)]
+struct TraceGroup {
+    /// The trace whose poses are solved.
+    primary: usize,
+    /// Each other trace, with the primary's sample index for each of its samples.
+    twins: Vec<(usize, Vec<usize>)>,
+}
+
+/// Commanded lengths closer than this are the same command, mm (far below the 0.1 µm a
+/// ball bar resolves, far above the rounding of two ways of computing one pose).
+const SAME_COMMAND_MM: f64 = 1e-9;
+
+/// Groups the traces that visit the same poses (see [`TraceGroup`]).
+fn group_traces(traces: &[PreparedTrace]) -> Vec<TraceGroup> {
+    let mut groups: Vec<TraceGroup> = Vec::new();
+    'next: for (i, t) in traces.iter().enumerate() {
+        for g in &mut groups {
+            if let Some(map) = sample_map(&traces[g.primary], t) {
+                g.twins.push((i, map));
+                continue 'next;
+            }
+        }
+        groups.push(TraceGroup {
+            primary: i,
+            twins: Vec::new(),
+        });
+    }
+    groups
+}
+
+/// For each sample of `t`, the sample of `primary` with the same command, when the two traces
+/// share the test's geometry and ball and every sample has its match.
+fn sample_map(primary: &PreparedTrace, t: &PreparedTrace) -> Option<Vec<usize>> {
+    let same_test = primary.nominal == t.nominal
+        && primary.fixed_ball == t.fixed_ball
+        && primary.centre_commanded == t.centre_commanded
+        && primary.theta.len() == t.theta.len();
+    if !same_test {
+        return None;
+    }
+    let tau = std::f64::consts::TAU;
+    let mut order: Vec<(f64, usize)> = primary
+        .theta
+        .iter()
+        .enumerate()
+        .map(|(j, th)| (th.rem_euclid(tau), j))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let same = |a: &[f64; STRUTS], b: &[f64; STRUTS]| {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= SAME_COMMAND_MM)
+    };
+    t.theta
+        .iter()
+        .zip(&t.commanded)
+        .map(|(th, cmd)| {
+            let a = th.rem_euclid(tau);
+            let k = order.partition_point(|(o, _)| *o < a);
+            // The nearest angle either side, also across 0 / 2π.
+            [
+                k.checked_sub(1),
+                Some(k % order.len().max(1)),
+                Some(0),
+                order.len().checked_sub(1),
+            ]
+            .into_iter()
+            .flatten()
+            .filter_map(|c| order.get(c).map(|o| o.1))
+            .find(|&j| same(&primary.commanded[j], cmd))
+        })
+        .collect()
 }
 
 /// Per-trace prediction at one K.
@@ -138,7 +219,7 @@ pub struct TraceWarm {
     /// Solved pose per sample.
     pub poses: Vec<Pose>,
     /// Factorised Jacobian per sample (empty when not kept).
-    pub factors: Vec<Lu6>,
+    pub factors: Vec<Option<Lu6>>,
 }
 
 /// Factorisations are kept between passes up to this many samples (≈ 400 bytes each); beyond,
@@ -152,13 +233,14 @@ impl Problem {
             return Err(CalibrationError::NoMeasurement(set.scheme));
         }
         let radius = set.radius_mm;
-        let traces = set
+        let traces: Vec<PreparedTrace> = set
             .traces
             .iter()
             .map(|t| {
                 let nominal = machine.geometry(t.tool_length_mm);
                 let ctrl = StrutModel::new(machine, t.tool_length_mm, &set.controller);
                 let theta: Vec<f64> = t.angles_deg.iter().map(|a| a.to_radians()).collect();
+                let unit: Vec<[f64; 2]> = theta.iter().map(|th| [th.cos(), th.sin()]).collect();
                 let [cx, cy, cz] = t.center_mm;
                 let abc = [t.orientation_deg[0], t.orientation_deg[1], 0.0];
                 let commanded_poses: Vec<Pose> = theta
@@ -174,7 +256,7 @@ impl Problem {
                 let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
                 let mut measured_mm: Vec<f64> = t.deviation_um.iter().map(|d| d * 1e-3).collect();
                 if set.scheme.center_compensated() {
-                    measured_mm = compensate_centre(&theta, &measured_mm, radius);
+                    measured_mm = compensate_centre(&unit, &measured_mm, radius);
                 }
                 PreparedTrace {
                     test: t.test.clone(),
@@ -182,6 +264,7 @@ impl Problem {
                     nominal,
                     fixed_ball: Vector3::from(t.fixed_ball_mm),
                     theta,
+                    unit,
                     commanded,
                     commanded_poses,
                     centre_commanded: ctrl.command(&centre_pose),
@@ -190,11 +273,23 @@ impl Problem {
                 }
             })
             .collect();
+        let groups = group_traces(&traces);
         Ok(Self {
             scheme: set.scheme,
             radius_mm: radius,
             traces,
+            groups,
         })
+    }
+
+    /// The prepared traces, in the order of the trace set.
+    pub fn traces(&self) -> &[PreparedTrace] {
+        &self.traces
+    }
+
+    /// Number of traces whose poses are solved in a pass (the others share them).
+    pub fn solved_trace_count(&self) -> usize {
+        self.groups.len()
     }
 
     /// Number of samples.
@@ -214,12 +309,12 @@ impl Problem {
         let params = KinematicParams::from_vector(k);
         let keep_factors = self.sample_count() <= FACTOR_CACHE_SAMPLES;
         let mut warm = warm.unwrap_or_default();
-        warm.resize_with(self.traces.len(), TraceWarm::default);
-        let parts: Result<Vec<TracePass>, CalibrationError> = self
-            .traces
+        warm.resize_with(self.groups.len(), TraceWarm::default);
+        let parts: Result<Vec<GroupPass>, CalibrationError> = self
+            .groups
             .par_iter()
             .zip(warm)
-            .map(|(t, w)| self.evaluate_trace(t, &params, w, keep_factors, want_fits))
+            .map(|(g, w)| self.evaluate_group(g, &params, w, keep_factors, want_fits))
             .collect();
         let parts = parts?;
         let mut out = Evaluation {
@@ -228,19 +323,23 @@ impl Problem {
             residual_sq: 0.0,
             residual_max: 0.0,
             samples: 0,
-            fits: want_fits.then(Vec::new),
+            fits: None,
             warm: Vec::with_capacity(parts.len()),
         };
+        let mut fits: Vec<(usize, TraceFit)> = Vec::new();
         for p in parts {
             out.normal += p.normal;
             out.gradient += p.gradient;
             out.residual_sq += p.residual_sq;
             out.residual_max = out.residual_max.max(p.residual_max);
             out.samples += p.samples;
-            if let (Some(f), Some(fit)) = (out.fits.as_mut(), p.fit) {
-                f.push(fit);
-            }
+            fits.extend(p.fits);
             out.warm.push(p.warm);
+        }
+        if want_fits {
+            // In the order of the trace set.
+            fits.sort_by_key(|(i, _)| *i);
+            out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
         }
         Ok(out)
     }
@@ -291,8 +390,7 @@ impl Problem {
             warm.factors.clear();
             warm.factors.reserve(n);
         }
-        // The factorisation slot: the previous sample's, unless this sample has its own from
-        // the previous pass.
+        // The factorisation slot when none are kept: each sample starts from the previous one's.
         let mut factor: Option<Lu6> = None;
         // The previous sample's error (solved pose against commanded pose).
         let mut prev_error: Option<(Vector3<f64>, Rotation3<f64>)> = None;
@@ -308,13 +406,21 @@ impl Problem {
                 },
                 (false, None) => *cmd,
             };
-            if have_factors {
-                factor = Some(warm.factors[s]);
-            }
+            // Solved in place in the kept factorisations (they are hundreds of bytes each),
+            // the first pass starting each from its predecessor's.
+            let slot = if keep_factors {
+                if !have_factors {
+                    let previous = warm.factors.last().copied().flatten();
+                    warm.factors.push(previous);
+                }
+                &mut warm.factors[s]
+            } else {
+                &mut factor
+            };
             let (sol, state) =
-                solve(&t.commanded[s], &start, &mut factor).map_err(|e| fail(t.theta[s], e))?;
+                solve(&t.commanded[s], &start, slot).map_err(|e| fail(t.theta[s], e))?;
             let singular = || fail(t.theta[s], KinematicsError::Singular);
-            let lu = factor.as_ref().ok_or_else(singular)?;
+            let lu = slot.as_ref().ok_or_else(singular)?;
             let d = sol.pose.position - ball;
             let r = d.norm();
             let nrm = d / r;
@@ -327,11 +433,6 @@ impl Problem {
                 warm.poses[s] = sol.pose;
             } else {
                 warm.poses.push(sol.pose);
-            }
-            if have_factors {
-                warm.factors[s] = *lu;
-            } else if keep_factors {
-                warm.factors.push(*lu);
             }
             prev_error = Some((
                 sol.pose.position - cmd.position,
@@ -359,67 +460,105 @@ impl Problem {
             .collect()
     }
 
-    fn evaluate_trace(
+    /// One pass over a group: the primary trace's poses are solved, every member's residual
+    /// is accumulated.
+    fn evaluate_group(
         &self,
-        t: &PreparedTrace,
+        g: &TraceGroup,
         params: &KinematicParams,
         warm: TraceWarm,
         keep_factors: bool,
-        want_fit: bool,
-    ) -> Result<TracePass, CalibrationError> {
-        let n = t.theta.len();
+        want_fits: bool,
+    ) -> Result<GroupPass, CalibrationError> {
+        let primary = &self.traces[g.primary];
+        let compensated = self.scheme.center_compensated();
+        let n = primary.theta.len();
         let mut acc = NormalAccumulator::default();
         let mut predicted = Vec::with_capacity(n);
-        let warm = if self.scheme.center_compensated() {
-            // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
-            // sensitivity is its first-order form, the projection of the centre shift.
-            let mut rows = Vec::with_capacity(n);
-            let next = self.predict_trace(t, params, warm, keep_factors, |_, p, row| {
-                predicted.push(p);
+        // Rows are kept when another trace reuses them, or when Conv-A projects them.
+        let keep_rows = compensated || !g.twins.is_empty();
+        let mut rows = Vec::with_capacity(if keep_rows { n } else { 0 });
+        let warm = self.predict_trace(primary, params, warm, keep_factors, |s, p, row| {
+            predicted.push(p);
+            if keep_rows {
                 rows.push(*row);
-            })?;
-            predicted = compensate_centre(&t.theta, &predicted, self.radius_mm);
-            project_centre_shift(&t.theta, &mut rows);
-            for (s, row) in rows.iter().enumerate() {
-                acc.add(row, t.measured_mm[s] - predicted[s]);
             }
-            next
-        } else {
-            self.predict_trace(t, params, warm, keep_factors, |s, p, row| {
-                predicted.push(p);
-                acc.add(row, t.measured_mm[s] - p);
-            })?
-        };
-        let fit = want_fit.then(|| TraceFit {
-            test: t.test.clone(),
-            direction: t.direction,
-            measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
-            predicted_um: predicted.iter().map(|p| (p * 1e3) as f32).collect(),
-        });
-        let residual_max = t
-            .measured_mm
-            .iter()
-            .zip(&predicted)
-            .fold(0.0f64, |a, (m, p)| a.max((m - p).abs()));
-        Ok(TracePass {
-            normal: acc.normal(),
-            gradient: acc.gradient,
-            residual_sq: acc.residual_sq,
-            residual_max,
-            samples: n,
-            fit,
+            if !compensated {
+                acc.add(row, primary.measured_mm[s] - p);
+            }
+        })?;
+        let mut pass = GroupPass {
+            normal: NormalMatrix::zeros(),
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: 0,
+            fits: Vec::new(),
             warm,
-        })
+        };
+        let identity: Vec<usize> = if compensated {
+            (0..n).collect()
+        } else {
+            Vec::new()
+        };
+        let members =
+            std::iter::once((g.primary, &identity)).chain(g.twins.iter().map(|(i, m)| (*i, m)));
+        for (index, map) in members {
+            let t = &self.traces[index];
+            let is_primary = index == g.primary;
+            let mut pred: Vec<f64> = if is_primary {
+                predicted.clone()
+            } else {
+                map.iter().map(|&j| predicted[j]).collect()
+            };
+            if compensated {
+                // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
+                // sensitivity is its first-order form, the projection of the centre shift.
+                let mut member_rows: Vec<ParamVector> = map.iter().map(|&j| rows[j]).collect();
+                pred = compensate_centre(&t.unit, &pred, self.radius_mm);
+                project_centre_shift(&t.unit, &mut member_rows);
+                for (s, row) in member_rows.iter().enumerate() {
+                    acc.add(row, t.measured_mm[s] - pred[s]);
+                }
+            } else if !is_primary {
+                for (s, &j) in map.iter().enumerate() {
+                    acc.add(&rows[j], t.measured_mm[s] - pred[s]);
+                }
+            }
+            pass.residual_max = t
+                .measured_mm
+                .iter()
+                .zip(&pred)
+                .fold(pass.residual_max, |a, (m, p)| a.max((m - p).abs()));
+            pass.samples += t.theta.len();
+            if want_fits {
+                pass.fits.push((
+                    index,
+                    TraceFit {
+                        test: t.test.clone(),
+                        direction: t.direction,
+                        measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
+                        predicted_um: pred.iter().map(|p| (p * 1e3) as f32).collect(),
+                    },
+                ));
+            }
+        }
+        pass.normal = acc.normal();
+        pass.gradient = acc.gradient;
+        pass.residual_sq = acc.residual_sq;
+        Ok(pass)
     }
 }
 
-struct TracePass {
+/// What one pass over a group gives.
+struct GroupPass {
     normal: NormalMatrix,
     gradient: ParamVector,
     residual_sq: f64,
     residual_max: f64,
     samples: usize,
-    fit: Option<TraceFit>,
+    /// Per member trace (by index), when asked for.
+    fits: Vec<(usize, TraceFit)>,
     warm: TraceWarm,
 }
 
@@ -499,30 +638,31 @@ impl NormalAccumulator {
 }
 
 /// Removes the least-squares `(cos θ, sin θ)` component — a centre shift, to first order — from
-/// every sensitivity column of one trace.
-pub fn project_centre_shift(theta: &[f64], rows: &mut [ParamVector]) {
+/// every sensitivity column of one trace; `unit` holds each sample's `(cos θ, sin θ)`.
+pub fn project_centre_shift(unit: &[[f64; 2]], rows: &mut [ParamVector]) {
     let mut ctc = Matrix2::zeros();
     let mut cta = SMatrix::<f64, 2, PARAM_COUNT>::zeros();
-    for (s, th) in theta.iter().enumerate() {
-        let c = Vector2::new(th.cos(), th.sin());
+    for (u, row) in unit.iter().zip(rows.iter()) {
+        let c = Vector2::from(*u);
         ctc += c * c.transpose();
-        cta += c * rows[s].transpose();
+        cta += c * row.transpose();
     }
     let Some(inv) = ctc.try_inverse() else { return };
     let coef_a = inv * cta;
-    for (s, th) in theta.iter().enumerate() {
-        let c = Vector2::new(th.cos(), th.sin());
-        rows[s] -= (c.transpose() * coef_a).transpose();
+    for (u, row) in unit.iter().zip(rows.iter_mut()) {
+        let c = Vector2::from(*u);
+        *row -= (c.transpose() * coef_a).transpose();
     }
 }
 
 /// Centre compensation of a measured trace (eq. 6): fit the least-squares circle to the trace
-/// points and re-compute the deviation from the reference radius about the fitted centre.
-pub fn compensate_centre(theta: &[f64], deviation_mm: &[f64], radius_mm: f64) -> Vec<f64> {
-    let points: Vec<[f64; 2]> = theta
+/// points and re-compute the deviation from the reference radius about the fitted centre;
+/// `unit` holds each sample's `(cos θ, sin θ)`.
+pub fn compensate_centre(unit: &[[f64; 2]], deviation_mm: &[f64], radius_mm: f64) -> Vec<f64> {
+    let points: Vec<[f64; 2]> = unit
         .iter()
         .zip(deviation_mm)
-        .map(|(th, d)| [(radius_mm + d) * th.cos(), (radius_mm + d) * th.sin()])
+        .map(|(u, d)| [(radius_mm + d) * u[0], (radius_mm + d) * u[1]])
         .collect();
     let Some(fit) = crate::measurement::circle::fit_circle(&points) else {
         return deviation_mm.to_vec();

@@ -109,6 +109,95 @@ struct Setup {
     noise_seed: u64,
 }
 
+/// Where the real machine goes on each test's circle: the actual pose at every commanded
+/// angle, in CCW order. It depends on the controller's model and the true errors, not on the
+/// scheme or the direction (CW visits the same angles backwards), so one realisation serves
+/// every scheme and direction measured with the same controller.
+#[derive(Clone, Debug)]
+pub struct RealisedCircles {
+    /// The controller's model.
+    controller: KinematicParams,
+    /// Samples per circle.
+    samples: usize,
+    /// Per test: the actual centre pose, and the actual pose at each CCW sample.
+    tests: Vec<(Pose, Vec<Pose>)>,
+}
+
+/// Solves the real machine along every test's circle with the controller running on
+/// `controller` parameters (see [`RealisedCircles`]).
+pub fn realise_circles(
+    machine: &Machine,
+    plan: &TestPlan,
+    tests: &[ResolvedTest],
+    scenario: &Scenario,
+    controller: &KinematicParams,
+    sampling: &SamplingOptions,
+) -> Result<RealisedCircles, SimulationError> {
+    let radius = plan.radius_mm;
+    let samples = sampling.samples_per_circle;
+    let realised: Result<Vec<(Pose, Vec<Pose>)>, SimulationError> = tests
+        .par_iter()
+        .map(|test| {
+            check_test_reachable(machine, test, radius, 8)?;
+            let ctrl = StrutModel::new(machine, test.tool_length_mm, controller);
+            let real = StrutModel::real(
+                machine,
+                test.tool_length_mm,
+                &scenario.truth,
+                &scenario.platform_errors,
+            );
+            let fail = |angle_deg: Option<f64>, reason| SimulationError {
+                test: test.name.clone(),
+                angle_deg,
+                reason,
+            };
+            let centre_cmd = test.center_pose();
+            let centre_actual = real
+                .realise(&ctrl.command(&centre_cmd), &centre_cmd)
+                .map_err(|e| fail(None, e))?;
+            // The machine's error changes little from one sample to the next: each solve starts
+            // from the commanded pose carrying the previous sample's error (micrometres from
+            // the answer) rather than from the previous pose (a sample's step away).
+            let mut error = (
+                centre_actual.pose.position - centre_cmd.position,
+                centre_actual.pose.rotation * centre_cmd.rotation.inverse(),
+            );
+            let poses = sample_angles(samples, Direction::Ccw)
+                .into_iter()
+                .map(|theta| {
+                    let cmd_pose = test.pose_at(radius, theta);
+                    let start = Pose {
+                        position: cmd_pose.position + error.0,
+                        rotation: error.1 * cmd_pose.rotation,
+                    };
+                    let sol = real
+                        .realise(&ctrl.command(&cmd_pose), &start)
+                        .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
+                    error = (
+                        sol.pose.position - cmd_pose.position,
+                        sol.pose.rotation * cmd_pose.rotation.inverse(),
+                    );
+                    Ok(sol.pose)
+                })
+                .collect::<Result<Vec<Pose>, SimulationError>>()?;
+            Ok((centre_actual.pose, poses))
+        })
+        .collect();
+    Ok(RealisedCircles {
+        controller: *controller,
+        samples,
+        tests: realised?,
+    })
+}
+
+/// Index into the CCW samples of sample `k` of `n` run in `direction`.
+fn ccw_index(k: usize, n: usize, direction: Direction) -> usize {
+    match direction {
+        Direction::Ccw => k,
+        Direction::Cw => (n - k) % n,
+    }
+}
+
 /// Simulates the circular tests of `tests` as measured by `scheme` with the controller running
 /// on `controller` parameters. `stream` separates independent measurement campaigns.
 // Each argument is an independent input of the experiment; bundling them would only rename them.
@@ -123,7 +212,36 @@ pub fn simulate(
     sampling: &SamplingOptions,
     stream: u64,
 ) -> Result<TraceSet, SimulationError> {
+    let realised = realise_circles(machine, plan, tests, scenario, controller, sampling)?;
+    Ok(measure(
+        machine,
+        plan,
+        tests,
+        scenario,
+        scheme,
+        &sampling.directions,
+        &realised,
+        stream,
+    ))
+}
+
+/// The ball bar's readings of `scheme` in `directions` on circles the machine has been solved
+/// along: `realised` comes from [`realise_circles`] with the same `tests` (one trace per test
+/// and direction, for as many tests as both hold).
+// As `simulate`, with the realisation in place of the controller and sampling.
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    machine: &Machine,
+    plan: &TestPlan,
+    tests: &[ResolvedTest],
+    scenario: &Scenario,
+    scheme: Scheme,
+    directions: &[Direction],
+    realised: &RealisedCircles,
+    stream: u64,
+) -> TraceSet {
     let radius = plan.radius_mm;
+    let n = realised.samples;
     let mut rng = Rng::new(scenario.seed, stream);
     let mm = 1e-3;
     let setups: Vec<Setup> = tests
@@ -151,62 +269,24 @@ pub fn simulate(
             }
         })
         .collect();
-
-    let jobs: Vec<(usize, Direction)> = (0..tests.len())
-        .flat_map(|i| sampling.directions.iter().map(move |d| (i, *d)))
-        .collect();
-    let traces: Result<Vec<Trace>, SimulationError> = jobs
-        .par_iter()
-        .map(|&(i, direction)| {
-            let test = &tests[i];
-            let setup = &setups[i];
-            check_test_reachable(machine, test, radius, 8)?;
-            let ctrl = StrutModel::new(machine, test.tool_length_mm, controller);
-            let real = StrutModel::real(
-                machine,
-                test.tool_length_mm,
-                &scenario.truth,
-                &scenario.platform_errors,
-            );
-            let fail = |angle_deg: Option<f64>, reason| SimulationError {
-                test: test.name.clone(),
-                angle_deg,
-                reason,
-            };
-            let centre_cmd = test.center_pose();
-            let centre_actual = real
-                .realise(&ctrl.command(&centre_cmd), &centre_cmd)
-                .map_err(|e| fail(None, e))?;
+    let bb = &scenario.ballbar;
+    let traces: Vec<Trace> = tests
+        .iter()
+        .zip(&setups)
+        .zip(&realised.tests)
+        .flat_map(|c| directions.iter().map(move |d| (c, *d)))
+        .map(|(((test, setup), (centre_actual, poses)), direction)| {
             let ball = match setup.ball_in_bore {
                 Some(b) => b,
-                None => centre_actual.pose.position + setup.ball_shift,
+                None => centre_actual.position + setup.ball_shift,
             };
             let mut noise = Rng::new(setup.noise_seed, direction as u64 + 1);
-            let bb = &scenario.ballbar;
-            let angles = sample_angles(sampling.samples_per_circle, direction);
-            // The machine's error changes little from one sample to the next: each solve starts
-            // from the commanded pose carrying the previous sample's error (micrometres from
-            // the answer) rather than from the previous pose (a sample's step away).
-            let mut error = (
-                centre_actual.pose.position - centre_cmd.position,
-                centre_actual.pose.rotation * centre_cmd.rotation.inverse(),
-            );
-            let mut angles_deg = Vec::with_capacity(angles.len());
-            let mut deviation_um = Vec::with_capacity(angles.len());
-            for &theta in &angles {
-                let cmd_pose = test.pose_at(radius, theta);
-                let start = Pose {
-                    position: cmd_pose.position + error.0,
-                    rotation: error.1 * cmd_pose.rotation,
-                };
-                let sol = real
-                    .realise(&ctrl.command(&cmd_pose), &start)
-                    .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
-                error = (
-                    sol.pose.position - cmd_pose.position,
-                    sol.pose.rotation * cmd_pose.rotation.inverse(),
-                );
-                let moving = sol.pose.position + sol.pose.rotation * setup.moving_offset;
+            let angles = sample_angles(n, direction);
+            let mut angles_deg = Vec::with_capacity(n);
+            let mut deviation_um = Vec::with_capacity(n);
+            for (k, &theta) in angles.iter().enumerate() {
+                let pose = &poses[ccw_index(k, n, direction)];
+                let moving = pose.position + pose.rotation * setup.moving_offset;
                 let length = (moving - ball).norm();
                 let mut dev = (length - radius) * 1e3
                     + bb.length_error_um
@@ -217,7 +297,7 @@ pub fn simulate(
                 angles_deg.push(angle_deg_normalised(theta));
                 deviation_um.push(dev);
             }
-            Ok(Trace {
+            Trace {
                 test: test.name.clone(),
                 direction,
                 holder: test.holder.clone(),
@@ -227,17 +307,17 @@ pub fn simulate(
                 fixed_ball_mm: test.center_mm,
                 angles_deg,
                 deviation_um,
-            })
+            }
         })
         .collect();
-    Ok(TraceSet {
+    TraceSet {
         scheme,
         plan: plan.name.clone(),
         machine: machine.name.clone(),
         radius_mm: radius,
-        controller: *controller,
-        traces: traces?,
-    })
+        controller: realised.controller,
+        traces,
+    }
 }
 
 /// Mean length of a 3D vector of unit-σ normals: 2·√(2/π). The jig repeatability is quoted as
