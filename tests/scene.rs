@@ -135,3 +135,61 @@ fn the_scale_bar_is_a_round_length_at_the_magnification() {
         assert_eq!(scene::nice_scale_um(m, 50.0), want, "×{m}");
     }
 }
+
+#[test]
+fn the_test_list_metrics_and_paired_views_agree_with_one_view_at_a_time() {
+    use hexacal::measurement::Direction;
+    let s = study();
+    for scheme in [Scheme::Default, Scheme::ConvB, Scheme::Proposed] {
+        let metrics = scene::test_metrics(s, scheme).expect("metrics");
+        assert_eq!(metrics.len(), s.plan.tests.len());
+        for (name, m) in metrics
+            .iter()
+            .filter(|(n, _)| ["a", "g", "o"].contains(&n.as_str()))
+        {
+            let view = scene::trace_view(s, scheme, name, Direction::Ccw, IterationSel::Last)
+                .expect("view");
+            let trace = hexacal::measurement::Trace {
+                test: name.clone(),
+                direction: Direction::Ccw,
+                holder: String::new(),
+                tool_length_mm: 0.0,
+                center_mm: [0.0; 3],
+                orientation_deg: [0.0; 2],
+                fixed_ball_mm: [0.0; 3],
+                angles_deg: view.theta.iter().map(|a| a.to_degrees()).collect(),
+                deviation_um: view.measured_um.clone(),
+            };
+            let one =
+                hexacal::evaluation::circle_metrics(&[&trace], s.plan.radius_mm).expect("one");
+            let m = m.as_ref().expect("metrics of the test");
+            assert!(
+                (m.circularity_um - one.circularity_um).abs() < 1e-6,
+                "{scheme} {name}"
+            );
+            assert!(
+                (m.center_deviation_um - one.center_deviation_um).abs() < 1e-6,
+                "{scheme} {name}"
+            );
+        }
+        let both = scene::trace_views(
+            s,
+            scheme,
+            "k",
+            &[Direction::Ccw, Direction::Cw],
+            IterationSel::Index(1),
+        )
+        .expect("both");
+        for (d, paired) in [Direction::Ccw, Direction::Cw].into_iter().zip(&both) {
+            let alone = scene::trace_view(s, scheme, "k", d, IterationSel::Index(1)).expect("one");
+            assert_eq!(paired.work_offset_mm, alone.work_offset_mm);
+            assert_eq!(paired.predicted_um, alone.predicted_um);
+            let worst = paired
+                .measured_um
+                .iter()
+                .zip(&alone.measured_um)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(worst < 1e-9, "{scheme} {d:?}: {worst}");
+        }
+    }
+}

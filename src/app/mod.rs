@@ -101,6 +101,9 @@ pub struct HexacalApp {
     /// A new study arrived: when it was asked for, and its computing time (ms), until the
     /// frame that shows it has been drawn.
     update_pending: Option<(Instant, f64)>,
+    /// Whether the next 3D picture is drawn at the moving view's quality: a new study then
+    /// reaches every view in one cheap frame, and is redrawn in full in the next.
+    preview: bool,
     /// Per-test summary for one (study, scheme).
     summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
     /// The scenario being edited in the what-if panel.
@@ -165,6 +168,7 @@ impl HexacalApp {
             frame_times: frames::FrameTimes::new(),
             turntable,
             update_pending: None,
+            preview: false,
             summary: (None, Vec::new()),
             scenario_edit: None,
             polar_calibration: true,
@@ -207,14 +211,10 @@ impl HexacalApp {
         {
             return t.clone();
         }
-        let t: DirectionTraces = DIRECTIONS
-            .iter()
-            .filter_map(|d| {
-                scene::trace_view(&self.study, v.scheme, &v.test, *d, v.iteration)
-                    .ok()
-                    .map(|t| (*d, t))
-            })
-            .collect();
+        let t: DirectionTraces =
+            scene::trace_views(&self.study, v.scheme, &v.test, &DIRECTIONS, v.iteration)
+                .map(|views| DIRECTIONS.into_iter().zip(views).collect())
+                .unwrap_or_default();
         let t = Arc::new(t);
         self.trace_cache = Some((key, v, t.clone()));
         t
@@ -418,6 +418,7 @@ impl HexacalApp {
                     self.error = None;
                     self.status = format!("study recomputed in {ms:.0} ms");
                     self.update_pending = Some((self.worker.submitted(), ms));
+                    self.preview = true;
                     // Draw it now, and the next frame straight after, which ends the timing.
                     ctx.request_repaint();
                     if self.inputs.scenario_override.is_none() {

@@ -70,41 +70,23 @@ fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
     if app.summary.0 == Some(key) {
         return app.summary.1.clone();
     }
-    let study = app.study.clone();
-    let rows: Vec<super::TestSummary> = study
-        .plan
-        .tests
-        .iter()
-        .map(|t| {
-            let view = crate::scene::trace_view(
-                &study,
-                app.view.scheme,
-                &t.name,
-                Direction::Ccw,
-                IterationSel::Last,
-            );
-            match view {
-                Ok(v) => {
-                    let trace = crate::measurement::Trace {
-                        test: t.name.clone(),
-                        direction: Direction::Ccw,
-                        holder: String::new(),
-                        tool_length_mm: 0.0,
-                        center_mm: [0.0; 3],
-                        orientation_deg: [0.0; 2],
-                        fixed_ball_mm: [0.0; 3],
-                        angles_deg: v.theta.iter().map(|a| a.to_degrees()).collect(),
-                        deviation_um: v.measured_um.clone(),
-                    };
-                    crate::evaluation::circle_metrics(&[&trace], study.plan.radius_mm)
-                        .map_or((t.name.clone(), f64::NAN, f64::NAN), |m| {
-                            (t.name.clone(), m.circularity_um, m.center_deviation_um)
-                        })
-                }
-                Err(_) => (t.name.clone(), f64::NAN, f64::NAN),
-            }
-        })
-        .collect();
+    let rows: Vec<super::TestSummary> =
+        match crate::scene::test_metrics(&app.study, app.view.scheme) {
+            Ok(metrics) => metrics
+                .into_iter()
+                .map(|(name, m)| match m {
+                    Some(m) => (name, m.circularity_um, m.center_deviation_um),
+                    None => (name, f64::NAN, f64::NAN),
+                })
+                .collect(),
+            Err(_) => app
+                .study
+                .plan
+                .tests
+                .iter()
+                .map(|t| (t.name.clone(), f64::NAN, f64::NAN))
+                .collect(),
+        };
     app.summary = (Some(key), rows.clone());
     rows
 }

@@ -316,9 +316,16 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 (app.camera.distance * (-scroll * 0.002).exp()).clamp(300.0, 12000.0);
         }
     }
-    // While the picture moves, half resolution and no MSAA (a small part of the software
-    // rasteriser's work); full resolution with MSAA as soon as it is still.
-    let moving = response.dragged() || app.demo || app.playing_motion || app.turntable;
+    // While the picture moves, and for the first frame of a new study, half resolution and no
+    // MSAA (a small part of the software rasteriser's work); full resolution with MSAA as soon
+    // as it is still.
+    let moving =
+        response.dragged() || app.demo || app.playing_motion || app.turntable || app.preview;
+    if app.preview {
+        app.preview = false;
+        // The full picture follows straight after.
+        ui.ctx().request_repaint();
+    }
     let ppp = ui.ctx().pixels_per_point() * if moving { 0.5 } else { 1.0 };
     let size = (
         ((rect.width() * ppp) as u32).clamp(16, 8192),

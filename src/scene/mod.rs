@@ -342,6 +342,19 @@ pub fn trace_view(
     direction: Direction,
     iteration: IterationSel,
 ) -> Result<TraceView, SceneError> {
+    let mut views = trace_views(study, scheme, test, &[direction], iteration)?;
+    views.pop().ok_or(SceneError::MissingScheme(scheme))
+}
+
+/// [`trace_view`] for each of `directions`, with the reference run that sets the work offset
+/// shared by all of them.
+pub fn trace_views(
+    study: &Study,
+    scheme: Scheme,
+    test: &str,
+    directions: &[Direction],
+    iteration: IterationSel,
+) -> Result<Vec<TraceView>, SceneError> {
     let resolved = study
         .plan
         .resolve(test)
@@ -351,6 +364,71 @@ pub fn trace_view(
         .iter()
         .find(|r| r.scheme == scheme)
         .ok_or(SceneError::MissingScheme(scheme))?;
+    let mut views: Vec<TraceView> = directions
+        .iter()
+        .map(|&direction| calibration_view(result, test, direction, iteration))
+        .collect();
+    let params = views.first().map_or(KinematicParams::zero(), |v| v.params);
+    let offsets = work_offsets_mm(study, &params, directions)?;
+    for ((view, &direction), offset) in views.iter_mut().zip(directions).zip(offsets) {
+        let mut t = resolved.clone();
+        t.work_offset_mm = offset;
+        view.work_offset_mm = offset;
+        let set = jig_run(study, &params, &t, direction)?;
+        if let Some(trace) = set.traces.first() {
+            view.theta = trace.angles_deg.iter().map(|a| a.to_radians()).collect();
+            view.measured_um = trace.deviation_um.clone();
+        }
+    }
+    Ok(views)
+}
+
+/// Circularity and centre deviation of every test's jig circle (CCW) with the controller on
+/// `scheme`'s final model, in plan order; `None` for a test that cannot be run or measured.
+/// The tests are run side by side, with one reference run for the work offset.
+pub fn test_metrics(
+    study: &Study,
+    scheme: Scheme,
+) -> Result<Vec<(String, Option<crate::evaluation::TraceMetrics>)>, SceneError> {
+    use rayon::prelude::*;
+    let result: &SchemeResult = study
+        .results
+        .iter()
+        .find(|r| r.scheme == scheme)
+        .ok_or(SceneError::MissingScheme(scheme))?;
+    let params = result
+        .identification
+        .as_ref()
+        .and_then(|id| id.history.last())
+        .map_or(KinematicParams::zero(), |r| r.params);
+    let offset = work_offsets_mm(study, &params, &[Direction::Ccw])?
+        .pop()
+        .unwrap_or([0.0, 0.0]);
+    let tests = study.plan.resolved_tests();
+    Ok(tests
+        .par_iter()
+        .map(|t| {
+            let mut t = t.clone();
+            t.work_offset_mm = offset;
+            let metrics = jig_run(study, &params, &t, Direction::Ccw)
+                .ok()
+                .and_then(|set| {
+                    let trace = set.traces.first()?;
+                    crate::evaluation::circle_metrics(&[trace], study.plan.radius_mm)
+                });
+            (t.name.clone(), metrics)
+        })
+        .collect())
+}
+
+/// The calibration side of a view: the scheme's measurement of the test and the model's
+/// prediction at the iteration (nothing for Default), and that iteration's parameters.
+fn calibration_view(
+    result: &SchemeResult,
+    test: &str,
+    direction: Direction,
+    iteration: IterationSel,
+) -> TraceView {
     let mut view = TraceView {
         theta: Vec::new(),
         measured_um: Vec::new(),
@@ -386,56 +464,88 @@ pub fn trace_view(
             }
         }
     }
-    // The jig test with the controller on this model, measured as Section IV measures it:
-    // the work offset zeroed at the plan's first evaluation position (Table III).
+    view
+}
+
+/// The jig test `t` in `direction` with the controller on `params`, measured as Section IV
+/// measures it.
+fn jig_run(
+    study: &Study,
+    params: &KinematicParams,
+    t: &ResolvedTest,
+    direction: Direction,
+) -> Result<crate::measurement::TraceSet, SceneError> {
     let sampling = SamplingOptions {
         samples_per_circle: study.plan.samples_per_circle,
         directions: vec![direction],
     };
-    let run = |t: &ResolvedTest| {
-        simulate(
-            &study.machine,
-            &study.plan,
-            std::slice::from_ref(t),
-            &study.scenario,
-            Scheme::Proposed,
-            &view.params,
-            &sampling,
-            streams::EVALUATE,
-        )
-        .map_err(|e| SceneError::Simulation(e.to_string()))
-    };
-    let mut resolved = resolved;
-    if let Some(first) = study
+    simulate(
+        &study.machine,
+        &study.plan,
+        std::slice::from_ref(t),
+        &study.scenario,
+        Scheme::Proposed,
+        params,
+        &sampling,
+        streams::EVALUATE,
+    )
+    .map_err(|e| SceneError::Simulation(e.to_string()))
+}
+
+/// Per direction, the work offset that zeroes the centre of the plan's first evaluation
+/// position run in that direction (Table III zeroes it there), mm; none without one.
+fn work_offsets_mm(
+    study: &Study,
+    params: &KinematicParams,
+    directions: &[Direction],
+) -> Result<Vec<[f64; 2]>, SceneError> {
+    let Some(first) = study
         .plan
         .evaluation
         .positions
         .first()
         .and_then(|n| study.plan.resolve(n))
-    {
-        let reference = run(&first)?;
-        if let Some(t) = reference.traces.first() {
-            let pts: Vec<[f64; 2]> = t
-                .angles_deg
+    else {
+        return Ok(vec![[0.0, 0.0]; directions.len()]);
+    };
+    // One run in every direction: the machine is solved along the circle once.
+    let sampling = SamplingOptions {
+        samples_per_circle: study.plan.samples_per_circle,
+        directions: directions.to_vec(),
+    };
+    let reference = simulate(
+        &study.machine,
+        &study.plan,
+        std::slice::from_ref(&first),
+        &study.scenario,
+        Scheme::Proposed,
+        params,
+        &sampling,
+        streams::EVALUATE,
+    )
+    .map_err(|e| SceneError::Simulation(e.to_string()))?;
+    Ok(directions
+        .iter()
+        .map(|d| {
+            reference
+                .traces
                 .iter()
-                .zip(&t.deviation_um)
-                .map(|(a, d)| {
-                    let r = study.plan.radius_mm + d * 1e-3;
-                    [r * a.to_radians().cos(), r * a.to_radians().sin()]
+                .find(|t| t.direction == *d)
+                .and_then(|t| {
+                    let pts: Vec<[f64; 2]> = t
+                        .angles_deg
+                        .iter()
+                        .zip(&t.deviation_um)
+                        .map(|(a, dev)| {
+                            let r = study.plan.radius_mm + dev * 1e-3;
+                            [r * a.to_radians().cos(), r * a.to_radians().sin()]
+                        })
+                        .collect();
+                    crate::measurement::circle::fit_circle(&pts)
                 })
-                .collect();
-            if let Some(fit) = crate::measurement::circle::fit_circle(&pts) {
-                resolved.work_offset_mm = [-fit.center[0], -fit.center[1]];
-            }
-        }
-    }
-    view.work_offset_mm = resolved.work_offset_mm;
-    let set = run(&resolved)?;
-    if let Some(t) = set.traces.first() {
-        view.theta = t.angles_deg.iter().map(|a| a.to_radians()).collect();
-        view.measured_um = t.deviation_um.clone();
-    }
-    Ok(view)
+                .map_or([0.0, 0.0], |fit| [-fit.center[0], -fit.center[1]])
+        })
+        .collect())
 }
 
 fn unknown_test(study: &Study, name: &str) -> SceneError {
