@@ -543,6 +543,7 @@ impl eframe::App for HexacalApp {
 
 /// Opens the window on `study` and runs until it is closed.
 pub fn run(study: Study, options: AppOptions) -> eframe::Result {
+    yield_drawing_to_studies();
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("hexacal — hexapod calibration by circular tests")
@@ -557,6 +558,24 @@ pub fn run(study: Study, options: AppOptions) -> eframe::Result {
         native,
         Box::new(move |cc| Ok(Box::new(HexacalApp::new(cc, study, options)))),
     )
+}
+
+/// On a software rasteriser a frame is CPU work: each one drawn while a what-if study computes
+/// (the edit's own input frames) takes the cores from the study the user waits for. So there
+/// the window's thread, and the rasteriser's threads it goes on to create, run at the lowest
+/// priority: a frame then waits for the study (tens of milliseconds) instead of slowing it,
+/// and when nothing is computed it runs as before. With a GPU nothing changes. The study's
+/// thread pool is started first, at the normal priority.
+fn yield_drawing_to_studies() {
+    #[cfg(target_os = "linux")]
+    if crate::render::RenderContext::default_adapter_is_cpu() {
+        let _ = rayon::current_num_threads();
+        // SAFETY: two system calls with plain integer arguments, on this thread only.
+        unsafe {
+            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+            libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+        }
+    }
 }
 
 /// Directions of the selected test, for the polar plot.

@@ -52,6 +52,18 @@ pub struct RenderContext {
 }
 
 impl RenderContext {
+    /// Whether the adapter a window would be given (the high-performance one) is a software
+    /// rasteriser, whose every frame is CPU work.
+    pub fn default_adapter_is_cpu() -> bool {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .is_ok_and(|a| a.get_info().device_type == wgpu::DeviceType::Cpu)
+    }
+
     /// A context with no window.
     pub fn headless(choice: AdapterChoice) -> Result<Self, RenderError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
