@@ -490,3 +490,17 @@ fn without_msaa_the_picture_is_the_same_but_for_its_edges() {
     assert!(share < 0.03, "{:.2} % of pixels differ", share * 100.0);
     assert!(differing > 0, "MSAA changed nothing");
 }
+
+#[test]
+fn the_window_adapter_check_agrees_with_the_adapter_a_context_gets() {
+    // What decides whether the app's drawing threads yield to the study: the same request as a
+    // context with any adapter makes, so the two must agree; where the tests are made to run on
+    // a software rasteriser, it must be reported as one.
+    let cpu = hexacal::render::RenderContext::default_adapter_is_cpu();
+    let ctx = hexacal::render::RenderContext::headless(hexacal::render::AdapterChoice::Any)
+        .expect("a context");
+    assert_eq!(cpu, ctx.adapter_info.device_type == wgpu::DeviceType::Cpu);
+    if std::env::var_os("HEXACAL_REQUIRE_CPU_ADAPTER").is_some() {
+        assert!(cpu, "a CPU adapter was required: {:?}", ctx.adapter_info);
+    }
+}

@@ -51,13 +51,22 @@ pub struct RenderContext {
     pub adapter_info: wgpu::AdapterInfo,
 }
 
+/// The wgpu instance every context starts from.
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    // Vulkan covers lavapipe and every Linux GPU; the GL backend is left out because it needs a
+    // display even offscreen.
+    if desc.backends == wgpu::Backends::all() {
+        desc.backends = wgpu::Backends::PRIMARY;
+    }
+    wgpu::Instance::new(desc)
+}
+
 impl RenderContext {
     /// Whether the adapter a window would be given (the high-performance one) is a software
     /// rasteriser, whose every frame is CPU work.
     pub fn default_adapter_is_cpu() -> bool {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        pollster::block_on(instance().request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
         }))
@@ -66,13 +75,7 @@ impl RenderContext {
 
     /// A context with no window.
     pub fn headless(choice: AdapterChoice) -> Result<Self, RenderError> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        // Vulkan covers lavapipe and every Linux GPU; the GL backend is left out because it
-        // needs a display even offscreen.
-        if desc.backends == wgpu::Backends::all() {
-            desc.backends = wgpu::Backends::PRIMARY;
-        }
-        let instance = wgpu::Instance::new(desc);
+        let instance = instance();
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
         let listed: Vec<String> = adapters
             .iter()
