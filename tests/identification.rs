@@ -372,3 +372,50 @@ fn a_cw_trace_reads_the_machine_solved_at_its_own_angles() {
         }
     }
 }
+
+#[test]
+fn a_small_step_predicted_on_the_linear_model_matches_a_solved_pass() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let sampling = SamplingOptions {
+        samples_per_circle: 90,
+        directions: plan.directions.clone(),
+    };
+    for scheme in [Scheme::ConvA, Scheme::Proposed] {
+        let set = simulate(
+            &machine,
+            &plan,
+            &plan.resolved_tests(),
+            &Scenario::builtin(),
+            scheme,
+            &KinematicParams::zero(),
+            &sampling,
+            streams::MEASURE,
+        )
+        .expect("simulate");
+        let problem = Problem::new(&machine, &set).expect("problem");
+        let k = common::random_truth(5, 40.0, 80.0).to_vector();
+        let here = problem.evaluate(&k, None, false).expect("evaluate");
+        let direction = common::random_truth(6, 1.0, 1.0).to_vector();
+        let direction = direction / direction.amax();
+        // Largest difference of any sample's residual between the prediction and a solve.
+        let gap = |size_mm: f64| {
+            let dk = direction * size_mm;
+            let predicted = problem.linear_step(&here, &dk, false).expect("rows kept");
+            let solved = problem.evaluate(&(k + dk), None, false).expect("solve");
+            let (p, s) = (predicted.linear.expect("p"), solved.linear.expect("s"));
+            p.iter()
+                .zip(&s)
+                .flat_map(|(a, b)| a.residual_mm.iter().zip(&b.residual_mm))
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        };
+        let small = gap(hexacal::calibration::solver::LINEAR_STEP_MM);
+        let large = gap(0.1);
+        assert!(
+            small < 1e-10,
+            "{scheme}: {small:e} mm at the largest linear step"
+        );
+        // The comparison sees the curvature where there is some.
+        assert!(large > 1e-8, "{scheme}: {large:e} mm at a 0.1 mm step");
+    }
+}

@@ -210,6 +210,18 @@ pub struct Evaluation {
     pub fits: Option<Vec<TraceFit>>,
     /// Solved poses and factorisations, for the next pass's warm start.
     pub warm: Vec<TraceWarm>,
+    /// Per trace, in the set's order, each sample's residual and row (kept when the problem
+    /// is small enough, as the factorisations are): what [`Problem::linear_step`] needs.
+    pub linear: Option<Vec<LinearTrace>>,
+}
+
+/// One trace's residuals (mm) and sensitivity rows at the evaluated K.
+#[derive(Clone, Debug, Default)]
+pub struct LinearTrace {
+    /// `measured − predicted` per sample, mm.
+    pub residual_mm: Vec<f64>,
+    /// `∂R/∂K` per sample (for Conv-A with the centre shift projected out).
+    pub rows: Vec<ParamVector>,
 }
 
 /// What one pass leaves for the next on one trace: each sample's solved pose and, when the
@@ -325,8 +337,10 @@ impl Problem {
             samples: 0,
             fits: None,
             warm: Vec::with_capacity(parts.len()),
+            linear: None,
         };
         let mut fits: Vec<(usize, TraceFit)> = Vec::new();
+        let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
         for p in parts {
             out.normal += p.normal;
             out.gradient += p.gradient;
@@ -334,7 +348,12 @@ impl Problem {
             out.residual_max = out.residual_max.max(p.residual_max);
             out.samples += p.samples;
             fits.extend(p.fits);
+            linear.extend(p.linear);
             out.warm.push(p.warm);
+        }
+        if keep_factors {
+            linear.sort_by_key(|(i, _)| *i);
+            out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());
         }
         if want_fits {
             // In the order of the trace set.
@@ -442,6 +461,63 @@ impl Problem {
         Ok(warm)
     }
 
+    /// The pass after a step `dk` from `eval`, predicted with `eval`'s rows instead of solved:
+    /// `r' = r − A·dk`, `Aᵀr'`, the same `AᵀA`. It differs from a solved pass by the residual's
+    /// curvature, of order `|dk|²` over the machine's lever arms (about 1e-12 mm for a 10 nm
+    /// step), so the solver uses it only for steps that small. `None` when `eval` kept no rows.
+    pub fn linear_step(
+        &self,
+        eval: &Evaluation,
+        dk: &ParamVector,
+        want_fits: bool,
+    ) -> Option<Evaluation> {
+        let linear = eval.linear.as_ref()?;
+        let mut out = Evaluation {
+            normal: eval.normal,
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: 0,
+            fits: want_fits.then(Vec::new),
+            warm: Vec::new(),
+            linear: None,
+        };
+        let mut next = Vec::with_capacity(linear.len());
+        for (t, l) in self.traces.iter().zip(linear) {
+            let residual_mm: Vec<f64> = l
+                .residual_mm
+                .iter()
+                .zip(&l.rows)
+                .map(|(r, row)| r - row.dot(dk))
+                .collect();
+            for (r, row) in residual_mm.iter().zip(&l.rows) {
+                out.gradient += row * *r;
+                out.residual_sq += r * r;
+                out.residual_max = out.residual_max.max(r.abs());
+            }
+            out.samples += residual_mm.len();
+            if let Some(f) = out.fits.as_mut() {
+                f.push(TraceFit {
+                    test: t.test.clone(),
+                    direction: t.direction,
+                    measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
+                    predicted_um: t
+                        .measured_mm
+                        .iter()
+                        .zip(&residual_mm)
+                        .map(|(m, r)| ((m - r) * 1e3) as f32)
+                        .collect(),
+                });
+            }
+            next.push(LinearTrace {
+                residual_mm,
+                rows: l.rows.clone(),
+            });
+        }
+        out.linear = Some(next);
+        Some(out)
+    }
+
     /// Predicted deviation (mm) and sensitivity row of every sample at `k`, per trace, before
     /// any centre compensation: what the analytic-derivative tests check.
     pub fn predict(&self, k: &ParamVector) -> Result<Vec<TracePrediction>, CalibrationError> {
@@ -476,7 +552,7 @@ impl Problem {
         let mut acc = NormalAccumulator::default();
         let mut predicted = Vec::with_capacity(n);
         // Rows are kept when another trace reuses them, or when Conv-A projects them.
-        let keep_rows = compensated || !g.twins.is_empty();
+        let keep_rows = compensated || keep_factors || !g.twins.is_empty();
         let mut rows = Vec::with_capacity(if keep_rows { n } else { 0 });
         let warm = self.predict_trace(primary, params, warm, keep_factors, |s, p, row| {
             predicted.push(p);
@@ -494,6 +570,7 @@ impl Problem {
             residual_max: 0.0,
             samples: 0,
             fits: Vec::new(),
+            linear: Vec::new(),
             warm,
         };
         let identity: Vec<usize> = if compensated {
@@ -511,10 +588,11 @@ impl Problem {
             } else {
                 map.iter().map(|&j| predicted[j]).collect()
             };
+            let mut member_rows: Vec<ParamVector> = Vec::new();
             if compensated {
                 // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
                 // sensitivity is its first-order form, the projection of the centre shift.
-                let mut member_rows: Vec<ParamVector> = map.iter().map(|&j| rows[j]).collect();
+                member_rows = map.iter().map(|&j| rows[j]).collect();
                 pred = compensate_centre(&t.unit, &pred, self.radius_mm);
                 project_centre_shift(&t.unit, &mut member_rows);
                 for (s, row) in member_rows.iter().enumerate() {
@@ -524,6 +602,28 @@ impl Problem {
                 for (s, &j) in map.iter().enumerate() {
                     acc.add(&rows[j], t.measured_mm[s] - pred[s]);
                 }
+            }
+            if keep_factors {
+                if !compensated {
+                    member_rows = if is_primary {
+                        rows.clone()
+                    } else {
+                        map.iter().map(|&j| rows[j]).collect()
+                    };
+                }
+                let residual_mm = t
+                    .measured_mm
+                    .iter()
+                    .zip(&pred)
+                    .map(|(m, p)| m - p)
+                    .collect();
+                pass.linear.push((
+                    index,
+                    LinearTrace {
+                        residual_mm,
+                        rows: member_rows,
+                    },
+                ));
             }
             pass.residual_max = t
                 .measured_mm
@@ -559,6 +659,8 @@ struct GroupPass {
     samples: usize,
     /// Per member trace (by index), when asked for.
     fits: Vec<(usize, TraceFit)>,
+    /// Per member trace (by index), when kept.
+    linear: Vec<(usize, LinearTrace)>,
     warm: TraceWarm,
 }
 

@@ -89,6 +89,11 @@ pub struct Identification {
     pub samples: usize,
 }
 
+/// Steps up to this (∞-norm, mm) are taken on the linear model: the residual's curvature in K
+/// is of order one over the machine's lever arms (≥ 100 mm), so the prediction is off by about
+/// `|step|²/100 mm`, some 1e-12 mm here, far below the 0.1 µm a ball bar resolves.
+pub const LINEAR_STEP_MM: f64 = 1e-5;
+
 /// Identifies the parameters from a prepared problem.
 pub fn identify(
     problem: &Problem,
@@ -136,11 +141,22 @@ pub fn identify(
             break;
         }
         let trial_k = k + step;
-        let trial = problem.evaluate(
-            &trial_k,
-            Some(std::mem::take(&mut eval.warm)),
-            options.record_traces,
-        )?;
+        // After a step this small the residual is linear in it to far below a picometre: the
+        // pass is predicted from the rows just computed rather than solved sample by sample.
+        let linear = (step_inf <= LINEAR_STEP_MM)
+            .then(|| problem.linear_step(&eval, &step, options.record_traces))
+            .flatten();
+        let trial = match linear {
+            Some(mut t) => {
+                t.warm = std::mem::take(&mut eval.warm);
+                t
+            }
+            None => problem.evaluate(
+                &trial_k,
+                Some(std::mem::take(&mut eval.warm)),
+                options.record_traces,
+            )?,
+        };
         if damping > 0.0 && trial.residual_sq > eval.residual_sq {
             // Levenberg–Marquardt: reject, damp harder, try again from the same point.
             damping *= 10.0;
