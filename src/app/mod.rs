@@ -561,19 +561,22 @@ pub fn run(study: Study, options: AppOptions) -> eframe::Result {
 }
 
 /// On a software rasteriser a frame is CPU work: each one drawn while a what-if study computes
-/// (the edit's own input frames) takes the cores from the study the user waits for. So there
-/// the window's thread, and the rasteriser's threads it goes on to create, run at the lowest
-/// priority: a frame then waits for the study (tens of milliseconds) instead of slowing it,
-/// and when nothing is computed it runs as before. With a GPU nothing changes. The study's
-/// thread pool is started first, at the normal priority.
+/// (the edit's own input frames) takes cores from the study the user waits for. So there the
+/// window's thread, and the rasteriser's threads it goes on to create, run under the idle
+/// policy (`SCHED_IDLE`): a frame then waits for the study (tens of milliseconds) instead of
+/// slowing it, and the scheduler places a woken study thread on a core that only draws (a
+/// lowered nice value alone left both study threads sharing one core while the other drew).
+/// When nothing is computed frames run as before; with a GPU nothing changes. The study's
+/// thread pool is started first, under the normal policy.
 fn yield_drawing_to_studies() {
     #[cfg(target_os = "linux")]
     if crate::render::RenderContext::default_adapter_is_cpu() {
         let _ = rayon::current_num_threads();
-        // SAFETY: two system calls with plain integer arguments, on this thread only.
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: two system calls on this thread only; `param` outlives the call.
         unsafe {
-            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-            libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+            let tid = libc::syscall(libc::SYS_gettid) as libc::pid_t;
+            libc::sched_setscheduler(tid, libc::SCHED_IDLE, &param);
         }
     }
 }

@@ -100,7 +100,9 @@ impl Worker {
         self.running = true;
         let sender = self.sender.clone();
         let ctx = self.ctx.clone();
-        std::thread::spawn(move || {
+        // On the study's thread pool itself, so that no other thread (one at the window's
+        // priority, say) stands between its parallel parts.
+        rayon::spawn(move || {
             let started = Instant::now();
             let outcome =
                 compute_study(&inputs).map(|s| (s, inputs, started.elapsed().as_secs_f64() * 1e3));
