@@ -104,8 +104,14 @@ impl Worker {
         // priority, say) stands between its parallel parts.
         rayon::spawn(move || {
             let started = Instant::now();
-            let outcome =
-                compute_study(&inputs).map(|s| (s, inputs, started.elapsed().as_secs_f64() * 1e3));
+            // A panic in a pool job would end the process: it becomes an error the UI shows,
+            // and the study shown stays.
+            let computed =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute_study(&inputs)))
+                    .unwrap_or_else(|_| {
+                        Err("the study could not be computed (internal error)".into())
+                    });
+            let outcome = computed.map(|s| (s, inputs, started.elapsed().as_secs_f64() * 1e3));
             let _ = sender.send((generation, outcome));
             ctx.request_repaint();
         });
