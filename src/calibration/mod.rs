@@ -1,6 +1,9 @@
 //! Calibration: exact sensitivities, rank analysis with named blind directions, and the
 //! Gauss–Newton / Levenberg–Marquardt identification with its iteration history.
 
+mod centre;
+mod groups;
+mod normal;
 pub mod observability;
 pub mod problem;
 pub mod sensitivity;

@@ -2,10 +2,13 @@
 //! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
 //! the normal equations (with the centre shift projected out for Conv-A).
 
-use nalgebra::{Matrix2, Rotation3, SMatrix, Vector2, Vector3};
+use nalgebra::{Rotation3, SMatrix, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use crate::calibration::centre::{compensate_centre, project_centre_shift};
+use crate::calibration::groups::{TraceGroup, group_traces};
+use crate::calibration::normal::NormalAccumulator;
 use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::Direction;
@@ -101,83 +104,6 @@ pub struct Problem {
     traces: Vec<PreparedTrace>,
     /// The traces grouped by the poses they visit.
     groups: Vec<TraceGroup>,
-}
-
-/// Traces that visit the same poses of one test (the CCW and CW runs of a circle sample the
-/// same angles). The model's prediction depends on the pose alone, so it is solved once, for
-/// the first trace, and its deviations and rows serve the others.
-#[derive(Clone, Debug)]
-struct TraceGroup {
-    /// The trace whose poses are solved.
-    primary: usize,
-    /// Each other trace, with the primary's sample index for each of its samples.
-    twins: Vec<(usize, Vec<usize>)>,
-}
-
-/// Commanded lengths closer than this are the same command, mm (far below the 0.1 µm a
-/// ball bar resolves, far above the rounding of two ways of computing one pose).
-const SAME_COMMAND_MM: f64 = 1e-9;
-
-/// Groups the traces that visit the same poses (see [`TraceGroup`]).
-fn group_traces(traces: &[PreparedTrace]) -> Vec<TraceGroup> {
-    let mut groups: Vec<TraceGroup> = Vec::new();
-    'next: for (i, t) in traces.iter().enumerate() {
-        for g in &mut groups {
-            if let Some(map) = sample_map(&traces[g.primary], t) {
-                g.twins.push((i, map));
-                continue 'next;
-            }
-        }
-        groups.push(TraceGroup {
-            primary: i,
-            twins: Vec::new(),
-        });
-    }
-    groups
-}
-
-/// For each sample of `t`, the sample of `primary` with the same command, when the two traces
-/// share the test's geometry and ball and every sample has its match.
-fn sample_map(primary: &PreparedTrace, t: &PreparedTrace) -> Option<Vec<usize>> {
-    let same_test = primary.nominal == t.nominal
-        && primary.fixed_ball == t.fixed_ball
-        && primary.centre_commanded == t.centre_commanded
-        && primary.theta.len() == t.theta.len();
-    if !same_test {
-        return None;
-    }
-    let tau = std::f64::consts::TAU;
-    let mut order: Vec<(f64, usize)> = primary
-        .theta
-        .iter()
-        .enumerate()
-        .map(|(j, th)| (th.rem_euclid(tau), j))
-        .collect();
-    order.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let same = |a: &[f64; STRUTS], b: &[f64; STRUTS]| {
-        a.iter()
-            .zip(b)
-            .all(|(x, y)| (x - y).abs() <= SAME_COMMAND_MM)
-    };
-    t.theta
-        .iter()
-        .zip(&t.commanded)
-        .map(|(th, cmd)| {
-            let a = th.rem_euclid(tau);
-            let k = order.partition_point(|(o, _)| *o < a);
-            // The nearest angle either side, also across 0 / 2π.
-            [
-                k.checked_sub(1),
-                Some(k % order.len().max(1)),
-                Some(0),
-                order.len().checked_sub(1),
-            ]
-            .into_iter()
-            .flatten()
-            .filter_map(|c| order.get(c).map(|o| o.1))
-            .find(|&j| same(&primary.commanded[j], cmd))
-        })
-        .collect()
 }
 
 /// Per-trace prediction at one K.
@@ -662,115 +588,4 @@ struct GroupPass {
     /// Per member trace (by index), when kept.
     linear: Vec<(usize, LinearTrace)>,
     warm: TraceWarm,
-}
-
-/// Rows buffered before each rank-k update of `AᵀA`: large enough for the matrix product to
-/// run at full speed, small enough to stay in cache.
-const ACCUMULATOR_CHUNK: usize = 2048;
-
-/// Accumulates `AᵀA`, `Aᵀr`, `rᵀr`. Rows are buffered and added as one matrix product per
-/// chunk, which uses the widest vector instructions the processor has.
-struct NormalAccumulator {
-    normal: [f64; PARAM_COUNT * PARAM_COUNT],
-    rows: Vec<f64>,
-    gradient: ParamVector,
-    residual_sq: f64,
-}
-
-impl Default for NormalAccumulator {
-    fn default() -> Self {
-        Self {
-            normal: [0.0; PARAM_COUNT * PARAM_COUNT],
-            rows: Vec::with_capacity(ACCUMULATOR_CHUNK * PARAM_COUNT),
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-        }
-    }
-}
-
-impl NormalAccumulator {
-    #[inline]
-    fn add(&mut self, row: &ParamVector, residual: f64) {
-        self.rows.extend_from_slice(row.as_slice());
-        self.gradient += row * residual;
-        self.residual_sq += residual * residual;
-        if self.rows.len() >= ACCUMULATOR_CHUNK * PARAM_COUNT {
-            self.flush();
-        }
-    }
-
-    /// `normal += Bᵀ·B` for the buffered rows `B` (row-major, `PARAM_COUNT` wide).
-    fn flush(&mut self) {
-        let k = self.rows.len() / PARAM_COUNT;
-        if k == 0 {
-            return;
-        }
-        let n = PARAM_COUNT as isize;
-        let b = self.rows.as_ptr();
-        // SAFETY: `rows` holds `k` rows of `PARAM_COUNT` values, read as the k×24 matrix B
-        // (row stride 24, column stride 1) and as its transpose Bᵀ (24×k: row stride 1,
-        // column stride 24); `normal` is a separate 24×24 row-major buffer, written only.
-        unsafe {
-            matrixmultiply::dgemm(
-                PARAM_COUNT,
-                k,
-                PARAM_COUNT,
-                1.0,
-                b,
-                1,
-                n,
-                b,
-                n,
-                1,
-                1.0,
-                self.normal.as_mut_ptr(),
-                n,
-                1,
-            );
-        }
-        self.rows.clear();
-    }
-
-    fn normal(&mut self) -> NormalMatrix {
-        self.flush();
-        // Symmetrised so that the rounding of the product cannot leave it slightly skew.
-        let a = &self.normal;
-        NormalMatrix::from_fn(|i, j| 0.5 * (a[i * PARAM_COUNT + j] + a[j * PARAM_COUNT + i]))
-    }
-}
-
-/// Removes the least-squares `(cos θ, sin θ)` component — a centre shift, to first order — from
-/// every sensitivity column of one trace; `unit` holds each sample's `(cos θ, sin θ)`.
-pub fn project_centre_shift(unit: &[[f64; 2]], rows: &mut [ParamVector]) {
-    let mut ctc = Matrix2::zeros();
-    let mut cta = SMatrix::<f64, 2, PARAM_COUNT>::zeros();
-    for (u, row) in unit.iter().zip(rows.iter()) {
-        let c = Vector2::from(*u);
-        ctc += c * c.transpose();
-        cta += c * row.transpose();
-    }
-    let Some(inv) = ctc.try_inverse() else { return };
-    let coef_a = inv * cta;
-    for (u, row) in unit.iter().zip(rows.iter_mut()) {
-        let c = Vector2::from(*u);
-        *row -= (c.transpose() * coef_a).transpose();
-    }
-}
-
-/// Centre compensation of a measured trace (eq. 6): fit the least-squares circle to the trace
-/// points and re-compute the deviation from the reference radius about the fitted centre;
-/// `unit` holds each sample's `(cos θ, sin θ)`.
-pub fn compensate_centre(unit: &[[f64; 2]], deviation_mm: &[f64], radius_mm: f64) -> Vec<f64> {
-    let points: Vec<[f64; 2]> = unit
-        .iter()
-        .zip(deviation_mm)
-        .map(|(u, d)| [(radius_mm + d) * u[0], (radius_mm + d) * u[1]])
-        .collect();
-    let Some(fit) = crate::measurement::circle::fit_circle(&points) else {
-        return deviation_mm.to_vec();
-    };
-    points
-        .iter()
-        .map(|p| (p[0] - fit.center[0]).hypot(p[1] - fit.center[1]) - radius_mm)
-        .collect()
 }
