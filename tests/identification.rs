@@ -6,7 +6,6 @@ mod common;
 
 use hexacal::calibration::{CalibrationError, Problem, SolverOptions, identify};
 use hexacal::measurement::ballbar::angle_deg_normalised;
-use hexacal::measurement::scenario::streams;
 use hexacal::measurement::{
     Direction, SamplingOptions, Scenario, Scheme, TestPlan, TraceSet, simulate,
 };
@@ -22,21 +21,7 @@ fn run(
 ) -> hexacal::calibration::Identification {
     let plan = TestPlan::builtin();
     let scenario = Scenario::noise_free("test", truth);
-    let sampling = SamplingOptions {
-        samples_per_circle: 90,
-        directions: plan.directions.clone(),
-    };
-    let set = simulate(
-        machine,
-        &plan,
-        &plan.resolved_tests(),
-        &scenario,
-        scheme,
-        &KinematicParams::zero(),
-        &sampling,
-        streams::MEASURE,
-    )
-    .expect("simulate");
+    let set = common::measure_plan(machine, &scenario, scheme, 90, plan.directions.clone());
     let problem = Problem::new(machine, &set).expect("problem");
     identify(&problem, machine, options).expect("identify")
 }
@@ -267,23 +252,9 @@ fn both_directions_share_their_poses_and_sum_their_normal_equations() {
     let machine = Machine::builtin();
     let plan = TestPlan::builtin();
     let scenario = Scenario::builtin();
-    let sampling = SamplingOptions {
-        samples_per_circle: 90,
-        directions: plan.directions.clone(),
-    };
     let k = common::random_truth(7, 30.0, 60.0).to_vector();
     for scheme in [Scheme::ConvA, Scheme::ConvB, Scheme::Proposed] {
-        let set = simulate(
-            &machine,
-            &plan,
-            &plan.resolved_tests(),
-            &scenario,
-            scheme,
-            &KinematicParams::zero(),
-            &sampling,
-            streams::MEASURE,
-        )
-        .expect("simulate");
+        let set = common::measure_plan(&machine, &scenario, scheme, 90, plan.directions.clone());
         let both = Problem::new(&machine, &set).expect("problem");
         assert_eq!(both.traces().len(), 2 * plan.tests.len());
         assert_eq!(both.solved_trace_count(), plan.tests.len(), "{scheme}");
@@ -331,22 +302,14 @@ fn a_cw_trace_reads_the_machine_solved_at_its_own_angles() {
     let machine = Machine::builtin();
     let plan = TestPlan::builtin();
     let scenario = Scenario::noise_free("cw", common::random_truth(3, 50.0, 100.0));
-    let sampling = SamplingOptions {
-        samples_per_circle: 72,
-        directions: vec![Direction::Cw],
-    };
     let tests = plan.resolved_tests();
-    let set = simulate(
+    let set = common::measure_plan(
         &machine,
-        &plan,
-        &tests,
         &scenario,
         Scheme::Proposed,
-        &KinematicParams::zero(),
-        &sampling,
-        streams::MEASURE,
-    )
-    .expect("simulate");
+        72,
+        vec![Direction::Cw],
+    );
     assert_eq!(set.traces.len(), tests.len());
     for (test, trace) in tests.iter().zip(&set.traces) {
         assert_eq!(trace.direction, Direction::Cw);
@@ -377,22 +340,14 @@ fn a_cw_trace_reads_the_machine_solved_at_its_own_angles() {
 fn a_small_step_predicted_on_the_linear_model_matches_a_solved_pass() {
     let machine = Machine::builtin();
     let plan = TestPlan::builtin();
-    let sampling = SamplingOptions {
-        samples_per_circle: 90,
-        directions: plan.directions.clone(),
-    };
     for scheme in [Scheme::ConvA, Scheme::Proposed] {
-        let set = simulate(
+        let set = common::measure_plan(
             &machine,
-            &plan,
-            &plan.resolved_tests(),
             &Scenario::builtin(),
             scheme,
-            &KinematicParams::zero(),
-            &sampling,
-            streams::MEASURE,
-        )
-        .expect("simulate");
+            90,
+            plan.directions.clone(),
+        );
         let problem = Problem::new(&machine, &set).expect("problem");
         let k = common::random_truth(5, 40.0, 80.0).to_vector();
         let here = problem.evaluate(&k, None, false).expect("evaluate");

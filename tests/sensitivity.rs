@@ -1,32 +1,18 @@
 //! The analytic sensitivity ∂R/∂K (implicit differentiation of the forward kinematics) against
 //! central finite differences of the full nonlinear prediction, for every measurement scheme.
 
+mod common;
+
 use hexacal::calibration::Problem;
-use hexacal::measurement::scenario::streams;
-use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
+use hexacal::measurement::{Scenario, Scheme, TestPlan};
+use hexacal::model::Machine;
 use hexacal::model::params::{PARAM_COUNT, ParamVector, param_name};
-use hexacal::model::{KinematicParams, Machine};
 
 fn check_scheme(scheme: Scheme) {
     let machine = Machine::builtin();
     let plan = TestPlan::builtin();
     let scenario = Scenario::builtin();
-    let tests = plan.resolved_tests();
-    let sampling = SamplingOptions {
-        samples_per_circle: 24,
-        directions: plan.directions.clone(),
-    };
-    let set = simulate(
-        &machine,
-        &plan,
-        &tests,
-        &scenario,
-        scheme,
-        &KinematicParams::zero(),
-        &sampling,
-        streams::MEASURE,
-    )
-    .expect("simulate");
+    let set = common::measure_plan(&machine, &scenario, scheme, 24, plan.directions.clone());
     let problem = Problem::new(&machine, &set).expect("problem");
     // Linearise away from zero, at the true errors, so no term vanishes by symmetry.
     let k0 = scenario.truth.to_vector();

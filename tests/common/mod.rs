@@ -91,3 +91,30 @@ pub fn random_truth(seed: u64, dl_sigma_um: f64, dq_sigma_um: f64) -> KinematicP
     }
     p
 }
+
+/// The traces `scheme` measures on `machine` over the built-in plan's tests, with the controller
+/// on the nominal model, at `samples` per circle in `directions`.
+pub fn measure_plan(
+    machine: &Machine,
+    scenario: &hexacal::measurement::Scenario,
+    scheme: hexacal::measurement::Scheme,
+    samples: usize,
+    directions: Vec<hexacal::measurement::Direction>,
+) -> hexacal::measurement::TraceSet {
+    let plan = hexacal::measurement::TestPlan::builtin();
+    let sampling = hexacal::measurement::SamplingOptions {
+        samples_per_circle: samples,
+        directions,
+    };
+    hexacal::measurement::simulate(
+        machine,
+        &plan,
+        &plan.resolved_tests(),
+        scenario,
+        scheme,
+        &KinematicParams::zero(),
+        &sampling,
+        hexacal::measurement::scenario::streams::MEASURE,
+    )
+    .expect("simulate")
+}
