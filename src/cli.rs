@@ -89,6 +89,8 @@ fn app(a: AppArgs) -> Result<()> {
             screenshot: a.screenshot,
             screenshot_after: a.frames,
             inputs,
+            // Chosen by the window for its adapter.
+            study_wait: None,
         },
     )
     .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))

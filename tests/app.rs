@@ -124,3 +124,56 @@ fn switching_scheme_moves_the_table_iii_highlight() {
     assert!(!golden::matches(&proposed, &conv_a));
     golden::check("app-table-conv-a", &conv_a);
 }
+
+/// Where frames wait for the study they ask for (a software rasteriser's window), the frame
+/// of a what-if edit already shows the study computed from it.
+#[test]
+fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            HexacalApp::new(
+                cc,
+                study(),
+                hexacal::app::AppOptions {
+                    // Longer than any study takes, so the check does not depend on speed.
+                    study_wait: Some(std::time::Duration::from_secs(120)),
+                    ..Default::default()
+                },
+            )
+        });
+    h.run_steps(4);
+    h.get_by_label("Scenario (what-if)").click();
+    h.run_steps(3);
+    let before = h.state().study().clone();
+    assert!((before.scenario.truth.dl_mm[0] - 0.25).abs() > 1e-9);
+    // dL1's field: the value box on the label's row, right of it.
+    let label = h.get_by_label("dL1").rect();
+    let field = h
+        .get_all_by_role(egui::accesskit::Role::SpinButton)
+        .filter(|n| {
+            let r = n.rect();
+            r.center().y > label.top() && r.center().y < label.bottom() && r.left() > label.left()
+        })
+        .min_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
+        .expect("dL1's field");
+    field.set_value_accesskit(250.0);
+    // One frame: it asks for the study, waits, and is laid out again with the answer.
+    h.run_steps(1);
+    let after = h.state().study();
+    assert!((after.scenario.truth.dl_mm[0] - 0.25).abs() < 1e-9);
+    let identified = |s: &Study| {
+        s.result(Scheme::Proposed)
+            .and_then(|r| r.identification.as_ref())
+            .map(|id| id.params.dl_mm[0])
+            .expect("Proposed identification")
+    };
+    assert!(
+        (identified(after) - identified(&before)).abs() > 0.1,
+        "Proposed's ΔL1 follows the edit: {} → {} mm",
+        identified(&before),
+        identified(after)
+    );
+    assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
+}

@@ -38,7 +38,15 @@ pub struct AppOptions {
     pub screenshot_after: u32,
     /// Machine, plan and scenario files (built-ins where `None`).
     pub inputs: StudyInputs,
+    /// How long a frame that asks for a new study waits for it, to show it at once (see
+    /// [`HexacalApp::show_asked_study_now`]); `None`: it never waits. [`run`] sets it on a
+    /// software rasteriser.
+    pub study_wait: Option<Duration>,
 }
+
+/// The longest a frame waits for the study it asked for: the what-if target itself, so a
+/// slower study (a large loaded plan) is shown when it is ready while the window goes on.
+pub const STUDY_WAIT: Duration = Duration::from_millis(100);
 
 /// What the plot area shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -411,28 +419,53 @@ impl HexacalApp {
 
     fn take_worker_result(&mut self, ctx: &egui::Context) {
         if let Some(result) = self.worker.poll() {
-            match result {
-                Ok((study, inputs, ms)) => {
-                    self.study = Arc::new(study);
-                    self.inputs = inputs;
-                    self.error = None;
-                    self.status = format!("study recomputed in {ms:.0} ms");
-                    self.update_pending = Some((self.worker.submitted(), ms));
-                    self.preview = true;
-                    // Draw it now, and the next frame straight after, which ends the timing.
-                    ctx.request_repaint();
-                    if self.inputs.scenario_override.is_none() {
-                        self.scenario_edit = None;
-                    }
-                    if self.study.plan.resolve(&self.view.test).is_none()
-                        && let Some(first) = self.study.plan.tests.first()
-                    {
-                        self.view.test = first.name.clone();
-                    }
+            self.accept(result, ctx);
+        }
+    }
+
+    /// Puts a worker's answer on screen.
+    fn accept(&mut self, result: worker::Outcome, ctx: &egui::Context) {
+        match result {
+            Ok((study, inputs, ms)) => {
+                self.study = Arc::new(study);
+                self.inputs = inputs;
+                self.error = None;
+                self.status = format!("study recomputed in {ms:.0} ms");
+                self.update_pending = Some((self.worker.submitted(), ms));
+                self.preview = true;
+                // Draw it now, and the next frame straight after, which ends the timing.
+                ctx.request_repaint();
+                if self.inputs.scenario_override.is_none() {
+                    self.scenario_edit = None;
                 }
-                // The study shown stays as it was.
-                Err(e) => self.error = Some(e),
+                if self.study.plan.resolve(&self.view.test).is_none()
+                    && let Some(first) = self.study.plan.tests.first()
+                {
+                    self.view.test = first.name.clone();
+                }
             }
+            // The study shown stays as it was.
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// When this pass asked for a study (an edit, a file) and frames wait for studies: waits
+    /// for it (up to [`AppOptions::study_wait`]) and, when it came, has egui discard this
+    /// pass and lay out the next with it, so the frame that is drawn already shows it. On a
+    /// software rasteriser drawing the pass as it is would cost as much as the frame that
+    /// shows the study, and come between the study and that frame (the drawing waits for the
+    /// study anyway, see [`run`]); the wait costs nothing a frame would not.
+    fn show_asked_study_now(&mut self, ctx: &egui::Context, generation_before: u64) {
+        let Some(limit) = self.options.study_wait else {
+            return;
+        };
+        // Only the first pass of a frame may be discarded (egui runs at most two).
+        if self.worker.generation() == generation_before || ctx.current_pass_index() > 0 {
+            return;
+        }
+        if let Some(result) = self.worker.wait(limit) {
+            self.accept(result, ctx);
+            ctx.request_discard("the study this pass asked for has arrived");
         }
     }
 
@@ -487,25 +520,33 @@ impl eframe::App for HexacalApp {
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        let now = Instant::now();
-        self.frame_times.tick(now);
-        self.frames += 1;
-        // The frame before this one showed the new study: the edit reached every view.
-        if let Some((asked, ms)) = self.update_pending.take() {
-            let total = (now - asked).as_secs_f64() * 1e3;
-            self.status = format!(
-                "study recomputed in {ms:.0} ms; views updated {total:.0} ms after the edit"
-            );
-            tracing::info!(target: "hexacal", "{}", self.status);
+        // A frame may run a second pass (see `show_asked_study_now`): what happens once per
+        // frame happens in its first.
+        let first_pass = ctx.current_pass_index() == 0;
+        if first_pass {
+            let now = Instant::now();
+            self.frame_times.tick(now);
+            self.frames += 1;
+            // The frame before this one showed the new study: the edit reached every view.
+            if let Some((asked, ms)) = self.update_pending.take() {
+                let total = (now - asked).as_secs_f64() * 1e3;
+                self.status = format!(
+                    "study recomputed in {ms:.0} ms; views updated {total:.0} ms after the edit"
+                );
+                tracing::info!(target: "hexacal", "{}", self.status);
+            }
+            // The first frames set up the device, fonts and shaders: not the app's frame time.
+            if self.frames == 5 {
+                self.frame_times.clear();
+            }
         }
-        // The first frames set up the device, fonts and shaders: not the app's frame time.
-        if self.frames == 5 {
-            self.frame_times.clear();
-        }
+        let generation = self.worker.generation();
         self.take_worker_result(&ctx);
         self.handle_dropped_files(&ctx);
         self.keyboard(&ctx);
-        self.animate(&ctx);
+        if first_pass {
+            self.animate(&ctx);
+        }
         panel::top_bar(self, ui);
         // No separator lines either: the 3D picture's edge divides the window.
         egui::Panel::left("study")
@@ -524,6 +565,7 @@ impl eframe::App for HexacalApp {
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE.inner_margin(4.0))
             .show(ui, |ui| viewport::show(self, ui));
+        self.show_asked_study_now(&ctx, generation);
         self.screenshot_flow(&ctx);
     }
 
@@ -542,8 +584,10 @@ impl eframe::App for HexacalApp {
 }
 
 /// Opens the window on `study` and runs until it is closed.
-pub fn run(study: Study, options: AppOptions) -> eframe::Result {
-    yield_drawing_to_studies();
+pub fn run(study: Study, mut options: AppOptions) -> eframe::Result {
+    if yield_drawing_to_studies() && options.study_wait.is_none() {
+        options.study_wait = Some(STUDY_WAIT);
+    }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("hexacal — hexapod calibration by circular tests")
@@ -563,14 +607,16 @@ pub fn run(study: Study, options: AppOptions) -> eframe::Result {
 /// On a software rasteriser a frame is CPU work: each one drawn while a what-if study computes
 /// (the edit's own input frames) takes cores from the study the user waits for. So there the
 /// window's thread, and the rasteriser's threads it goes on to create, run under the idle
-/// policy (`SCHED_IDLE`): a frame then waits for the study (tens of milliseconds) instead of
-/// slowing it, and the scheduler places a woken study thread on a core that only draws (a
-/// lowered nice value alone left both study threads sharing one core while the other drew).
-/// When nothing is computed frames run as before; with a GPU nothing changes. The study's
-/// thread pool is started first, under the normal policy.
-fn yield_drawing_to_studies() {
+/// policy (`SCHED_IDLE`, Linux): a frame then waits for the study (tens of milliseconds)
+/// instead of slowing it, and the scheduler places a woken study thread on a core that only
+/// draws (a lowered nice value alone left both study threads sharing one core while the other
+/// drew). When nothing is computed frames run as before; with a GPU nothing changes. The
+/// study's thread pool is started first, under the normal policy. Returns whether the adapter
+/// is a CPU one.
+fn yield_drawing_to_studies() -> bool {
+    let cpu = crate::render::RenderContext::default_adapter_is_cpu();
     #[cfg(target_os = "linux")]
-    if crate::render::RenderContext::default_adapter_is_cpu() {
+    if cpu {
         let _ = rayon::current_num_threads();
         let param = libc::sched_param { sched_priority: 0 };
         // SAFETY: two system calls on this thread only; `param` outlives the call.
@@ -579,6 +625,7 @@ fn yield_drawing_to_studies() {
             libc::sched_setscheduler(tid, libc::SCHED_IDLE, &param);
         }
     }
+    cpu
 }
 
 /// Directions of the selected test, for the polar plot.

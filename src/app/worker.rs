@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender, channel};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::measurement::{Scenario, TestPlan};
 use crate::model::Machine;
@@ -50,7 +50,8 @@ pub fn compute_study(inputs: &StudyInputs) -> Result<Study, String> {
     Study::run(machine, plan, scenario, &options, &|_| {}).map_err(|e| e.to_string())
 }
 
-type Outcome = Result<(Study, StudyInputs, f64), String>;
+/// A study, the inputs it was computed from and its computing time (ms); or why it failed.
+pub(crate) type Outcome = Result<(Study, StudyInputs, f64), String>;
 
 /// One computation at a time, off the UI thread. Requests made while one runs are coalesced:
 /// only the newest waits, and starts when the running one ends (a drag of a value asks many
@@ -127,12 +128,32 @@ impl Worker {
         self.running || self.queued.is_some()
     }
 
+    /// Number of the newest request (it changes with every [`Self::submit`]).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
     /// The answer that arrived since the last call, if any; the waiting request, if any, is
     /// started then. A failure is returned only for the newest request (an older one's is
     /// overtaken by the request after it).
     pub fn poll(&mut self) -> Option<Outcome> {
+        self.collect(None)
+    }
+
+    /// As [`Self::poll`], but waits up to `timeout` for the running request's answer.
+    pub fn wait(&mut self, timeout: Duration) -> Option<Outcome> {
+        self.collect(Some(timeout))
+    }
+
+    fn collect(&mut self, timeout: Option<Duration>) -> Option<Outcome> {
+        let mut first = match timeout {
+            Some(t) if self.running => self.receiver.recv_timeout(t).ok(),
+            _ => None,
+        };
         let mut answer = None;
-        while let Ok((generation, outcome)) = self.receiver.try_recv() {
+        while let Some((generation, outcome)) =
+            first.take().or_else(|| self.receiver.try_recv().ok())
+        {
             self.running = false;
             if outcome.is_ok() || generation == self.generation {
                 answer = Some(outcome);
@@ -184,5 +205,20 @@ mod tests {
         let second = wait_for(&mut worker).expect("study");
         assert_eq!(second.0.scenario.seed, 4);
         assert!(!worker.busy());
+    }
+
+    #[test]
+    fn wait_returns_the_answer_once_it_arrives_and_nothing_when_idle() {
+        let mut worker = Worker::new(egui::Context::default());
+        // Nothing asked: no wait, no answer.
+        let started = Instant::now();
+        assert!(worker.wait(Duration::from_secs(5)).is_none());
+        assert!(started.elapsed() < Duration::from_secs(1));
+        worker.submit(StudyInputs::default());
+        let generation = worker.generation();
+        let answer = worker.wait(Duration::from_secs(120)).expect("an answer");
+        assert!(answer.is_ok());
+        assert!(!worker.busy());
+        assert_eq!(worker.generation(), generation);
     }
 }
