@@ -1,5 +1,7 @@
 //! Which traces of a problem visit the same poses, so that a pass solves them once.
 
+use std::sync::Arc;
+
 use crate::calibration::problem::PreparedTrace;
 use crate::model::STRUTS;
 
@@ -11,7 +13,7 @@ pub(crate) struct TraceGroup {
     /// The trace whose poses are solved.
     pub(crate) primary: usize,
     /// Each other trace, with the primary's sample index for each of its samples.
-    pub(crate) twins: Vec<(usize, Vec<usize>)>,
+    pub(crate) twins: Vec<(usize, Arc<[usize]>)>,
 }
 
 /// Commanded lengths closer than this are the same command, mm (far below the 0.1 µm a
@@ -24,7 +26,7 @@ pub(crate) fn group_traces(traces: &[PreparedTrace]) -> Vec<TraceGroup> {
     'next: for (i, t) in traces.iter().enumerate() {
         for g in &mut groups {
             if let Some(map) = sample_map(&traces[g.primary], t) {
-                g.twins.push((i, map));
+                g.twins.push((i, map.into()));
                 continue 'next;
             }
         }

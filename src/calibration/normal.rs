@@ -1,60 +1,45 @@
-//! The normal equations of a pass, accumulated a chunk of rows at a time.
+//! The normal equations `AᵀA` of a pass, as matrix products over the rows where they lie.
 
 use crate::calibration::problem::NormalMatrix;
 use crate::model::params::{PARAM_COUNT, ParamVector};
 
-/// Rows buffered before each rank-k update of `AᵀA`: large enough for the matrix product to
-/// run at full speed, small enough to stay in cache.
-const ACCUMULATOR_CHUNK: usize = 2048;
+// A slice of rows is read as one row-major matrix, `PARAM_COUNT` values a row.
+const _: () = assert!(std::mem::size_of::<ParamVector>() == PARAM_COUNT * 8);
 
-/// Accumulates `AᵀA`, `Aᵀr`, `rᵀr`. Rows are buffered and added as one matrix product per
-/// chunk, which uses the widest vector instructions the processor has.
-pub(crate) struct NormalAccumulator {
-    normal: [f64; PARAM_COUNT * PARAM_COUNT],
-    rows: Vec<f64>,
-    pub(crate) gradient: ParamVector,
-    pub(crate) residual_sq: f64,
+/// Accumulates `AᵀA` a block of rows at a time, each block one matrix product (which uses the
+/// widest vector instructions the processor has), straight from the rows' own storage.
+pub(crate) struct Gram {
+    /// Row-major 24 × 24.
+    sum: [f64; PARAM_COUNT * PARAM_COUNT],
 }
 
-impl Default for NormalAccumulator {
+impl Default for Gram {
     fn default() -> Self {
         Self {
-            normal: [0.0; PARAM_COUNT * PARAM_COUNT],
-            rows: Vec::with_capacity(ACCUMULATOR_CHUNK * PARAM_COUNT),
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
+            sum: [0.0; PARAM_COUNT * PARAM_COUNT],
         }
     }
 }
 
-impl NormalAccumulator {
-    #[inline]
-    pub(crate) fn add(&mut self, row: &ParamVector, residual: f64) {
-        self.rows.extend_from_slice(row.as_slice());
-        self.gradient += row * residual;
-        self.residual_sq += residual * residual;
-        if self.rows.len() >= ACCUMULATOR_CHUNK * PARAM_COUNT {
-            self.flush();
-        }
-    }
-
-    /// `normal += Bᵀ·B` for the buffered rows `B` (row-major, `PARAM_COUNT` wide).
-    fn flush(&mut self) {
-        let k = self.rows.len() / PARAM_COUNT;
+impl Gram {
+    /// `AᵀA += weight · BᵀB` for the rows `B`.
+    pub(crate) fn add(&mut self, rows: &[ParamVector], weight: f64) {
+        let k = rows.len();
         if k == 0 {
             return;
         }
         let n = PARAM_COUNT as isize;
-        let b = self.rows.as_ptr();
-        // SAFETY: `rows` holds `k` rows of `PARAM_COUNT` values, read as the k×24 matrix B
-        // (row stride 24, column stride 1) and as its transpose Bᵀ (24×k: row stride 1,
-        // column stride 24); `normal` is a separate 24×24 row-major buffer, written only.
+        let b = rows.as_ptr().cast::<f64>();
+        // SAFETY: a `ParamVector` is 24 contiguous f64 (nalgebra's `repr(C)` matrix over a
+        // `repr(transparent)` array; the size is asserted above), so `rows` is the k×24
+        // row-major matrix B (row stride 24, column stride 1), read also as Bᵀ (24×k: row
+        // stride 1, column stride 24); `sum` is a separate 24×24 row-major buffer.
         unsafe {
             matrixmultiply::dgemm(
                 PARAM_COUNT,
                 k,
                 PARAM_COUNT,
-                1.0,
+                weight,
                 b,
                 1,
                 n,
@@ -62,18 +47,38 @@ impl NormalAccumulator {
                 n,
                 1,
                 1.0,
-                self.normal.as_mut_ptr(),
+                self.sum.as_mut_ptr(),
                 n,
                 1,
             );
         }
-        self.rows.clear();
     }
 
-    pub(crate) fn normal(&mut self) -> NormalMatrix {
-        self.flush();
-        // Symmetrised so that the rounding of the product cannot leave it slightly skew.
-        let a = &self.normal;
+    /// The sum, symmetrised so that the rounding of the products cannot leave it skew.
+    pub(crate) fn normal(&self) -> NormalMatrix {
+        let a = &self.sum;
         NormalMatrix::from_fn(|i, j| 0.5 * (a[i * PARAM_COUNT + j] + a[j * PARAM_COUNT + i]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weighted_blocks_sum_to_the_product_of_all_rows() {
+        let rows: Vec<ParamVector> = (0..37)
+            .map(|k| ParamVector::from_fn(|i, _| ((k * 31 + i * 7) % 13) as f64 - 6.0))
+            .collect();
+        let mut gram = Gram::default();
+        gram.add(&rows[..20], 1.0);
+        gram.add(&rows[20..], 1.0);
+        gram.add(&rows[..5], 2.0);
+        let mut expected = NormalMatrix::zeros();
+        for (k, r) in rows.iter().enumerate() {
+            let w = if k < 5 { 3.0 } else { 1.0 };
+            expected += r * r.transpose() * w;
+        }
+        assert!((gram.normal() - expected).amax() < 1e-9 * expected.amax());
     }
 }

@@ -2,13 +2,15 @@
 //! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
 //! the normal equations (with the centre shift projected out for Conv-A).
 
+use std::sync::Arc;
+
 use nalgebra::{Rotation3, SMatrix, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::{TraceGroup, group_traces};
-use crate::calibration::normal::NormalAccumulator;
+use crate::calibration::normal::Gram;
 use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::Direction;
@@ -146,8 +148,20 @@ pub struct Evaluation {
 pub struct LinearTrace {
     /// `measured − predicted` per sample, mm.
     pub residual_mm: Vec<f64>,
-    /// `∂R/∂K` per sample (for Conv-A with the centre shift projected out).
-    pub rows: Vec<ParamVector>,
+    /// The rows, shared by the traces of a group (the same poses give the same rows).
+    rows: Arc<Vec<ParamVector>>,
+    /// For a trace that shares another's rows: that trace's sample for each of its own.
+    map: Option<Arc<[usize]>>,
+}
+
+impl LinearTrace {
+    /// `∂R/∂K` of sample `s` (for Conv-A with the centre shift projected out).
+    pub fn row(&self, s: usize) -> &ParamVector {
+        match &self.map {
+            Some(map) => &self.rows[map[s]],
+            None => &self.rows[s],
+        }
+    }
 }
 
 /// What one pass leaves for the next on one trace: each sample's solved pose and, when the
@@ -181,13 +195,13 @@ impl Problem {
                 let unit: Vec<[f64; 2]> = theta.iter().map(|th| [th.cos(), th.sin()]).collect();
                 let [cx, cy, cz] = t.center_mm;
                 let abc = [t.orientation_deg[0], t.orientation_deg[1], 0.0];
+                // The orientation is the same all round the circle.
+                let rotation = crate::model::pose::rotation_abc_deg(abc);
                 let commanded_poses: Vec<Pose> = theta
                     .iter()
-                    .map(|th| {
-                        Pose::from_xyz_abc_deg(
-                            [cx + radius * th.cos(), cy + radius * th.sin(), cz],
-                            abc,
-                        )
+                    .map(|th| Pose {
+                        position: Vector3::new(cx + radius * th.cos(), cy + radius * th.sin(), cz),
+                        rotation,
                     })
                     .collect();
                 let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
@@ -413,11 +427,11 @@ impl Problem {
             let residual_mm: Vec<f64> = l
                 .residual_mm
                 .iter()
-                .zip(&l.rows)
-                .map(|(r, row)| r - row.dot(dk))
+                .enumerate()
+                .map(|(s, r)| r - l.row(s).dot(dk))
                 .collect();
-            for (r, row) in residual_mm.iter().zip(&l.rows) {
-                out.gradient += row * *r;
+            for (s, r) in residual_mm.iter().enumerate() {
+                out.gradient += l.row(s) * *r;
                 out.residual_sq += r * r;
                 out.residual_max = out.residual_max.max(r.abs());
             }
@@ -438,6 +452,7 @@ impl Problem {
             next.push(LinearTrace {
                 residual_mm,
                 rows: l.rows.clone(),
+                map: l.map.clone(),
             });
         }
         out.linear = Some(next);
@@ -475,20 +490,13 @@ impl Problem {
         let primary = &self.traces[g.primary];
         let compensated = self.scheme.center_compensated();
         let n = primary.theta.len();
-        let mut acc = NormalAccumulator::default();
         let mut predicted = Vec::with_capacity(n);
-        // Rows are kept when another trace reuses them, or when Conv-A projects them.
-        let keep_rows = compensated || keep_factors || !g.twins.is_empty();
-        let mut rows = Vec::with_capacity(if keep_rows { n } else { 0 });
-        let warm = self.predict_trace(primary, params, warm, keep_factors, |s, p, row| {
+        let mut rows = Vec::with_capacity(n);
+        let warm = self.predict_trace(primary, params, warm, keep_factors, |_, p, row| {
             predicted.push(p);
-            if keep_rows {
-                rows.push(*row);
-            }
-            if !compensated {
-                acc.add(row, primary.measured_mm[s] - p);
-            }
+            rows.push(*row);
         })?;
+        let rows = Arc::new(rows);
         let mut pass = GroupPass {
             normal: NormalMatrix::zeros(),
             gradient: ParamVector::zeros(),
@@ -499,63 +507,51 @@ impl Problem {
             linear: Vec::new(),
             warm,
         };
-        let identity: Vec<usize> = if compensated {
-            (0..n).collect()
-        } else {
-            Vec::new()
-        };
-        let members =
-            std::iter::once((g.primary, &identity)).chain(g.twins.iter().map(|(i, m)| (*i, m)));
+        let mut gram = Gram::default();
+        // Members whose rows are the primary's (in another order): the same `BᵀB` each.
+        let mut sharing = 0;
+        let members = std::iter::once((g.primary, None))
+            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))));
         for (index, map) in members {
             let t = &self.traces[index];
-            let is_primary = index == g.primary;
-            let mut pred: Vec<f64> = if is_primary {
-                predicted.clone()
-            } else {
-                map.iter().map(|&j| predicted[j]).collect()
+            let mut pred: Vec<f64> = match &map {
+                None => predicted.clone(),
+                Some(m) => m.iter().map(|&j| predicted[j]).collect(),
             };
-            let mut member_rows: Vec<ParamVector> = Vec::new();
-            if compensated {
+            let member = if compensated {
                 // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
                 // sensitivity is its first-order form, the projection of the centre shift.
-                member_rows = map.iter().map(|&j| rows[j]).collect();
+                let mut own: Vec<ParamVector> = match &map {
+                    None => rows.to_vec(),
+                    Some(m) => m.iter().map(|&j| rows[j]).collect(),
+                };
                 pred = compensate_centre(&t.unit, &pred, self.radius_mm);
-                project_centre_shift(&t.unit, &mut member_rows);
-                for (s, row) in member_rows.iter().enumerate() {
-                    acc.add(row, t.measured_mm[s] - pred[s]);
+                project_centre_shift(&t.unit, &mut own);
+                gram.add(&own, 1.0);
+                LinearTrace {
+                    residual_mm: Vec::new(),
+                    rows: Arc::new(own),
+                    map: None,
                 }
-            } else if !is_primary {
-                for (s, &j) in map.iter().enumerate() {
-                    acc.add(&rows[j], t.measured_mm[s] - pred[s]);
+            } else {
+                sharing += 1;
+                LinearTrace {
+                    residual_mm: Vec::new(),
+                    rows: rows.clone(),
+                    map,
                 }
-            }
-            if keep_factors {
-                if !compensated {
-                    member_rows = if is_primary {
-                        rows.clone()
-                    } else {
-                        map.iter().map(|&j| rows[j]).collect()
-                    };
-                }
-                let residual_mm = t
-                    .measured_mm
-                    .iter()
-                    .zip(&pred)
-                    .map(|(m, p)| m - p)
-                    .collect();
-                pass.linear.push((
-                    index,
-                    LinearTrace {
-                        residual_mm,
-                        rows: member_rows,
-                    },
-                ));
-            }
-            pass.residual_max = t
+            };
+            let residual_mm: Vec<f64> = t
                 .measured_mm
                 .iter()
                 .zip(&pred)
-                .fold(pass.residual_max, |a, (m, p)| a.max((m - p).abs()));
+                .map(|(m, p)| m - p)
+                .collect();
+            for (s, r) in residual_mm.iter().enumerate() {
+                pass.gradient += member.row(s) * *r;
+                pass.residual_sq += r * r;
+                pass.residual_max = pass.residual_max.max(r.abs());
+            }
             pass.samples += t.theta.len();
             if want_fits {
                 pass.fits.push((
@@ -568,10 +564,20 @@ impl Problem {
                     },
                 ));
             }
+            if keep_factors {
+                pass.linear.push((
+                    index,
+                    LinearTrace {
+                        residual_mm,
+                        ..member
+                    },
+                ));
+            }
         }
-        pass.normal = acc.normal();
-        pass.gradient = acc.gradient;
-        pass.residual_sq = acc.residual_sq;
+        if sharing > 0 {
+            gram.add(&rows, f64::from(sharing));
+        }
+        pass.normal = gram.normal();
         Ok(pass)
     }
 }

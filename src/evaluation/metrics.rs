@@ -42,25 +42,53 @@ fn points(trace: &Trace, radius_mm: f64) -> Vec<[f64; 2]> {
 /// bi-directional, about one common least-squares centre). `None` for fewer than 3 samples.
 pub fn circle_metrics(traces: &[&Trace], radius_mm: f64) -> Option<TraceMetrics> {
     let pts: Vec<[f64; 2]> = traces.iter().flat_map(|t| points(t, radius_mm)).collect();
-    let devs: Vec<f64> = traces
+    metrics_of(&pts, traces.iter().map(|t| t.deviation_um.as_slice()))
+}
+
+/// [`circle_metrics`] of the traces together and of each one alone, with each trace's points
+/// computed once. `None` when the traces together have fewer than 3 samples.
+pub fn combined_and_single_metrics(
+    traces: &[&Trace],
+    radius_mm: f64,
+) -> Option<(TraceMetrics, Vec<Option<TraceMetrics>>)> {
+    let per_trace: Vec<Vec<[f64; 2]>> = traces.iter().map(|t| points(t, radius_mm)).collect();
+    let all: Vec<[f64; 2]> = per_trace.iter().flatten().copied().collect();
+    let combined = metrics_of(&all, traces.iter().map(|t| t.deviation_um.as_slice()))?;
+    let single = per_trace
         .iter()
-        .flat_map(|t| t.deviation_um.iter().copied())
+        .zip(traces)
+        .map(|(pts, t)| metrics_of(pts, std::iter::once(t.deviation_um.as_slice())))
         .collect();
-    let fit = fit_circle(&pts)?;
+    Some((combined, single))
+}
+
+/// Metrics of `pts` (the points of the traces whose deviations are `devs`).
+fn metrics_of<'a>(
+    pts: &[[f64; 2]],
+    devs: impl Iterator<Item = &'a [f64]> + Clone,
+) -> Option<TraceMetrics> {
+    let fit = fit_circle(pts)?;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in &pts {
-        let r = (p[0] - fit.center[0]).hypot(p[1] - fit.center[1]);
+    for p in pts {
+        let (dx, dy) = (p[0] - fit.center[0], p[1] - fit.center[1]);
+        // Plain square root: the coordinates are millimetres, far from over- or underflow.
+        let r = (dx * dx + dy * dy).sqrt();
         lo = lo.min(r);
         hi = hi.max(r);
     }
-    let mean = devs.iter().sum::<f64>() / devs.len() as f64;
+    let count: usize = devs.clone().map(<[f64]>::len).sum();
+    let mean = devs.clone().flatten().sum::<f64>() / count as f64;
     let offset = [fit.center[0] * 1e3, fit.center[1] * 1e3];
     Some(TraceMetrics {
         center_offset_um: offset,
         center_deviation_um: offset[0].hypot(offset[1]),
         mean_radial_um: mean,
         circularity_um: (hi - lo) * 1e3,
-        f_max_um: devs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        f_min_um: devs.iter().copied().fold(f64::INFINITY, f64::min),
+        f_max_um: devs
+            .clone()
+            .flatten()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max),
+        f_min_um: devs.flatten().copied().fold(f64::INFINITY, f64::min),
     })
 }

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::metrics::{TraceMetrics, circle_metrics};
+use crate::evaluation::metrics::{TraceMetrics, combined_and_single_metrics};
 use crate::measurement::ballbar::{SamplingOptions, SimulationError, simulate};
 use crate::measurement::plan::{ResolvedTest, TestPlan};
 use crate::measurement::scenario::Scenario;
@@ -103,15 +103,11 @@ fn position_results(
         .iter()
         .filter_map(|t| {
             let traces: Vec<_> = set.traces.iter().filter(|tr| tr.test == t.name).collect();
-            let all = circle_metrics(&traces, set.radius_mm)?;
+            let (all, single) = combined_and_single_metrics(&traces, set.radius_mm)?;
             let dirs: Vec<(String, TraceMetrics)> = traces
                 .iter()
-                .filter_map(|tr| {
-                    Some((
-                        tr.direction.as_str().to_string(),
-                        circle_metrics(&[tr], set.radius_mm)?,
-                    ))
-                })
+                .zip(single)
+                .filter_map(|(tr, m)| Some((tr.direction.as_str().to_string(), m?)))
                 .collect();
             let circ = dirs
                 .iter()

@@ -84,8 +84,9 @@ pub fn check_test_reachable(
     machine
         .check_reachable(&geometry, &centre)
         .map_err(|e| fail(None, e))?;
+    let circle = test.circle(radius_mm);
     for theta in sample_angles(samples.max(8), Direction::Ccw) {
-        let pose = test.pose_at(radius_mm, theta);
+        let pose = circle(theta);
         let at = Some(angle_deg_normalised(theta));
         machine
             .check_workspace(&pose, test.tool_length_mm)
@@ -162,10 +163,11 @@ pub fn realise_circles(
                 centre_actual.pose.position - centre_cmd.position,
                 centre_actual.pose.rotation * centre_cmd.rotation.inverse(),
             );
+            let circle = test.circle(radius);
             let poses = sample_angles(samples, Direction::Ccw)
                 .into_iter()
                 .map(|theta| {
-                    let cmd_pose = test.pose_at(radius, theta);
+                    let cmd_pose = circle(theta);
                     let start = Pose {
                         position: cmd_pose.position + error.0,
                         rotation: error.1 * cmd_pose.rotation,

@@ -39,7 +39,8 @@ pub fn fit_circle(points: &[[f64; 2]]) -> Option<Circle> {
         let mut jtr = Vector3::zeros();
         for p in points {
             let (dx, dy) = (p[0] - mx - a, p[1] - my - b);
-            let d = dx.hypot(dy);
+            // Plain square root: millimetre coordinates are far from over- or underflow.
+            let d = (dx * dx + dy * dy).sqrt();
             if d == 0.0 {
                 continue;
             }

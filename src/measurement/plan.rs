@@ -201,15 +201,22 @@ impl ResolvedTest {
 
     /// Commanded pose at angle `theta` (rad) on a circle of radius `radius_mm`.
     pub fn pose_at(&self, radius_mm: f64, theta: f64) -> Pose {
+        self.circle(radius_mm)(theta)
+    }
+
+    /// [`Self::pose_at`] as a function of the angle, with the orientation (the same all round)
+    /// computed once: what a loop over a circle's samples uses.
+    pub fn circle(&self, radius_mm: f64) -> impl Fn(f64) -> Pose + use<> {
         let [cx, cy, cz] = self.commanded_center_mm();
-        Pose::from_xyz_abc_deg(
-            [
+        let rotation = self.center_pose().rotation;
+        move |theta| Pose {
+            position: nalgebra::Vector3::new(
                 cx + radius_mm * theta.cos(),
                 cy + radius_mm * theta.sin(),
                 cz,
-            ],
-            [self.orientation_deg[0], self.orientation_deg[1], 0.0],
-        )
+            ),
+            rotation,
+        }
     }
 
     /// Commanded pose at the circle centre.
