@@ -183,7 +183,7 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
         assert!(dp < 1e-9 && dr < 1e-12, "pose off by {dp:e} mm, {dr:e} rad");
         let b = Vector6::new(0.6, -0.8, 0.0, 0.0, 0.0, 0.0);
         let w = state
-            .solve_transpose(slot.as_ref().expect("factorised"), &b)
+            .solve_transpose(slot.as_mut().expect("factorised"), &b)
             .expect("regular");
         let (j, _, _) = jacobian(&g, &sol.pose);
         let exact = j.transpose().lu().solve(&b).expect("regular");
@@ -191,6 +191,17 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
         assert!(
             err < 1e-12,
             "adjoint off by {err:e} (relative) at offset {offset} mm"
+        );
+        // What the slot holds now is either the nearby factorisation, refined against, or
+        // one made at the solution, which then solves exactly by itself (the next pass
+        // starts from it).
+        let kept = slot.as_ref().expect("factorised");
+        let bare = kept.solve_transpose(&b);
+        let nearby = Lu6::new(&j_near).expect("regular").solve_transpose(&b);
+        let at_solution = (bare - exact).amax() / exact.amax() < 1e-12;
+        assert!(
+            at_solution || bare == nearby,
+            "the slot holds neither factorisation at offset {offset} mm"
         );
     }
 }

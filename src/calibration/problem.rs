@@ -379,7 +379,7 @@ impl Problem {
             let (sol, state) =
                 solve(&t.commanded[s], &start, slot).map_err(|e| fail(t.theta[s], e))?;
             let singular = || fail(t.theta[s], KinematicsError::Singular);
-            let lu = slot.as_ref().ok_or_else(singular)?;
+            let lu = slot.as_mut().ok_or_else(singular)?;
             let d = sol.pose.position - ball;
             let r = d.norm();
             let nrm = d / r;

@@ -35,9 +35,14 @@ pub fn tip_sensitivity(g: &Geometry, pose: &Pose) -> Option<SMatrix<f64, 3, PARA
 
 /// The row `∂R/∂K` of a sample whose bar runs from the fixed ball to the tool tip along the
 /// unit vector `n`, from the state a forward solve leaves (one transposed solve, refined when
-/// its factorisation came from a nearby pose). `None` when the Jacobian is singular.
+/// its factorisation came from a nearby pose, or replaced in `lu` when too far off). `None`
+/// when the Jacobian is singular.
 #[inline]
-pub fn radial_row_solved(state: &SolvedState, lu: &Lu6, n: &Vector3<f64>) -> Option<ParamVector> {
+pub fn radial_row_solved(
+    state: &SolvedState,
+    lu: &mut Lu6,
+    n: &Vector3<f64>,
+) -> Option<ParamVector> {
     let w = state.solve_transpose(lu, &Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0))?;
     Some(row_from_adjoint(&w, &state.units))
 }

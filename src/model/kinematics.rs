@@ -164,9 +164,10 @@ impl SolvedState {
     /// solve left. One from a nearby pose is corrected by iterative refinement against the
     /// exact Jacobian (each round multiplies the error by the relative difference of the two),
     /// or replaced when too far off, so the answer is exact to rounding either way; `None` only
-    /// when the Jacobian is singular.
+    /// when the Jacobian is singular. A replacement is left in `lu`: it belongs to the
+    /// solution, which is where the next pass over the same sample starts from.
     #[inline]
-    pub fn solve_transpose(&self, lu: &Lu6, b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    pub fn solve_transpose(&self, lu: &mut Lu6, b: &Vector6<f64>) -> Option<Vector6<f64>> {
         let mut x = lu.solve_transpose(b);
         if self.exact {
             return Some(x);
@@ -184,7 +185,8 @@ impl SolvedState {
                 break;
             }
         }
-        Lu6::new(&j).map(|lu| lu.solve_transpose(b))
+        *lu = Lu6::new(&j)?;
+        Some(lu.solve_transpose(b))
     }
 }
 
