@@ -164,6 +164,7 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
     let machine = Machine::builtin();
     let g = machine.geometry(100.0);
     let mut rng = Rng::new(11, 3);
+    let mut replaced = 0;
     for k in 0..200 {
         let target = random_pose(&mut rng, &machine, 20.0);
         let lengths = inverse(&g, &target);
@@ -182,6 +183,7 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
         let (dp, dr) = sol.pose.distance_to(&target);
         assert!(dp < 1e-9 && dr < 1e-12, "pose off by {dp:e} mm, {dr:e} rad");
         let b = Vector6::new(0.6, -0.8, 0.0, 0.0, 0.0, 0.0);
+        let left = slot.expect("factorised").solve_transpose(&b);
         let w = state
             .solve_transpose(slot.as_mut().expect("factorised"), &b)
             .expect("regular");
@@ -192,16 +194,19 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
             err < 1e-12,
             "adjoint off by {err:e} (relative) at offset {offset} mm"
         );
-        // What the slot holds now is either the nearby factorisation, refined against, or
-        // one made at the solution, which then solves exactly by itself (the next pass
-        // starts from it).
-        let kept = slot.as_ref().expect("factorised");
-        let bare = kept.solve_transpose(&b);
-        let nearby = Lu6::new(&j_near).expect("regular").solve_transpose(&b);
+        // The slot holds either the factorisation the solve left, refined against, or one
+        // made at the solution, which then solves exactly by itself (the next pass starts
+        // from it).
+        let bare = slot.expect("factorised").solve_transpose(&b);
         let at_solution = (bare - exact).amax() / exact.amax() < 1e-12;
         assert!(
-            at_solution || bare == nearby,
+            at_solution || bare == left,
             "the slot holds neither factorisation at offset {offset} mm"
         );
+        if bare != left {
+            replaced += 1;
+        }
     }
+    // From the farther starts refining does not pay: the solution's own factorisation is kept.
+    assert!(replaced > 0, "no factorisation was replaced");
 }
