@@ -2,7 +2,7 @@
 //! parameters, singular values, Table III and Fig. 7.
 
 use egui::Color32;
-use egui_plot::{Bar, BarChart, Legend, Line, Plot, Points};
+use egui_plot::{Bar, BarChart, HoverPosition, Legend, Line, Plot, Points};
 
 use super::curves::Curve;
 use super::{HexacalApp, PlotTab};
@@ -180,6 +180,24 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
         .show_axes(false)
         .show_grid(false)
         .legend(legend())
+        // In the plot's own terms, the angle and the deviation, not the plotted x and y.
+        .label_formatter(move |pos| {
+            let (name, p) = match pos {
+                HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => (*plot_name, position),
+                HoverPosition::Elsewhere { position } => ("", position),
+            };
+            let (angle, deviation) = polar_readout([p.x, p.y], r0);
+            let at = format!("{angle:.1}°, {deviation:+.2} µm");
+            Some(if name.is_empty() {
+                at
+            } else {
+                format!("{name}\n{at}")
+            })
+        })
         .height(height)
         .show(ui, |plot| {
             for k in 1..=9 {
@@ -237,6 +255,13 @@ fn polar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 }
             }
         });
+}
+
+/// The angle (degrees, 0–360) and the deviation from the reference circle (µm) of a point of
+/// the polar plot, whose reference circle has the radius `r0_um`.
+fn polar_readout(p: [f64; 2], r0_um: f64) -> (f64, f64) {
+    let angle = p[1].atan2(p[0]).to_degrees().rem_euclid(360.0);
+    (angle, p[0].hypot(p[1]) - r0_um)
 }
 
 fn convergence(app: &mut HexacalApp, ui: &mut egui::Ui) {
@@ -512,7 +537,20 @@ fn flatness(app: &mut HexacalApp, ui: &mut egui::Ui) {
 
 #[cfg(test)]
 mod tests {
-    use super::simplify_polyline;
+    use super::{polar_readout, simplify_polyline};
+
+    #[test]
+    fn the_polar_readout_is_the_angle_and_the_deviation() {
+        let r0 = 25.0;
+        // 3 µm outside the reference circle at 120°.
+        let a = 120f64.to_radians();
+        let (angle, dev) = polar_readout([(r0 + 3.0) * a.cos(), (r0 + 3.0) * a.sin()], r0);
+        assert!((angle - 120.0).abs() < 1e-9 && (dev - 3.0).abs() < 1e-9);
+        // Below the x axis the angle goes on past 180°, inside the circle the deviation is
+        // negative.
+        let (angle, dev) = polar_readout([0.0, -(r0 - 2.0)], r0);
+        assert!((angle - 270.0).abs() < 1e-9 && (dev + 2.0).abs() < 1e-9);
+    }
 
     fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
         line.windows(2)
