@@ -187,7 +187,7 @@ impl Problem {
         let radius = set.radius_mm;
         let traces: Vec<PreparedTrace> = set
             .traces
-            .iter()
+            .par_iter()
             .map(|t| {
                 let nominal = machine.geometry(t.tool_length_mm);
                 let ctrl = StrutModel::new(machine, t.tool_length_mm, &set.controller);

@@ -2,6 +2,7 @@
 //! re-run the jig circular tests (work offset zeroed at the first position), then measure
 //! flatness and parallelity of the real machine's motion against the table (Fig. 7).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::metrics::{TraceMetrics, combined_and_single_metrics};
@@ -99,8 +100,9 @@ fn position_results(
     set: &TraceSet,
     tests: &[ResolvedTest],
 ) -> Vec<(String, TraceMetrics, PositionResult)> {
+    // Positions side by side (in order in the result): the fits are a fair part of the work.
     tests
-        .iter()
+        .par_iter()
         .filter_map(|t| {
             let traces: Vec<_> = set.traces.iter().filter(|tr| tr.test == t.name).collect();
             let (all, single) = combined_and_single_metrics(&traces, set.radius_mm)?;
