@@ -478,7 +478,8 @@ impl Problem {
     }
 
     /// One pass over a group: the primary trace's poses are solved, every member's residual
-    /// is accumulated.
+    /// and gradient come from them, and `AᵀA` is one product over the shared rows (Conv-A's
+    /// members have rows of their own, projected).
     fn evaluate_group(
         &self,
         g: &TraceGroup,
