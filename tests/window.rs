@@ -7,6 +7,11 @@ use std::process::Command;
 /// Runs `hexacal app <args> --screenshot <dir>/<name>` under Xvfb; asserts a clean exit and
 /// returns the screenshot's path and what the app wrote on stderr.
 fn app_under_xvfb(dir: &Path, name: &str, args: &[&str]) -> (PathBuf, String) {
+    app_under_xvfb_logging(dir, name, args, "error")
+}
+
+/// [`app_under_xvfb`] with the log filter `log`.
+fn app_under_xvfb_logging(dir: &Path, name: &str, args: &[&str], log: &str) -> (PathBuf, String) {
     let shot = dir.join(name);
     let run = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1400x900x24"])
@@ -15,7 +20,7 @@ fn app_under_xvfb(dir: &Path, name: &str, args: &[&str]) -> (PathBuf, String) {
         .args(args)
         .arg("--screenshot")
         .arg(&shot)
-        .env("HEXACAL_LOG", "error")
+        .env("HEXACAL_LOG", log)
         .current_dir(dir)
         .output()
         .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
@@ -76,4 +81,18 @@ fn orbiting_logs_its_frame_times() {
     assert!(median.is_finite() && median > 0.0, "{err}");
     assert!(err.contains("90th percentile"), "{err}");
     assert!(shot.exists());
+}
+
+/// Xvfb runs no window manager, so nothing gives the window the keyboard focus: the app takes
+/// it (checked with the X server), or the keys a new user presses would go nowhere.
+#[test]
+fn on_a_bare_x_server_the_window_takes_the_keyboard_focus() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, err) = app_under_xvfb_logging(
+        dir.path(),
+        "focus.png",
+        &["--frames", "10"],
+        "error,hexacal=info",
+    );
+    assert!(err.contains("the window took it"), "{err}");
 }

@@ -3,6 +3,7 @@
 //! the scenario is edited. The only module that uses egui.
 
 mod curves;
+mod focus;
 mod frames;
 mod panel;
 mod plots;
@@ -123,6 +124,8 @@ pub struct HexacalApp {
     scene_cache: Option<(usize, ViewState, Arc<scene::Scene>)>,
     /// Both directions' trajectories of the last (study, test, scheme, iteration).
     trace_cache: Option<(usize, ViewState, Arc<DirectionTraces>)>,
+    /// Whether the window has been given the keyboard focus, or need not be (see `focus`).
+    focus_settled: bool,
 }
 
 impl HexacalApp {
@@ -183,6 +186,7 @@ impl HexacalApp {
             polar_calibration: true,
             scene_cache: None,
             trace_cache: None,
+            focus_settled: false,
         }
     }
 
@@ -430,7 +434,7 @@ impl eframe::App for HexacalApp {
         visuals.panel_fill.to_normalized_gamma_f32()
     }
 
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         // A frame may run a second pass (see `show_asked_study_now`): what happens once per
         // frame happens in its first.
@@ -450,6 +454,10 @@ impl eframe::App for HexacalApp {
             // The first frames set up the device, fonts and shaders: not the app's frame time.
             if self.frames == 5 {
                 self.frame_times.clear();
+            }
+            // The window is mapped within the first frames; after that it is left alone.
+            if !self.focus_settled && self.frames <= 60 {
+                self.focus_settled = focus::take_if_unmanaged(frame);
             }
         }
         let generation = self.worker.generation();
