@@ -13,7 +13,7 @@ use crate::calibration::groups::{TraceGroup, group_traces};
 use crate::calibration::normal::Gram;
 use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
-use crate::measurement::plan::Direction;
+use crate::measurement::plan::{Direction, circle_poses};
 use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
 use crate::model::kinematics::forward_with_state;
@@ -193,17 +193,9 @@ impl Problem {
                 let ctrl = StrutModel::new(machine, t.tool_length_mm, &set.controller);
                 let theta: Vec<f64> = t.angles_deg.iter().map(|a| a.to_radians()).collect();
                 let unit: Vec<[f64; 2]> = theta.iter().map(|th| [th.cos(), th.sin()]).collect();
-                let [cx, cy, cz] = t.center_mm;
                 let abc = [t.orientation_deg[0], t.orientation_deg[1], 0.0];
-                // The orientation is the same all round the circle.
-                let rotation = crate::model::pose::rotation_abc_deg(abc);
-                let commanded_poses: Vec<Pose> = theta
-                    .iter()
-                    .map(|th| Pose {
-                        position: Vector3::new(cx + radius * th.cos(), cy + radius * th.sin(), cz),
-                        rotation,
-                    })
-                    .collect();
+                let circle = circle_poses(t.center_mm, abc, radius);
+                let commanded_poses: Vec<Pose> = theta.iter().map(|&th| circle(th)).collect();
                 let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
                 let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
                 let mut measured_mm: Vec<f64> = t.deviation_um.iter().map(|d| d * 1e-3).collect();

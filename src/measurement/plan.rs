@@ -207,16 +207,11 @@ impl ResolvedTest {
     /// [`Self::pose_at`] as a function of the angle, with the orientation (the same all round)
     /// computed once: what a loop over a circle's samples uses.
     pub fn circle(&self, radius_mm: f64) -> impl Fn(f64) -> Pose + use<> {
-        let [cx, cy, cz] = self.commanded_center_mm();
-        let rotation = self.center_pose().rotation;
-        move |theta| Pose {
-            position: nalgebra::Vector3::new(
-                cx + radius_mm * theta.cos(),
-                cy + radius_mm * theta.sin(),
-                cz,
-            ),
-            rotation,
-        }
+        circle_poses(
+            self.commanded_center_mm(),
+            [self.orientation_deg[0], self.orientation_deg[1], 0.0],
+            radius_mm,
+        )
     }
 
     /// Commanded pose at the circle centre.
@@ -225,6 +220,26 @@ impl ResolvedTest {
             self.commanded_center_mm(),
             [self.orientation_deg[0], self.orientation_deg[1], 0.0],
         )
+    }
+}
+
+/// The commanded pose at angle `theta` (rad) on a circle of radius `radius_mm` about
+/// `center_mm` in the XY plane, the tool held at the `abc_deg` orientation all round (computed
+/// once), as a function of the angle.
+pub fn circle_poses(
+    center_mm: [f64; 3],
+    abc_deg: [f64; 3],
+    radius_mm: f64,
+) -> impl Fn(f64) -> Pose + use<> {
+    let [cx, cy, cz] = center_mm;
+    let rotation = Pose::from_xyz_abc_deg(center_mm, abc_deg).rotation;
+    move |theta| Pose {
+        position: nalgebra::Vector3::new(
+            cx + radius_mm * theta.cos(),
+            cy + radius_mm * theta.sin(),
+            cz,
+        ),
+        rotation,
     }
 }
 
