@@ -162,6 +162,37 @@ impl LinearTrace {
             None => &self.rows[s],
         }
     }
+
+    /// Adds this trace's `Aᵀr`, `rᵀr` and largest |r| to `sums`.
+    fn accumulate(&self, sums: &mut ResidualSums) {
+        for (s, r) in self.residual_mm.iter().enumerate() {
+            sums.gradient += self.row(s) * *r;
+            sums.residual_sq += r * r;
+            sums.residual_max = sums.residual_max.max(r.abs());
+        }
+        sums.samples += self.residual_mm.len();
+    }
+}
+
+/// What a pass sums over the samples besides `AᵀA`.
+#[derive(Clone, Debug, Default)]
+struct ResidualSums {
+    gradient: ParamVector,
+    residual_sq: f64,
+    residual_max: f64,
+    samples: usize,
+}
+
+impl TraceFit {
+    /// The fit of trace `t` with the model's prediction `predicted_mm` of each sample.
+    fn of(t: &PreparedTrace, predicted_mm: impl Iterator<Item = f64>) -> Self {
+        Self {
+            test: t.test.clone(),
+            direction: t.direction,
+            measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
+            predicted_um: predicted_mm.map(|p| (p * 1e3) as f32).collect(),
+        }
+    }
 }
 
 /// What one pass leaves for the next on one trace: each sample's solved pose and, when the
@@ -275,10 +306,10 @@ impl Problem {
         let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
         for p in parts {
             out.normal += p.normal;
-            out.gradient += p.gradient;
-            out.residual_sq += p.residual_sq;
-            out.residual_max = out.residual_max.max(p.residual_max);
-            out.samples += p.samples;
+            out.gradient += p.sums.gradient;
+            out.residual_sq += p.sums.residual_sq;
+            out.residual_max = out.residual_max.max(p.sums.residual_max);
+            out.samples += p.sums.samples;
             fits.extend(p.fits);
             linear.extend(p.linear);
             out.warm.push(p.warm);
@@ -404,49 +435,41 @@ impl Problem {
         want_fits: bool,
     ) -> Option<Evaluation> {
         let linear = eval.linear.as_ref()?;
+        let mut sums = ResidualSums::default();
+        let mut fits = want_fits.then(Vec::new);
+        let mut next = Vec::with_capacity(linear.len());
+        for (t, l) in self.traces.iter().zip(linear) {
+            let moved = LinearTrace {
+                residual_mm: l
+                    .residual_mm
+                    .iter()
+                    .enumerate()
+                    .map(|(s, r)| r - l.row(s).dot(dk))
+                    .collect(),
+                rows: l.rows.clone(),
+                map: l.map.clone(),
+            };
+            moved.accumulate(&mut sums);
+            if let Some(f) = fits.as_mut() {
+                let predicted = t
+                    .measured_mm
+                    .iter()
+                    .zip(&moved.residual_mm)
+                    .map(|(m, r)| m - r);
+                f.push(TraceFit::of(t, predicted));
+            }
+            next.push(moved);
+        }
         let mut out = Evaluation {
             normal: eval.normal,
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-            residual_max: 0.0,
-            samples: 0,
-            fits: want_fits.then(Vec::new),
+            gradient: sums.gradient,
+            residual_sq: sums.residual_sq,
+            residual_max: sums.residual_max,
+            samples: sums.samples,
+            fits,
             warm: Vec::new(),
             linear: None,
         };
-        let mut next = Vec::with_capacity(linear.len());
-        for (t, l) in self.traces.iter().zip(linear) {
-            let residual_mm: Vec<f64> = l
-                .residual_mm
-                .iter()
-                .enumerate()
-                .map(|(s, r)| r - l.row(s).dot(dk))
-                .collect();
-            for (s, r) in residual_mm.iter().enumerate() {
-                out.gradient += l.row(s) * *r;
-                out.residual_sq += r * r;
-                out.residual_max = out.residual_max.max(r.abs());
-            }
-            out.samples += residual_mm.len();
-            if let Some(f) = out.fits.as_mut() {
-                f.push(TraceFit {
-                    test: t.test.clone(),
-                    direction: t.direction,
-                    measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
-                    predicted_um: t
-                        .measured_mm
-                        .iter()
-                        .zip(&residual_mm)
-                        .map(|(m, r)| ((m - r) * 1e3) as f32)
-                        .collect(),
-                });
-            }
-            next.push(LinearTrace {
-                residual_mm,
-                rows: l.rows.clone(),
-                map: l.map.clone(),
-            });
-        }
         out.linear = Some(next);
         Some(out)
     }
@@ -492,10 +515,7 @@ impl Problem {
         let rows = Arc::new(rows);
         let mut pass = GroupPass {
             normal: NormalMatrix::zeros(),
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-            residual_max: 0.0,
-            samples: 0,
+            sums: ResidualSums::default(),
             fits: Vec::new(),
             linear: Vec::new(),
             warm,
@@ -511,7 +531,7 @@ impl Problem {
                 None => predicted.clone(),
                 Some(m) => m.iter().map(|&j| predicted[j]).collect(),
             };
-            let member = if compensated {
+            let (rows, map) = if compensated {
                 // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
                 // sensitivity is its first-order form, the projection of the centre shift.
                 let mut own: Vec<ParamVector> = match &map {
@@ -521,50 +541,27 @@ impl Problem {
                 pred = compensate_centre(&t.unit, &pred, self.radius_mm);
                 project_centre_shift(&t.unit, &mut own);
                 gram.add(&own, 1.0);
-                LinearTrace {
-                    residual_mm: Vec::new(),
-                    rows: Arc::new(own),
-                    map: None,
-                }
+                (Arc::new(own), None)
             } else {
                 sharing += 1;
-                LinearTrace {
-                    residual_mm: Vec::new(),
-                    rows: rows.clone(),
-                    map,
-                }
+                (rows.clone(), map)
             };
-            let residual_mm: Vec<f64> = t
-                .measured_mm
-                .iter()
-                .zip(&pred)
-                .map(|(m, p)| m - p)
-                .collect();
-            for (s, r) in residual_mm.iter().enumerate() {
-                pass.gradient += member.row(s) * *r;
-                pass.residual_sq += r * r;
-                pass.residual_max = pass.residual_max.max(r.abs());
-            }
-            pass.samples += t.theta.len();
+            let member = LinearTrace {
+                residual_mm: t
+                    .measured_mm
+                    .iter()
+                    .zip(&pred)
+                    .map(|(m, p)| m - p)
+                    .collect(),
+                rows,
+                map,
+            };
+            member.accumulate(&mut pass.sums);
             if want_fits {
-                pass.fits.push((
-                    index,
-                    TraceFit {
-                        test: t.test.clone(),
-                        direction: t.direction,
-                        measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
-                        predicted_um: pred.iter().map(|p| (p * 1e3) as f32).collect(),
-                    },
-                ));
+                pass.fits.push((index, TraceFit::of(t, pred.into_iter())));
             }
             if keep_factors {
-                pass.linear.push((
-                    index,
-                    LinearTrace {
-                        residual_mm,
-                        ..member
-                    },
-                ));
+                pass.linear.push((index, member));
             }
         }
         if sharing > 0 {
@@ -578,10 +575,7 @@ impl Problem {
 /// What one pass over a group gives.
 struct GroupPass {
     normal: NormalMatrix,
-    gradient: ParamVector,
-    residual_sq: f64,
-    residual_max: f64,
-    samples: usize,
+    sums: ResidualSums,
     /// Per member trace (by index), when asked for.
     fits: Vec<(usize, TraceFit)>,
     /// Per member trace (by index), when kept.
