@@ -2,6 +2,7 @@
 //! an iteration, and the jig test run with the controller on that iteration's model.
 
 use super::{IterationSel, SceneError, unknown_test};
+use crate::evaluation::circle_metrics;
 use crate::measurement::plan::Direction;
 use crate::measurement::scenario::streams;
 use crate::measurement::{ResolvedTest, SamplingOptions, Scheme, simulate};
@@ -71,7 +72,7 @@ pub fn trace_views(
         let mut t = resolved.clone();
         t.work_offset_mm = offset;
         view.work_offset_mm = offset;
-        let set = jig_run(study, &params, &t, direction)?;
+        let set = jig_run(study, &params, &t, &[direction])?;
         if let Some(trace) = set.traces.first() {
             view.theta = trace.angles_deg.iter().map(|a| a.to_radians()).collect();
             view.measured_um = trace.deviation_um.clone();
@@ -105,11 +106,11 @@ pub fn test_metrics(
         .map(|t| {
             let mut t = t.clone();
             t.work_offset_mm = offset;
-            let metrics = jig_run(study, &params, &t, Direction::Ccw)
+            let metrics = jig_run(study, &params, &t, &[Direction::Ccw])
                 .ok()
                 .and_then(|set| {
                     let trace = set.traces.first()?;
-                    crate::evaluation::circle_metrics(&[trace], study.plan.radius_mm)
+                    circle_metrics(&[trace], study.plan.radius_mm)
                 });
             (t.name.clone(), metrics)
         })
@@ -162,17 +163,17 @@ fn calibration_view(
     view
 }
 
-/// The jig test `t` in `direction` with the controller on `params`, measured as Section IV
-/// measures it.
+/// The jig test `t` in each of `directions` with the controller on `params`, measured as
+/// Section IV measures it (the machine is solved along the circle once for all of them).
 fn jig_run(
     study: &Study,
     params: &KinematicParams,
     t: &ResolvedTest,
-    direction: Direction,
+    directions: &[Direction],
 ) -> Result<crate::measurement::TraceSet, SceneError> {
     let sampling = SamplingOptions {
         samples_per_circle: study.plan.samples_per_circle,
-        directions: vec![direction],
+        directions: directions.to_vec(),
     };
     simulate(
         &study.machine,
@@ -188,7 +189,8 @@ fn jig_run(
 }
 
 /// Per direction, the work offset that zeroes the centre of the plan's first evaluation
-/// position run in that direction (Table III zeroes it there), mm; none without one.
+/// position run in that direction (Table III zeroes it there, as Section IV's evaluation
+/// does), mm; none without one.
 fn work_offsets_mm(
     study: &Study,
     params: &KinematicParams,
@@ -203,22 +205,7 @@ fn work_offsets_mm(
     else {
         return Ok(vec![[0.0, 0.0]; directions.len()]);
     };
-    // One run in every direction: the machine is solved along the circle once.
-    let sampling = SamplingOptions {
-        samples_per_circle: study.plan.samples_per_circle,
-        directions: directions.to_vec(),
-    };
-    let reference = simulate(
-        &study.machine,
-        &study.plan,
-        std::slice::from_ref(&first),
-        &study.scenario,
-        Scheme::Proposed,
-        params,
-        &sampling,
-        streams::EVALUATE,
-    )
-    .map_err(|e| SceneError::Simulation(e.to_string()))?;
+    let reference = jig_run(study, params, &first, directions)?;
     Ok(directions
         .iter()
         .map(|d| {
@@ -226,19 +213,10 @@ fn work_offsets_mm(
                 .traces
                 .iter()
                 .find(|t| t.direction == *d)
-                .and_then(|t| {
-                    let pts: Vec<[f64; 2]> = t
-                        .angles_deg
-                        .iter()
-                        .zip(&t.deviation_um)
-                        .map(|(a, dev)| {
-                            let r = study.plan.radius_mm + dev * 1e-3;
-                            [r * a.to_radians().cos(), r * a.to_radians().sin()]
-                        })
-                        .collect();
-                    crate::measurement::circle::fit_circle(&pts)
+                .and_then(|t| circle_metrics(&[t], study.plan.radius_mm))
+                .map_or([0.0, 0.0], |m| {
+                    [-m.center_offset_um[0] * 1e-3, -m.center_offset_um[1] * 1e-3]
                 })
-                .map_or([0.0, 0.0], |fit| [-fit.center[0], -fit.center[1]])
         })
         .collect())
 }
