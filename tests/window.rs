@@ -1,8 +1,51 @@
 //! A real window under Xvfb: the binary starts, renders frames, saves a screenshot on request
-//! and exits cleanly. Needs `xvfb-run` (CI installs it); without it this test fails.
+//! and exits cleanly. Needs `Xvfb` (CI installs it); without it this test fails.
+//!
+//! Each test starts its own X server with `-displayfd`: the server picks a free display itself
+//! and says which, so tests run side by side never race for one (as `xvfb-run -a` did, which
+//! probes for a free number and then starts the server: two calls could pick the same).
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
+
+/// An Xvfb server of this test's own, ended when dropped.
+struct XServer {
+    child: Child,
+    display: String,
+}
+
+impl XServer {
+    fn start() -> Self {
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1400x900x24", "-nolisten", "tcp"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb is needed for the window test (apt-get install xvfb)");
+        let mut line = String::new();
+        let stdout = child.stdout.take().expect("Xvfb's stdout");
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("Xvfb's display number");
+        let number = line.trim();
+        assert!(
+            !number.is_empty() && number.chars().all(|c| c.is_ascii_digit()),
+            "Xvfb gave no display number: {line:?}"
+        );
+        Self {
+            display: format!(":{number}"),
+            child,
+        }
+    }
+}
+
+impl Drop for XServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
 
 /// Runs `hexacal app <args> --screenshot <dir>/<name>` under Xvfb; asserts a clean exit and
 /// returns the screenshot's path and what the app wrote on stderr.
@@ -12,18 +55,20 @@ fn app_under_xvfb(dir: &Path, name: &str, args: &[&str]) -> (PathBuf, String) {
 
 /// [`app_under_xvfb`] with the log filter `log`.
 fn app_under_xvfb_logging(dir: &Path, name: &str, args: &[&str], log: &str) -> (PathBuf, String) {
+    let server = XServer::start();
     let shot = dir.join(name);
-    let run = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24"])
-        .arg(env!("CARGO_BIN_EXE_hexacal"))
+    let run = Command::new(env!("CARGO_BIN_EXE_hexacal"))
         .arg("app")
         .args(args)
         .arg("--screenshot")
         .arg(&shot)
         .env("HEXACAL_LOG", log)
+        .env("DISPLAY", &server.display)
+        .env_remove("WAYLAND_DISPLAY")
         .current_dir(dir)
         .output()
-        .expect("xvfb-run is needed for the window test (apt-get install xvfb xauth)");
+        .expect("run the app");
+    drop(server);
     let err = String::from_utf8_lossy(&run.stderr).into_owned();
     assert!(run.status.success(), "exit {:?}: {err}", run.status.code());
     (shot, err)
