@@ -104,7 +104,7 @@ fn reproduce(c: &mut Criterion) {
     // What a what-if edit in the app reruns: the same study with every iteration's fitted
     // traces kept for the iteration stepper.
     group.bench_function("what_if_rerun_in_the_app", |b| {
-        b.iter(|| hexacal::app::compute_study(&Default::default()).expect("study"))
+        b.iter(|| hexacal::study::compute_study(&Default::default()).expect("study"))
     });
     group.finish();
 }

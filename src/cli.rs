@@ -71,7 +71,7 @@ struct AppArgs {
 }
 
 fn app(a: AppArgs) -> Result<()> {
-    let inputs = hexacal::app::StudyInputs {
+    let inputs = hexacal::study::StudyInputs {
         machine: a.files.machine.clone(),
         plan: a.files.plan.clone(),
         scenario: a.files.scenario.clone(),
@@ -79,7 +79,7 @@ fn app(a: AppArgs) -> Result<()> {
     };
     // Bad files are reported here, before a window opens.
     let started = std::time::Instant::now();
-    let study = hexacal::app::compute_study(&inputs).map_err(|e| anyhow::anyhow!(e))?;
+    let study = hexacal::study::compute_study(&inputs)?;
     tracing::info!(ms = started.elapsed().as_secs_f64() * 1e3, "study computed");
     hexacal::app::run(
         study,

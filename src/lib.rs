@@ -11,7 +11,10 @@
 //!   Gauss–Newton on the observable subspace, the iteration history, uncertainty.
 //! - [`evaluation`]: circle fit, centre deviation, radial error, circularity, ISO 230-4 G and F,
 //!   flatness and parallelity, Table III.
-//! - [`study`]: one machine + plan + scenario with the results of all four schemes.
+//! - [`study`]: one machine + plan + scenario with the results of all four schemes, loaded
+//!   from its files, and its jig views.
+//! - [`report`]: what every table, plot and report shows, as data (Table III, Fig. 7,
+//!   parameters).
 //!
 //! Units: mm and degrees at interfaces, µm for displayed errors, radians and f64 inside.
 
@@ -26,6 +29,7 @@ pub mod input;
 pub mod measurement;
 pub mod model;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod snapshot;
 pub mod study;

@@ -118,14 +118,10 @@ impl Snapshotter {
                 }
             }
             Animation::Iterations => {
-                let iterations = scene::trace_view(
-                    study,
-                    view.scheme,
-                    &view.test,
-                    view.direction,
-                    IterationSel::Last,
-                )?
-                .iterations;
+                let iterations = study
+                    .trace_view(view.scheme, &view.test, view.direction, IterationSel::Last)
+                    .map_err(SceneError::from)?
+                    .iterations;
                 for i in 0..=iterations {
                     let mut v = view.clone();
                     v.iteration = IterationSel::Index(i);

@@ -1,14 +1,15 @@
 //! Broken input files opened from the UI show the error in the UI and leave the study intact.
 
 use egui_kittest::Harness;
-use hexacal::app::{HexacalApp, StudyInputs};
+use hexacal::app::HexacalApp;
+use hexacal::study::StudyInputs;
 
 #[test]
 fn a_broken_scenario_leaves_the_current_study_on_screen() {
     let dir = tempfile::tempdir().expect("tempdir");
     let bad = dir.path().join("broken.toml");
     std::fs::write(&bad, "seed = \"not a number\"\n").expect("write");
-    let study = hexacal::app::compute_study(&StudyInputs::default()).expect("study");
+    let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
     let name = study.scenario.name.clone();
     let mut h: Harness<'static, HexacalApp> = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
@@ -40,7 +41,7 @@ fn a_good_scenario_file_replaces_the_study_off_the_ui_thread() {
     .replace("name = \"default\"", "name = \"noisier\"")
     .replace("noise_sigma_um = 0.3", "noise_sigma_um = 2.0");
     std::fs::write(&path, text).expect("write");
-    let study = hexacal::app::compute_study(&StudyInputs::default()).expect("study");
+    let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
     let before = study.results[3].evaluation.mean_circularity_um();
     let mut h: Harness<'static, HexacalApp> = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))

@@ -41,7 +41,8 @@ fn strut_ends_are_the_joints_of_the_forward_kinematics_pose() {
         }
         // The pose the controller commands, realised by the real machine, puts the platform
         // joints where the scene drew them.
-        let params = scene::trace_view(s, Scheme::Proposed, test, v.direction, IterationSel::Last)
+        let params = s
+            .trace_view(Scheme::Proposed, test, v.direction, IterationSel::Last)
             .expect("trace")
             .params;
         let controller = StrutModel::new(&s.machine, t.tool_length_mm, &params);
@@ -71,7 +72,8 @@ fn the_magnified_trajectory_sits_at_r_plus_m_delta_r() {
             ..ViewState::default()
         };
         let built = scene::build(s, &v).expect("scene");
-        let trace = scene::trace_view(s, Scheme::Default, "f", v.direction, IterationSel::Last)
+        let trace = s
+            .trace_view(Scheme::Default, "f", v.direction, IterationSel::Last)
             .expect("trace");
         let strip = built
             .lines
@@ -141,13 +143,14 @@ fn the_test_list_metrics_and_paired_views_agree_with_one_view_at_a_time() {
     use hexacal::measurement::Direction;
     let s = study();
     for scheme in [Scheme::Default, Scheme::ConvB, Scheme::Proposed] {
-        let metrics = scene::test_metrics(s, scheme).expect("metrics");
+        let metrics = s.test_metrics(scheme).expect("metrics");
         assert_eq!(metrics.len(), s.plan.tests.len());
         for (name, m) in metrics
             .iter()
             .filter(|(n, _)| ["a", "g", "o"].contains(&n.as_str()))
         {
-            let view = scene::trace_view(s, scheme, name, Direction::Ccw, IterationSel::Last)
+            let view = s
+                .trace_view(scheme, name, Direction::Ccw, IterationSel::Last)
                 .expect("view");
             let trace = hexacal::measurement::Trace {
                 test: name.clone(),
@@ -172,16 +175,18 @@ fn the_test_list_metrics_and_paired_views_agree_with_one_view_at_a_time() {
                 "{scheme} {name}"
             );
         }
-        let both = scene::trace_views(
-            s,
-            scheme,
-            "k",
-            &[Direction::Ccw, Direction::Cw],
-            IterationSel::Index(1),
-        )
-        .expect("both");
+        let both = s
+            .trace_views(
+                scheme,
+                "k",
+                &[Direction::Ccw, Direction::Cw],
+                IterationSel::Index(1),
+            )
+            .expect("both");
         for (d, paired) in [Direction::Ccw, Direction::Cw].into_iter().zip(&both) {
-            let alone = scene::trace_view(s, scheme, "k", d, IterationSel::Index(1)).expect("one");
+            let alone = s
+                .trace_view(scheme, "k", d, IterationSel::Index(1))
+                .expect("one");
             assert_eq!(paired.work_offset_mm, alone.work_offset_mm);
             assert_eq!(paired.predicted_um, alone.predicted_um);
             let worst = paired

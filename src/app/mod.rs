@@ -2,14 +2,15 @@
 //! viewport drawn by [`crate::render`], and the plots; the study reruns off the UI thread when
 //! the scenario is edited. The only module that uses egui.
 
+mod command;
 mod curves;
 mod focus;
 mod frames;
 mod panel;
-mod plots;
 mod screenshot;
 mod studies;
 mod style;
+mod tabs;
 mod viewport;
 mod worker;
 
@@ -24,8 +25,9 @@ use crate::measurement::plan::Direction;
 use crate::scene::{self, IterationSel, ViewState};
 use crate::study::Study;
 
+use crate::study::StudyInputs;
+pub use command::Command;
 pub use viewport::OrbitCamera;
-pub use worker::{StudyInputs, compute_study};
 
 /// How the app is started.
 #[derive(Clone, Debug, Default)]
@@ -82,6 +84,33 @@ struct Remembered {
     tab: PlotTab,
 }
 
+/// Playing iterations, moving round the circle, demo and turntable.
+struct Playback {
+    /// Whether the iterations play.
+    playing: bool,
+    /// Whether the machine moves round the circle.
+    playing_motion: bool,
+    /// When the iteration last stepped while playing.
+    last_step: Instant,
+    /// Whether the demo runs.
+    demo: bool,
+    /// When it started.
+    demo_started: Instant,
+    /// Whether the camera turns slowly round the machine.
+    turntable: bool,
+}
+
+/// What is derived from the study, kept until the study or the view it depends on changes.
+#[derive(Default)]
+struct Caches {
+    /// Per-test summary for one (study, scheme).
+    summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
+    /// The scene of the last (study, view).
+    scene: Option<(usize, ViewState, Arc<scene::Scene>)>,
+    /// Both directions' trajectories of the last (study, test, scheme, iteration).
+    traces: Option<(usize, ViewState, Arc<DirectionTraces>)>,
+}
+
 /// The application.
 pub struct HexacalApp {
     study: Arc<Study>,
@@ -91,11 +120,10 @@ pub struct HexacalApp {
     viewport: viewport::Viewport,
     worker: worker::Worker,
     tab: PlotTab,
-    playing: bool,
-    playing_motion: bool,
-    last_step: Instant,
-    demo: bool,
-    demo_started: Instant,
+    /// Playing iterations, moving round the circle, demo and turntable.
+    play: Playback,
+    /// What the UI asked for in this pass, run at its end.
+    commands: Vec<Command>,
     error: Option<String>,
     status: String,
     frames: u32,
@@ -106,24 +134,18 @@ pub struct HexacalApp {
     paths: [String; 3],
     /// Frame times, for the status line and the logged figure.
     frame_times: frames::FrameTimes,
-    /// Whether the camera turns slowly round the machine.
-    turntable: bool,
     /// A new study arrived: when it was asked for, and its computing time (ms), until the
     /// frame that shows it has been drawn.
     update_pending: Option<(Instant, f64)>,
     /// Whether the next 3D picture is drawn at the moving view's quality: a new study then
     /// reaches every view in one cheap frame, and is redrawn in full in the next.
     preview: bool,
-    /// Per-test summary for one (study, scheme).
-    summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
     /// The scenario being edited in the what-if panel.
     scenario_edit: Option<crate::measurement::Scenario>,
     /// Whether the polar plot also shows the calibration trace and the model's prediction.
     polar_calibration: bool,
-    /// The scene of the last (study, view), rebuilt only when either changes.
-    scene_cache: Option<(usize, ViewState, Arc<scene::Scene>)>,
-    /// Both directions' trajectories of the last (study, test, scheme, iteration).
-    trace_cache: Option<(usize, ViewState, Arc<DirectionTraces>)>,
+    /// What is derived from the study and kept until it or the view changes.
+    cache: Caches,
     /// Whether the window has been given the keyboard focus, or need not be (see `focus`).
     focus_settled: bool,
 }
@@ -165,11 +187,15 @@ impl HexacalApp {
             viewport: viewport::Viewport::new(render_state),
             worker: worker::Worker::new(cc.egui_ctx.clone()),
             tab,
-            playing: false,
-            playing_motion: false,
-            last_step: Instant::now(),
-            demo: options.demo,
-            demo_started: Instant::now(),
+            play: Playback {
+                playing: false,
+                playing_motion: false,
+                last_step: Instant::now(),
+                demo: options.demo,
+                demo_started: Instant::now(),
+                turntable,
+            },
+            commands: Vec::new(),
             error: None,
             status: String::new(),
             frames: 0,
@@ -178,14 +204,11 @@ impl HexacalApp {
             snapshot_dir: PathBuf::from("."),
             paths,
             frame_times: frames::FrameTimes::new(),
-            turntable,
             update_pending: None,
             preview: false,
-            summary: (None, Vec::new()),
             scenario_edit: None,
             polar_calibration: true,
-            scene_cache: None,
-            trace_cache: None,
+            cache: Caches::default(),
             focus_settled: false,
         }
     }
@@ -197,14 +220,14 @@ impl HexacalApp {
     /// The scene of the current state (cached).
     pub fn scene(&mut self) -> Result<Arc<scene::Scene>, String> {
         let key = self.study_key();
-        if let Some((k, v, s)) = &self.scene_cache
+        if let Some((k, v, s)) = &self.cache.scene
             && *k == key
             && *v == self.view
         {
             return Ok(s.clone());
         }
         let s = Arc::new(scene::build(&self.study, &self.view).map_err(|e| e.to_string())?);
-        self.scene_cache = Some((key, self.view.clone(), s.clone()));
+        self.cache.scene = Some((key, self.view.clone(), s.clone()));
         Ok(s)
     }
 
@@ -218,18 +241,19 @@ impl HexacalApp {
         v.layers = Default::default();
         v.direction = Direction::Ccw;
         v.colouring = Default::default();
-        if let Some((k, cached, t)) = &self.trace_cache
+        if let Some((k, cached, t)) = &self.cache.traces
             && *k == key
             && *cached == v
         {
             return t.clone();
         }
-        let t: DirectionTraces =
-            scene::trace_views(&self.study, v.scheme, &v.test, &DIRECTIONS, v.iteration)
-                .map(|views| DIRECTIONS.into_iter().zip(views).collect())
-                .unwrap_or_default();
+        let t: DirectionTraces = self
+            .study
+            .trace_views(v.scheme, &v.test, &DIRECTIONS, v.iteration)
+            .map(|views| DIRECTIONS.into_iter().zip(views).collect())
+            .unwrap_or_default();
         let t = Arc::new(t);
-        self.trace_cache = Some((key, v, t.clone()));
+        self.cache.traces = Some((key, v, t.clone()));
         t
     }
 
@@ -323,40 +347,23 @@ impl HexacalApp {
             return;
         }
         let pressed = |k: Key| ctx.input(|i| i.key_pressed(k));
-        if pressed(Key::ArrowLeft) {
-            self.step_iteration(-1);
-        }
-        if pressed(Key::ArrowRight) {
-            self.step_iteration(1);
-        }
-        if pressed(Key::ArrowUp) {
-            self.step_test(-1);
-        }
-        if pressed(Key::ArrowDown) {
-            self.step_test(1);
-        }
-        if pressed(Key::Space) {
-            self.playing = !self.playing;
-            if self.playing && self.iteration() == self.iterations() {
-                self.view.iteration = IterationSel::Index(0);
-            }
-            self.last_step = Instant::now();
-        }
-        for (k, s) in [
-            (Key::Num1, Scheme::Default),
-            (Key::Num2, Scheme::ConvA),
-            (Key::Num3, Scheme::ConvB),
-            (Key::Num4, Scheme::Proposed),
-        ] {
+        let keys = [
+            (Key::ArrowLeft, Command::StepIteration(-1)),
+            (Key::ArrowRight, Command::StepIteration(1)),
+            (Key::ArrowUp, Command::StepTest(-1)),
+            (Key::ArrowDown, Command::StepTest(1)),
+            (Key::Space, Command::TogglePlay),
+            (Key::Num1, Command::SelectScheme(Scheme::Default)),
+            (Key::Num2, Command::SelectScheme(Scheme::ConvA)),
+            (Key::Num3, Command::SelectScheme(Scheme::ConvB)),
+            (Key::Num4, Command::SelectScheme(Scheme::Proposed)),
+            (Key::F, Command::Frame),
+            (Key::S, Command::SaveSnapshot),
+        ];
+        for (k, command) in keys {
             if pressed(k) {
-                self.select_scheme(s);
+                self.push(command);
             }
-        }
-        if pressed(Key::F) {
-            self.camera = OrbitCamera::framing(viewport::focus_of(&self.study, &self.view.test));
-        }
-        if pressed(Key::S) {
-            self.save_viewport_snapshot();
         }
     }
 
@@ -379,21 +386,21 @@ impl HexacalApp {
 
     fn animate(&mut self, ctx: &egui::Context) {
         let now = Instant::now();
-        if self.playing && now - self.last_step > Duration::from_millis(700) {
-            self.last_step = now;
+        if self.play.playing && now - self.play.last_step > Duration::from_millis(700) {
+            self.play.last_step = now;
             if self.iteration() >= self.iterations() {
-                self.playing = false;
+                self.play.playing = false;
             } else {
                 self.step_iteration(1);
             }
         }
-        if self.playing_motion {
+        if self.play.playing_motion {
             let dt = ctx.input(|i| i.stable_dt).min(0.1);
             self.view.angle_deg = (self.view.angle_deg + 60.0 * dt) % 360.0;
         }
-        if self.demo {
+        if self.play.demo {
             // A slow orbit; a new test and the iterations from the prior every few seconds.
-            let t = self.demo_started.elapsed().as_secs_f32();
+            let t = self.play.demo_started.elapsed().as_secs_f32();
             self.camera.yaw_deg += 6.0 * ctx.input(|i| i.stable_dt).min(0.1);
             let phase = (t / 2.0) as usize;
             let tests = self.study.plan.test_names();
@@ -411,13 +418,13 @@ impl HexacalApp {
             }
             self.view.angle_deg = (t * 30.0) % 360.0;
         }
-        if self.turntable {
+        if self.play.turntable {
             self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
         }
         // Nothing repaints while a study is computed: a frame on a software rasteriser takes
         // both cores for tens of milliseconds, which the study needs (the worker wakes the
         // window when its answer is ready).
-        if self.playing || self.playing_motion || self.demo || self.turntable {
+        if self.play.playing || self.play.playing_motion || self.play.demo || self.play.turntable {
             ctx.request_repaint();
         }
     }
@@ -480,11 +487,12 @@ impl eframe::App for HexacalApp {
             .show_separator_line(false)
             .resizable(true)
             .default_size(460.0)
-            .show(ui, |ui| plots::plot_panel(self, ui));
+            .show(ui, |ui| tabs::plot_panel(self, ui));
         // No fill under the 3D picture, which covers it (a software rasteriser pays per layer).
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE.inner_margin(4.0))
             .show(ui, |ui| viewport::show(self, ui));
+        self.apply_commands();
         self.show_asked_study_now(&ctx, generation);
         self.screenshot_flow(&ctx);
     }

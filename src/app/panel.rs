@@ -1,7 +1,7 @@
 //! The study panel: files, tests at a glance, scheme, iteration stepper, magnification,
 //! layers, and the what-if scenario editor.
 
-use super::{HexacalApp, PlotTab, StudyInputs};
+use super::{Command, HexacalApp, PlotTab};
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;
 use crate::scene::{IterationSel, MAGNIFICATION_RANGE, StrutColouring};
@@ -45,10 +45,9 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                          to record the 3D view's last redraw",
                         );
                     }
-                    let demo = if app.demo { "Stop demo" } else { "Demo" };
+                    let demo = if app.play.demo { "Stop demo" } else { "Demo" };
                     if ui.button(demo).clicked() {
-                        app.demo = !app.demo;
-                        app.demo_started = std::time::Instant::now();
+                        app.push(Command::ToggleDemo);
                     }
                 });
             });
@@ -56,7 +55,7 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ui.horizontal(|ui| {
                     ui.colored_label(egui::Color32::from_rgb(190, 30, 30), format!("Error: {e}"));
                     if ui.small_button("dismiss").clicked() {
-                        app.error = None;
+                        app.push(Command::DismissError);
                     }
                 });
             }
@@ -67,27 +66,26 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
 /// model, computed once per study and scheme.
 fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
     let key = (std::sync::Arc::as_ptr(&app.study) as usize, app.view.scheme);
-    if app.summary.0 == Some(key) {
-        return app.summary.1.clone();
+    if app.cache.summary.0 == Some(key) {
+        return app.cache.summary.1.clone();
     }
-    let rows: Vec<super::TestSummary> =
-        match crate::scene::test_metrics(&app.study, app.view.scheme) {
-            Ok(metrics) => metrics
-                .into_iter()
-                .map(|(name, m)| match m {
-                    Some(m) => (name, m.circularity_um, m.center_deviation_um),
-                    None => (name, f64::NAN, f64::NAN),
-                })
-                .collect(),
-            Err(_) => app
-                .study
-                .plan
-                .tests
-                .iter()
-                .map(|t| (t.name.clone(), f64::NAN, f64::NAN))
-                .collect(),
-        };
-    app.summary = (Some(key), rows.clone());
+    let rows: Vec<super::TestSummary> = match app.study.test_metrics(app.view.scheme) {
+        Ok(metrics) => metrics
+            .into_iter()
+            .map(|(name, m)| match m {
+                Some(m) => (name, m.circularity_um, m.center_deviation_um),
+                None => (name, f64::NAN, f64::NAN),
+            })
+            .collect(),
+        Err(_) => app
+            .study
+            .plan
+            .tests
+            .iter()
+            .map(|t| (t.name.clone(), f64::NAN, f64::NAN))
+            .collect(),
+    };
+    app.cache.summary = (Some(key), rows.clone());
     rows
 }
 
@@ -107,14 +105,13 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
             ui.horizontal(|ui| {
                 if ui.button("Open").clicked() {
-                    app.load_files();
+                    app.push(Command::OpenFiles);
                 }
                 if ui.button("Built-ins").clicked() {
-                    app.paths = Default::default();
-                    app.load_files();
+                    app.push(Command::BuiltIns);
                 }
                 if ui.button("Save scenario").clicked() {
-                    save_scenario(app);
+                    app.push(Command::SaveScenario);
                 }
             });
             ui.label("Or drop machine, plan or scenario files on the window.");
@@ -125,7 +122,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             for (k, s) in Scheme::ALL.iter().enumerate() {
                 let r = ui.selectable_label(app.view.scheme == *s, format!("{} {}", k + 1, s.label()));
                 if r.clicked() {
-                    app.select_scheme(*s);
+                    app.push(Command::SelectScheme(*s));
                 }
             }
         });
@@ -133,7 +130,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         ui.strong("Iteration");
         ui.horizontal(|ui| {
             if ui.button("<").on_hover_text("previous (left arrow)").clicked() {
-                app.step_iteration(-1);
+                app.push(Command::StepIteration(-1));
             }
             let n = app.iterations();
             let mut i = app.iteration();
@@ -142,21 +139,18 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 egui::Slider::new(&mut i, 0..=n.max(1)).integer().text("step"),
             );
             if slider.changed() {
-                app.view.iteration = if i >= n {
+                app.push(Command::SetIteration(if i >= n {
                     IterationSel::Last
                 } else {
                     IterationSel::Index(i)
-                };
+                }));
             }
             if ui.button(">").on_hover_text("next (right arrow)").clicked() {
-                app.step_iteration(1);
+                app.push(Command::StepIteration(1));
             }
-            let play = if app.playing { "Pause" } else { "Play" };
+            let play = if app.play.playing { "Pause" } else { "Play" };
             if ui.button(play).on_hover_text("space").clicked() {
-                app.playing = !app.playing;
-                if app.playing && app.iteration() == app.iterations() {
-                    app.view.iteration = IterationSel::Index(0);
-                }
+                app.push(Command::TogglePlay);
             }
         });
         ui.label(format!("iteration {} of {}", app.iteration(), app.iterations()));
@@ -176,7 +170,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.selectable_value(&mut app.view.direction, Direction::Ccw, "CCW");
             ui.selectable_value(&mut app.view.direction, Direction::Cw, "CW");
             ui.separator();
-            ui.checkbox(&mut app.playing_motion, "move round the circle");
+            ui.checkbox(&mut app.play.playing_motion, "move round the circle");
         });
         ui.add(egui::Slider::new(&mut app.view.angle_deg, 0.0..=360.0).text("angle °"));
         section_gap(ui);
@@ -191,7 +185,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             for (name, circ, cd) in summary {
                 let selected = name == app.view.test;
                 if ui.selectable_label(selected, format!("test {name}")).clicked() {
-                    app.select_test(&name);
+                    app.push(Command::SelectTest(name.clone()));
                 }
                 ui.label(format!("{circ:.1}"));
                 ui.label(format!("{cd:.1}"));
@@ -228,7 +222,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     });
 }
 
-fn save_scenario(app: &mut HexacalApp) {
+pub(super) fn save_scenario(app: &mut HexacalApp) {
     let path =
         std::path::PathBuf::from(format!("hexacal-scenario-{}.toml", app.study.scenario.seed));
     if path.exists() {
@@ -342,11 +336,8 @@ fn what_if(app: &mut HexacalApp, ui: &mut egui::Ui) {
         }
     });
     if changed {
-        let inputs = StudyInputs {
-            scenario_override: Some(s.clone()),
-            ..app.inputs.clone()
-        };
-        app.worker.submit(inputs);
+        let scenario = Box::new(s.clone());
+        app.push(Command::WhatIf(scenario));
     }
 }
 

@@ -286,7 +286,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         if ui.button("Frame (F)").clicked() {
             app.camera = OrbitCamera::framing(focus_of(&app.study, &app.view.test));
         }
-        ui.checkbox(&mut app.turntable, "Turntable")
+        ui.checkbox(&mut app.play.turntable, "Turntable")
             .on_hover_text("turn the camera slowly round the machine");
     });
     let (rect, response) =
@@ -296,7 +296,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         let d = response.drag_delta();
         app.camera.yaw_deg -= d.x * 0.3;
         app.camera.pitch_deg = (app.camera.pitch_deg + d.y * 0.3).clamp(-5.0, 89.5);
-        app.demo = false;
+        app.play.demo = false;
     }
     if response.dragged_by(egui::PointerButton::Secondary)
         || response.dragged_by(egui::PointerButton::Middle)
@@ -319,8 +319,11 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // While the picture moves, and for the first frame of a new study, half resolution and no
     // MSAA (a small part of the software rasteriser's work); full resolution with MSAA as soon
     // as it is still.
-    let moving =
-        response.dragged() || app.demo || app.playing_motion || app.turntable || app.preview;
+    let moving = response.dragged()
+        || app.play.demo
+        || app.play.playing_motion
+        || app.play.turntable
+        || app.preview;
     if app.preview {
         app.preview = false;
         // The full picture follows straight after.

@@ -1,54 +1,10 @@
 //! The study recomputed off the UI thread: the newest request wins, and a failure leaves the
 //! study on screen as it was.
 
-use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
-use crate::measurement::{Scenario, TestPlan};
-use crate::model::Machine;
-use crate::study::{Study, StudyOptions};
-
-/// Where the study comes from.
-#[derive(Clone, Debug, Default)]
-pub struct StudyInputs {
-    /// Machine file (built-in when `None`).
-    pub machine: Option<PathBuf>,
-    /// Plan file.
-    pub plan: Option<PathBuf>,
-    /// Scenario file.
-    pub scenario: Option<PathBuf>,
-    /// A scenario edited in the UI, used instead of the file.
-    pub scenario_override: Option<Scenario>,
-}
-
-impl StudyInputs {
-    /// The scenario these inputs name (the edited one first).
-    pub fn scenario(&self) -> Result<Scenario, String> {
-        if let Some(s) = &self.scenario_override {
-            return Ok(s.clone());
-        }
-        match &self.scenario {
-            Some(p) => Scenario::load(p).map_err(|e| e.to_string()),
-            None => Ok(Scenario::builtin()),
-        }
-    }
-}
-
-/// Loads the inputs and runs the whole study (all four schemes, the evaluation).
-pub fn compute_study(inputs: &StudyInputs) -> Result<Study, String> {
-    let machine = match &inputs.machine {
-        Some(p) => Machine::load(p).map_err(|e| e.to_string())?,
-        None => Machine::builtin(),
-    };
-    let plan = match &inputs.plan {
-        Some(p) => TestPlan::load(p).map_err(|e| e.to_string())?,
-        None => TestPlan::builtin(),
-    };
-    let scenario = inputs.scenario()?;
-    let options = StudyOptions::standard(&plan);
-    Study::run(machine, plan, scenario, &options, &|_| {}).map_err(|e| e.to_string())
-}
+use crate::study::{Study, StudyInputs, compute_study};
 
 /// A study, the inputs it was computed from and its computing time (ms); or why it failed.
 pub(crate) type Outcome = Result<(Study, StudyInputs, f64), String>;
@@ -107,11 +63,10 @@ impl Worker {
             let started = Instant::now();
             // A panic in a pool job would end the process: it becomes an error the UI shows,
             // and the study shown stays.
-            let computed =
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute_study(&inputs)))
-                    .unwrap_or_else(|_| {
-                        Err("the study could not be computed (internal error)".into())
-                    });
+            let computed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                compute_study(&inputs).map_err(|e| e.to_string())
+            }))
+            .unwrap_or_else(|_| Err("the study could not be computed (internal error)".into()));
             let outcome = computed.map(|s| (s, inputs, started.elapsed().as_secs_f64() * 1e3));
             let _ = sender.send((generation, outcome));
             ctx.request_repaint();
@@ -171,6 +126,7 @@ impl Worker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::measurement::Scenario;
 
     fn wait_for(worker: &mut Worker) -> Outcome {
         let started = Instant::now();

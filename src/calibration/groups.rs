@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use crate::calibration::problem::PreparedTrace;
+use crate::calibration::prepared::PreparedTrace;
 use crate::model::STRUTS;
 
 /// Traces that visit the same poses of one test (the CCW and CW runs of a circle sample the

@@ -3,8 +3,9 @@
 
 mod centre;
 mod groups;
-mod normal;
+pub mod normal;
 pub mod observability;
+mod prepared;
 pub mod problem;
 pub mod sensitivity;
 pub mod solver;

@@ -1,7 +1,11 @@
 //! The normal equations `AᵀA` of a pass, as matrix products over the rows where they lie.
 
-use crate::calibration::problem::NormalMatrix;
+use nalgebra::SMatrix;
+
 use crate::model::params::{PARAM_COUNT, ParamVector};
+
+/// `AᵀA` and friends.
+pub type NormalMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
 
 // A slice of rows is read as one row-major matrix, `PARAM_COUNT` values a row.
 const _: () = assert!(std::mem::size_of::<ParamVector>() == PARAM_COUNT * 8);

@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::problem::NormalMatrix;
+use crate::calibration::normal::NormalMatrix;
 use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector, dq_index, param_name};
 use crate::model::{Machine, STRUTS};
 

@@ -4,13 +4,15 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Rotation3, SMatrix, Vector3};
+use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::{TraceGroup, group_traces};
 use crate::calibration::normal::Gram;
+pub use crate::calibration::normal::NormalMatrix;
+pub use crate::calibration::prepared::PreparedTrace;
 use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::{Direction, circle_poses};
@@ -18,14 +20,11 @@ use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
 use crate::model::kinematics::forward_with_state;
 use crate::model::lu6::Lu6;
-use crate::model::params::{PARAM_COUNT, ParamVector};
-use crate::model::{Geometry, KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
+use crate::model::params::ParamVector;
+use crate::model::{KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
 
 /// One trace's predicted deviations (mm) and sensitivity rows, sample by sample.
 pub type TracePrediction = (Vec<f64>, Vec<ParamVector>);
-
-/// `AᵀA` and friends.
-pub type NormalMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
 
 /// Why the identification could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -66,33 +65,6 @@ pub enum CalibrationError {
     /// The scheme measures nothing.
     #[error("scheme {0} has no measurement to identify from")]
     NoMeasurement(Scheme),
-}
-
-/// One trace, ready for repeated prediction.
-#[derive(Clone, Debug)]
-pub struct PreparedTrace {
-    /// Test name.
-    pub test: String,
-    /// Direction.
-    pub direction: Direction,
-    /// Nominal joints of the tool used.
-    pub nominal: Geometry,
-    /// Known fixed-ball position, mm.
-    pub fixed_ball: Vector3<f64>,
-    /// Commanded angles, rad.
-    pub theta: Vec<f64>,
-    /// `(cos θ, sin θ)` of each sample (the centre compensation's basis).
-    pub unit: Vec<[f64; 2]>,
-    /// Strut lengths the controller commanded at each sample, mm.
-    pub commanded: Vec<[f64; STRUTS]>,
-    /// Commanded poses (warm starts for the first prediction).
-    pub commanded_poses: Vec<Pose>,
-    /// Commanded strut lengths at the circle centre (where a ball set under the spindle sits).
-    pub centre_commanded: [f64; STRUTS],
-    /// Commanded centre pose.
-    pub centre_pose: Pose,
-    /// Measurement used in the fit, mm (for Conv-A with the centre shift removed).
-    pub measured_mm: Vec<f64>,
 }
 
 /// The whole problem.

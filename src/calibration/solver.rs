@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
 use crate::calibration::problem::{CalibrationError, Problem, TraceFit};
-use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector, param_name};
+use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector};
 use crate::model::{KinematicParams, Machine};
 
 /// Settings of the identification.
@@ -227,14 +227,6 @@ impl Identification {
             p += v * v.dot(&d);
         }
         p.amax()
-    }
-
-    /// `(name, value µm, std µm)` of every parameter.
-    pub fn table(&self) -> Vec<(String, f64, f64)> {
-        let v = self.params.to_vector();
-        (0..PARAM_COUNT)
-            .map(|i| (param_name(i), v[i] * 1e3, self.uncertainty.std_um[i]))
-            .collect()
     }
 
     /// Number of iterations taken (states after the prior).

@@ -11,6 +11,7 @@ use hexacal::evaluation::{PaperTable3, SchemeEvaluation};
 use hexacal::measurement::{Scheme, TraceSet};
 use hexacal::model::params::{PARAM_COUNT, param_name};
 use hexacal::model::{ForwardSolution, KinematicParams, Machine, STRUTS};
+use hexacal::report::fmt_1;
 use hexacal::study::Study;
 
 fn print_json(v: &Value) -> Result<()> {
@@ -152,12 +153,17 @@ fn identification_text(
         "± µm",
         if truth.is_some() { "     true µm" } else { "" }
     );
-    let tv = truth.map(|t| t.to_vector());
-    for (i, (name, value, std)) in id.table().into_iter().enumerate() {
-        let t = tv
-            .map(|t| format!(" {:>11.3}", t[i] * 1e3))
+    let table = hexacal::report::parameter_table(id, id.iterations(), truth);
+    for row in &table.rows {
+        let t = row
+            .true_um
+            .map(|t| format!(" {t:>11.3}"))
             .unwrap_or_default();
-        let _ = writeln!(out, "  {name:<7} {value:>11.3} {std:>9.3}{t}");
+        let _ = writeln!(
+            out,
+            "  {:<7} {:>11.3} {:>9.3}{t}",
+            row.name, row.value_um, row.std_um
+        );
     }
     if let Some(t) = truth {
         let _ = writeln!(
@@ -243,17 +249,9 @@ pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()
     Ok(())
 }
 
-fn fmt_paper(v: f64) -> String {
-    if v.is_nan() {
-        "—".into()
-    } else {
-        format!("{v:.1}")
-    }
-}
-
 pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
-    let paper = PaperTable3::published();
     if as_json {
+        let paper = PaperTable3::published();
         let schemes: Vec<Value> = study
             .results
             .iter()
@@ -311,88 +309,49 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
             );
         }
     }
-    type Metric = fn(&hexacal::evaluation::PositionResult) -> f64;
-    let tables: [(&str, Metric, &Vec<[f64; 4]>); 3] = [
-        (
-            "(a) Centre deviation (work offset zeroed at a)",
-            |p| p.center_deviation_um,
-            &paper.center_deviation_um,
-        ),
-        (
-            "(b) Mean radial error",
-            |p| p.mean_radial_um,
-            &paper.mean_radial_um,
-        ),
-        (
-            "(c) Circularity (about the least-squares centre)",
-            |p| p.circularity_um,
-            &paper.circularity_um,
-        ),
-    ];
-    for (title, get, published) in tables {
-        let _ = writeln!(out, "\n{title}");
+    let table = hexacal::report::table3(study);
+    for section in &table.sections {
+        let _ = writeln!(out, "\n{}", section.title);
         let _ = write!(out, "{:<5}", "pos");
-        for s in Scheme::ALL {
+        for s in &table.schemes {
             let _ = write!(out, " {:^18}", s.label());
         }
         let _ = writeln!(out);
-        let positions = &study.plan.evaluation.positions;
-        for name in positions {
-            let _ = write!(out, "{name:<5}");
-            for (col, r) in study.results.iter().enumerate() {
-                let ours = r
-                    .evaluation
-                    .positions
-                    .iter()
-                    .find(|p| &p.test == name)
-                    .map(get);
-                let theirs = paper
-                    .positions
-                    .iter()
-                    .position(|p| p == name)
-                    .and_then(|i| published.get(i))
-                    .map(|v| v[col]);
+        for row in section.rows.iter().chain([&section.mean, &section.max]) {
+            let _ = write!(out, "{:<5}", row.label);
+            for c in &row.cells {
                 let cell = pair(
-                    &ours.map_or("—".into(), |v| format!("{v:.1}")),
-                    &theirs.map_or("—".into(), fmt_paper),
+                    &c.value_um.map_or("—".into(), |v| {
+                        format!("{}{}", fmt_1(v), if c.best { "*" } else { " " })
+                    }),
+                    &c.paper_um.map_or("—".into(), fmt_1),
                 );
                 let _ = write!(out, " {cell}");
             }
             let _ = writeln!(out);
         }
-        // The centre deviation is zero at the reference position by definition: leave it out
-        // of the mean, as the paper does.
-        let skip = usize::from(title.starts_with("(a)"));
-        let _ = write!(out, "{:<5}", "mean");
-        for (col, r) in study.results.iter().enumerate() {
-            let v: Vec<f64> = r.evaluation.positions.iter().skip(skip).map(get).collect();
-            let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-            let pm = published.iter().skip(skip).map(|v| v[col]).sum::<f64>()
-                / published.len().saturating_sub(skip).max(1) as f64;
-            let cell = pair(&format!("{m:.1}"), &format!("{pm:.1}"));
-            let _ = write!(out, " {cell}");
-        }
-        let _ = writeln!(out);
     }
+    let _ = writeln!(out, "(* best of the row at the shown precision)");
+    let fig = hexacal::report::fig7(study);
     let _ = writeln!(out, "\nFig. 7 (max − min)");
     let _ = write!(out, "{:<12}", "");
-    for s in Scheme::ALL {
-        let _ = write!(out, " {:^18}", s.label());
+    for s in &fig.schemes {
+        let _ = write!(out, " {:^18}", s.scheme.label());
     }
     let _ = writeln!(out);
     let _ = write!(out, "{:<12}", "flatness");
-    for (col, r) in study.results.iter().enumerate() {
+    for s in &fig.schemes {
         let cell = pair(
-            &format!("{:.1}", r.evaluation.flatness.flatness_um),
-            &fmt_paper(paper.flatness_um[col]),
+            &format!("{} ", fmt_1(s.flatness_um)),
+            &s.paper_flatness_um.map_or("—".into(), fmt_1),
         );
         let _ = write!(out, " {cell}");
     }
     let _ = write!(out, "\n{:<12}", "parallelity");
-    for (col, r) in study.results.iter().enumerate() {
+    for s in &fig.schemes {
         let cell = pair(
-            &format!("{:.1}", r.evaluation.parallelity.parallelity_um),
-            &fmt_paper(paper.parallelity_um[col]),
+            &format!("{} ", fmt_1(s.parallelity_um)),
+            &s.paper_parallelity_um.map_or("—".into(), fmt_1),
         );
         let _ = write!(out, " {cell}");
     }
@@ -452,5 +411,5 @@ pub fn forward(sol: &ForwardSolution, as_json: bool) -> Result<()> {
 
 /// One table cell: this study's value right-aligned against the bar, the paper's left-aligned.
 fn pair(ours: &str, theirs: &str) -> String {
-    format!("{ours:>8} | {theirs:<7}")
+    format!("{ours:>9}| {theirs:<7}")
 }

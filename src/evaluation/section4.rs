@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::evaluation::jig::offset_of;
 use crate::evaluation::metrics::{TraceMetrics, combined_and_single_metrics};
 use crate::measurement::ballbar::{SamplingOptions, SimulationError, simulate};
 use crate::measurement::plan::{ResolvedTest, TestPlan};
@@ -162,11 +163,12 @@ pub fn evaluate_scheme(
         stream,
     )?;
     let raw_results = position_results(&raw, &tests);
-    let offset_um = raw_results
+    // Table III's rule (both directions of the first position together), as every jig view.
+    let offset_mm = raw_results
         .first()
-        .map_or([0.0, 0.0], |(_, m, _)| m.center_offset_um);
+        .map_or([0.0, 0.0], |(_, m, _)| offset_of(m));
     for t in &mut tests {
-        t.work_offset_mm = [-offset_um[0] * 1e-3, -offset_um[1] * 1e-3];
+        t.work_offset_mm = offset_mm;
     }
     // Second pass: as Table III, after zeroing the work offset at the first position. The
     // jig is re-measured, so the same random stream gives the same set-up draws.
@@ -191,7 +193,7 @@ pub fn evaluate_scheme(
     let parallelity = parallelity(machine, plan, scenario, model)?;
     Ok(SchemeEvaluation {
         scheme,
-        work_offset_um: [-offset_um[0], -offset_um[1]],
+        work_offset_um: [offset_mm[0] * 1e3, offset_mm[1] * 1e3],
         positions,
         flatness,
         parallelity,

@@ -3,7 +3,8 @@
 //! triangle, because a software rasteriser runs a UI toolkit's general image shader (with
 //! all its branches) at several times the cost per pixel.
 
-use super::{OffscreenTarget, RenderContext, SHADERS, texture_bind_group, texture_layout};
+use super::pipeline::{texture_bind_group, texture_layout};
+use super::{OffscreenTarget, RenderContext, SHADERS};
 
 /// A pipeline that copies an image into a one-sample colour target of one format.
 pub struct Blit {

@@ -8,11 +8,10 @@
 mod camera;
 mod machine;
 mod overlays;
-mod traces;
 
+pub use crate::evaluation::jig::{IterationSel, TraceView};
 pub use camera::{Camera, CameraPreset};
 pub use overlays::{nice_scale_um, trajectory_points};
-pub use traces::{TraceView, test_metrics, trace_view, trace_views};
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 
@@ -178,16 +177,6 @@ pub enum StrutColouring {
     LengthError,
 }
 
-/// Which calibration iteration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum IterationSel {
-    /// A given one, 0 being the prior (clamped to the last).
-    Index(usize),
-    /// The converged one.
-    #[default]
-    Last,
-}
-
 /// What to draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layers {
@@ -294,9 +283,9 @@ pub enum SceneError {
     /// Magnification out of range.
     #[error("magnification {0} is outside {min}–{max}", min = MAGNIFICATION_RANGE.0, max = MAGNIFICATION_RANGE.1)]
     Magnification(f32),
-    /// The jig test cannot be simulated with this model.
-    #[error("{0}")]
-    Simulation(String),
+    /// The jig test cannot be run with this model.
+    #[error(transparent)]
+    Jig(#[from] crate::evaluation::JigError),
     /// The machine cannot take the pose.
     #[error("test {test} at {angle_deg}°: {reason}")]
     Pose {
@@ -335,13 +324,10 @@ pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
         .plan
         .resolve(&view.test)
         .ok_or_else(|| unknown_test(study, &view.test))?;
-    let traces = trace_view(
-        study,
-        view.scheme,
-        &view.test,
-        view.direction,
-        view.iteration,
-    )?;
+    study
+        .result(view.scheme)
+        .ok_or(SceneError::MissingScheme(view.scheme))?;
+    let traces = study.trace_view(view.scheme, &view.test, view.direction, view.iteration)?;
     let mut scene = Scene::default();
     machine::add_machine(&mut scene, study, &test, &traces.params, view)?;
     overlays::add_overlays(&mut scene, study, &test, &traces, view);

@@ -51,16 +51,7 @@ pub fn trajectory_points(
 
 /// The round length (µm) whose magnified image is closest to `target_mm` on screen.
 pub fn nice_scale_um(m: f32, target_mm: f32) -> f32 {
-    let mut best = 1.0f32;
-    for exp in -1..5 {
-        for base in [1.0f32, 2.0, 5.0] {
-            let v = base * 10f32.powi(exp);
-            if (m * v * 1e-3 - target_mm).abs() < (m * best * 1e-3 - target_mm).abs() {
-                best = v;
-            }
-        }
-    }
-    best
+    crate::report::round_1_2_5(f64::from(target_mm) * 1e3 / f64::from(m).max(1e-6)) as f32
 }
 
 /// Arrow: shaft plus a two-stroke head in the plane spanned by the shaft and `side`.

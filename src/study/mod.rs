@@ -1,6 +1,11 @@
 //! One study: a machine, a test plan and an error scenario, with the measurement, identification
 //! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
 
+mod inputs;
+mod views;
+
+pub use inputs::{LoadError, StudyInputs, compute_study};
+
 use rayon::prelude::*;
 use serde::Serialize;
 

@@ -6,7 +6,8 @@ pub mod golden;
 /// The built-in study (machine, Table II plan, default scenario), computed once per test binary.
 pub fn builtin_study() -> &'static hexacal::study::Study {
     static STUDY: std::sync::OnceLock<hexacal::study::Study> = std::sync::OnceLock::new();
-    STUDY.get_or_init(|| hexacal::app::compute_study(&Default::default()).expect("built-in study"))
+    STUDY
+        .get_or_init(|| hexacal::study::compute_study(&Default::default()).expect("built-in study"))
 }
 
 use std::path::Path;

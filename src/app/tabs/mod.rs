@@ -1,0 +1,176 @@
+//! The plots beside the 3D view, one file per tab: polar error plot (Fig. 6), convergence,
+//! identified parameters, singular values, Table III and Fig. 7. A tab formats what
+//! [`crate::report`] and the study hold; it computes no figure of its own. A new tab is one
+//! new file here, a [`PlotTab`] variant and its line in [`plot_panel`].
+
+mod convergence;
+mod fig7;
+mod parameters;
+mod polar;
+mod singular;
+mod table3;
+
+use egui::Color32;
+use egui_plot::{Legend, Plot};
+
+use super::{HexacalApp, PlotTab};
+use crate::measurement::Scheme;
+
+pub(super) fn scheme_colour(s: Scheme) -> Color32 {
+    match s {
+        Scheme::Default => Color32::from_rgb(120, 120, 120),
+        Scheme::ConvA => Color32::from_rgb(220, 120, 20),
+        Scheme::ConvB => Color32::from_rgb(150, 60, 170),
+        Scheme::Proposed => Color32::from_rgb(20, 90, 220),
+    }
+}
+
+/// A plot without its own background (the window behind is already that colour) and with
+/// grid lines no closer than 40 px: on a software rasteriser every blended layer and every
+/// long faint line is paid for pixel by pixel, each frame.
+pub(super) fn plot(id: &str) -> Plot<'static> {
+    Plot::new(id)
+        .show_background(false)
+        .grid_spacing(egui::Rangef::new(40.0, 300.0))
+}
+
+/// A legend without a filled box: the box is a large blended area, paid for pixel by pixel on
+/// a software rasteriser, and the text reads well over the thin lines behind it.
+pub(super) fn legend() -> Legend {
+    Legend::default().background_alpha(0.0)
+}
+
+/// The right panel.
+pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    ui.horizontal_wrapped(|ui| {
+        for (tab, label) in [
+            (PlotTab::Polar, "Polar"),
+            (PlotTab::Convergence, "Convergence"),
+            (PlotTab::Parameters, "Parameters"),
+            (PlotTab::Singular, "Singular values"),
+            (PlotTab::Table, "Table III"),
+            (PlotTab::Flatness, "Flatness · parallelity"),
+        ] {
+            ui.selectable_value(&mut app.tab, tab, label);
+        }
+    });
+    super::panel::section_gap(ui);
+    match app.tab {
+        PlotTab::Polar => polar::show(app, ui),
+        PlotTab::Convergence => convergence::show(app, ui),
+        PlotTab::Parameters => parameters::show(app, ui),
+        PlotTab::Singular => singular::show(app, ui),
+        PlotTab::Table => table3::show(app, ui),
+        PlotTab::Flatness => fig7::show(app, ui),
+    }
+}
+
+/// A round µm-per-division for a peak deviation.
+pub fn division_um(peak_um: f64) -> f64 {
+    crate::report::round_1_2_5((peak_um / 3.0).max(0.5))
+}
+
+/// The fewest of `points` (first and last kept) whose polyline stays within `tolerance` of
+/// every one of them (Douglas–Peucker).
+pub(super) fn simplify_polyline(points: &[[f64; 2]], tolerance: f64) -> Vec<[f64; 2]> {
+    if points.len() < 3 {
+        return points.to_vec();
+    }
+    let distance = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 {
+            (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+    };
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut spans = vec![(0, points.len() - 1)];
+    while let Some((i, j)) = spans.pop() {
+        let (mut worst, mut at) = (0.0, i);
+        for k in i + 1..j {
+            let d = distance(points[k], points[i], points[j]);
+            if d > worst {
+                (worst, at) = (d, k);
+            }
+        }
+        if worst > tolerance {
+            keep[at] = true;
+            spans.push((i, at));
+            spans.push((at, j));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
+        .collect()
+}
+
+/// The scheme's identification, or a line saying that it has none (Default).
+pub(super) fn identification_or_say<'a>(
+    study: &'a crate::study::Study,
+    scheme: Scheme,
+    ui: &mut egui::Ui,
+) -> Option<&'a crate::calibration::Identification> {
+    let id = study.result(scheme).and_then(|r| r.identification.as_ref());
+    if id.is_none() {
+        ui.label("Default identifies nothing: choose Conv-A, Conv-B or Proposed.");
+    }
+    id
+}
+
+#[cfg(test)]
+mod tests {
+    use super::simplify_polyline;
+
+    fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
+        line.windows(2)
+            .map(|s| {
+                let (a, b) = (s[0], s[1]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                    .clamp(0.0, 1.0);
+                (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn a_smooth_curve_keeps_few_points_within_the_tolerance() {
+        // A circle of radius 100 with a small third harmonic, sampled every degree.
+        let points: Vec<[f64; 2]> = (0..=360)
+            .map(|k| {
+                let a = f64::from(k).to_radians();
+                let r = 100.0 + 2.0 * (3.0 * a).cos();
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let tolerance = 0.05;
+        let simple = simplify_polyline(&points, tolerance);
+        // A chord of 3.6° stays within 0.05 of a circle of radius 100: about a hundred points.
+        assert!(
+            simple.len() < points.len() / 2,
+            "{} points kept",
+            simple.len()
+        );
+        assert_eq!(simple.first(), points.first());
+        assert_eq!(simple.last(), points.last());
+        for p in &points {
+            assert!(distance_to_polyline(*p, &simple) <= tolerance + 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_spike_is_kept() {
+        let mut points: Vec<[f64; 2]> = (0..100).map(|k| [f64::from(k), 0.0]).collect();
+        points[40][1] = 3.0;
+        let simple = simplify_polyline(&points, 0.5);
+        assert!(simple.contains(&[40.0, 3.0]));
+        assert!(simple.len() <= 5, "{simple:?}");
+    }
+}

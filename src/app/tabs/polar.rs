@@ -1,0 +1,177 @@
+//! The polar error plot of the selected test (Fig. 6): the jig test in both directions with
+//! the iteration's model, and optionally the calibration trace and the model's prediction.
+
+use egui::Color32;
+use egui_plot::HoverPosition;
+
+use super::{division_um, legend, plot, simplify_polyline};
+use crate::app::HexacalApp;
+use crate::app::curves::Curve;
+
+pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let traces = app.traces();
+    ui.horizontal(|ui| {
+        ui.checkbox(
+            &mut app.polar_calibration,
+            "calibration trace and the model's prediction of it",
+        );
+    });
+    let with_calibration = app.polar_calibration;
+    let peak = traces
+        .iter()
+        .flat_map(|(_, v)| {
+            let predicted: &[f64] = if with_calibration {
+                &v.predicted_um
+            } else {
+                &[]
+            };
+            let calibration: &[f64] = if with_calibration {
+                &v.calibration_um
+            } else {
+                &[]
+            };
+            v.measured_um.iter().chain(predicted).chain(calibration)
+        })
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let div = division_um(peak);
+    // The reference circle sits four divisions out, so that −4 div still plots inside.
+    let r0 = 5.0 * div;
+    ui.label(format!(
+        "Test {} · {} · iteration {} — {div} µm per division, reference circle at the bold ring",
+        app.view.test,
+        app.view.scheme.label(),
+        app.iteration()
+    ));
+    // 72 chords keep the outer ring within a fifth of a pixel of a circle on a plot of a few
+    // hundred pixels; every vertex more is triangles a software rasteriser sets up each frame.
+    let gpu = app.viewport.curve_gpu();
+    // The reference ring in the strong text colour: it reads on a dark theme as on a light one.
+    let strong = ui.visuals().strong_text_color();
+    let ring = |r: f64| -> Vec<[f64; 2]> {
+        (0..=72)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 72.0;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect()
+    };
+    // The rings reach nine divisions out; egui_plot adds a margin. A trace is drawn through
+    // the fewest of its points that keep it within a quarter of a pixel of every sample: a
+    // software rasteriser pays for each short segment it sets up.
+    let height = ui.available_height().min(520.0);
+    let px_per_um = ui.available_width().min(height) / (18.0 * 1.1 * div as f32);
+    let tolerance_um = 0.25 / f64::from(px_per_um.max(1e-6));
+    let trace_points = |theta: &[f64], d: &[f64]| -> Vec<[f64; 2]> {
+        let points: Vec<[f64; 2]> = theta
+            .iter()
+            .zip(d)
+            .map(|(t, d)| [(r0 + d) * t.cos(), (r0 + d) * t.sin()])
+            .collect();
+        simplify_polyline(&points, tolerance_um)
+    };
+    plot("polar")
+        .data_aspect(1.0)
+        .show_axes(false)
+        .show_grid(false)
+        .legend(legend())
+        // In the plot's own terms, the angle and the deviation, not the plotted x and y.
+        .label_formatter(move |pos| {
+            let (name, p) = match pos {
+                HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => (*plot_name, position),
+                HoverPosition::Elsewhere { position } => ("", position),
+            };
+            let (angle, deviation) = polar_readout([p.x, p.y], r0);
+            let at = format!("{angle:.1}°, {deviation:+.2} µm");
+            Some(if name.is_empty() {
+                at
+            } else {
+                format!("{name}\n{at}")
+            })
+        })
+        .height(height)
+        .show(ui, |plot| {
+            for k in 1..=9 {
+                let r = f64::from(k) * div;
+                let (w, c) = if k == 5 {
+                    (1.8, strong)
+                } else {
+                    (0.6, Color32::from_gray(190))
+                };
+                plot.add(
+                    Curve::new("", ring(r), gpu.clone())
+                        .width(w)
+                        .color(c)
+                        .allow_hover(false),
+                );
+            }
+            for (d, v) in traces.iter() {
+                let (name, colour) = match d {
+                    crate::measurement::plan::Direction::Ccw => (
+                        "jig test with this model, CCW",
+                        Color32::from_rgb(20, 90, 230),
+                    ),
+                    crate::measurement::plan::Direction::Cw => (
+                        "jig test with this model, CW",
+                        Color32::from_rgb(0, 170, 200),
+                    ),
+                };
+                plot.add(
+                    Curve::new(name, trace_points(&v.theta, &v.measured_um), gpu.clone())
+                        .width(2.0)
+                        .color(colour),
+                );
+                // One legend entry for both directions of the same colour.
+                if !v.predicted_um.is_empty() && with_calibration {
+                    plot.add(
+                        Curve::new(
+                            "model prediction of the calibration trace",
+                            trace_points(&v.calibration_theta, &v.predicted_um),
+                            gpu.clone(),
+                        )
+                        .width(1.5)
+                        .color(Color32::from_rgb(240, 110, 10)),
+                    );
+                }
+                if !v.calibration_um.is_empty() && with_calibration {
+                    plot.add(
+                        Curve::new(
+                            "calibration trace",
+                            trace_points(&v.calibration_theta, &v.calibration_um),
+                            gpu.clone(),
+                        )
+                        .width(1.0)
+                        .color(Color32::from_rgb(130, 20, 150)),
+                    );
+                }
+            }
+        });
+}
+
+/// The angle (degrees, 0–360) and the deviation from the reference circle (µm) of a point of
+/// the polar plot, whose reference circle has the radius `r0_um`.
+fn polar_readout(p: [f64; 2], r0_um: f64) -> (f64, f64) {
+    let angle = p[1].atan2(p[0]).to_degrees().rem_euclid(360.0);
+    (angle, p[0].hypot(p[1]) - r0_um)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::polar_readout;
+
+    #[test]
+    fn the_polar_readout_is_the_angle_and_the_deviation() {
+        let r0 = 25.0;
+        // 3 µm outside the reference circle at 120°.
+        let a = 120f64.to_radians();
+        let (angle, dev) = polar_readout([(r0 + 3.0) * a.cos(), (r0 + 3.0) * a.sin()], r0);
+        assert!((angle - 120.0).abs() < 1e-9 && (dev - 3.0).abs() < 1e-9);
+        // Below the x axis the angle goes on past 180°, inside the circle the deviation is
+        // negative.
+        let (angle, dev) = polar_readout([0.0, -(r0 - 2.0)], r0);
+        assert!((angle - 270.0).abs() < 1e-9 && (dev + 2.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,48 @@
+//! Table III: every position, the mean and the maximum, per scheme, beside the paper's values,
+//! the best of each row marked (ties all marked), from [`crate::report::table3`].
+
+use egui::{Color32, RichText};
+
+use crate::app::HexacalApp;
+use crate::report::fmt_1;
+
+pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let table = crate::report::table3(&app.study);
+    ui.label("Table III after each scheme's calibration: this study | the paper (µm); ★ best of the row.");
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        for section in &table.sections {
+            ui.strong(section.title);
+            egui::Grid::new(section.key).show(ui, |ui| {
+                ui.label("pos");
+                for s in &table.schemes {
+                    let text = RichText::new(s.label());
+                    ui.label(if *s == app.view.scheme {
+                        text.strong().underline()
+                    } else {
+                        text
+                    });
+                }
+                ui.end_row();
+                for row in section.rows.iter().chain([&section.mean, &section.max]) {
+                    ui.label(&row.label);
+                    for (s, c) in table.schemes.iter().zip(&row.cells) {
+                        let ours = c.value_um.map_or("—".into(), fmt_1);
+                        let theirs = c.paper_um.map_or("—".into(), fmt_1);
+                        let mut text = if c.best {
+                            RichText::new(format!("★ {ours} | {theirs}"))
+                                .color(Color32::from_rgb(40, 160, 60))
+                                .strong()
+                        } else {
+                            RichText::new(format!("{ours} | {theirs}"))
+                        };
+                        if *s == app.view.scheme {
+                            text = text.underline();
+                        }
+                        ui.label(text);
+                    }
+                    ui.end_row();
+                }
+            });
+        }
+    });
+}

@@ -1,0 +1,27 @@
+//! What every table, plot and report shows, built once from a [`crate::study::Study`] as data:
+//! Table III beside the paper with the best values marked, Fig. 7, the identified parameters
+//! with their uncertainty and correlations, and the round scales the plots use. The command
+//! line, the app's tabs (and the HTML report) only format these; none of them computes a
+//! figure of its own.
+//!
+//! A new section is one new file here with a builder from the study, and a formatter where it
+//! is shown.
+
+pub mod fig7;
+pub mod parameters;
+pub mod scale;
+pub mod table3;
+
+pub use fig7::{Fig7, fig7};
+pub use parameters::{ParameterRow, ParameterTable, parameter_table};
+pub use scale::round_1_2_5;
+pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};
+
+/// `v` with one decimal, never "-0.0" (a value that rounds to zero reads 0.0).
+pub fn fmt_1(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".into();
+    }
+    let r = (v * 10.0).round() / 10.0;
+    format!("{:.1}", if r == 0.0 { 0.0 } else { r })
+}

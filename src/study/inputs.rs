@@ -1,0 +1,71 @@
+//! Where a study comes from: the machine, plan and scenario files (the built-ins where none is
+//! named), or a scenario edited in the app; and loading them into a computed [`Study`].
+
+use std::path::PathBuf;
+
+use crate::input::InputError;
+use crate::measurement::{Scenario, TestPlan};
+use crate::model::Machine;
+use crate::study::{Study, StudyError, StudyOptions};
+
+/// The files of a study.
+#[derive(Clone, Debug, Default)]
+pub struct StudyInputs {
+    /// Machine file (built-in when `None`).
+    pub machine: Option<PathBuf>,
+    /// Plan file.
+    pub plan: Option<PathBuf>,
+    /// Scenario file.
+    pub scenario: Option<PathBuf>,
+    /// A scenario edited in the UI, used instead of the file.
+    pub scenario_override: Option<Scenario>,
+}
+
+/// Why a study could not be loaded or computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LoadError {
+    /// A file could not be read.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The study could not be computed.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+}
+
+impl StudyInputs {
+    /// The machine these inputs name.
+    pub fn machine(&self) -> Result<Machine, InputError> {
+        match &self.machine {
+            Some(p) => Machine::load(p),
+            None => Ok(Machine::builtin()),
+        }
+    }
+
+    /// The plan these inputs name.
+    pub fn plan(&self) -> Result<TestPlan, InputError> {
+        match &self.plan {
+            Some(p) => TestPlan::load(p),
+            None => Ok(TestPlan::builtin()),
+        }
+    }
+
+    /// The scenario these inputs name (the edited one first).
+    pub fn scenario(&self) -> Result<Scenario, InputError> {
+        if let Some(s) = &self.scenario_override {
+            return Ok(s.clone());
+        }
+        match &self.scenario {
+            Some(p) => Scenario::load(p),
+            None => Ok(Scenario::builtin()),
+        }
+    }
+}
+
+/// Loads the inputs and runs the whole study (all four schemes, the evaluation).
+pub fn compute_study(inputs: &StudyInputs) -> Result<Study, LoadError> {
+    let machine = inputs.machine()?;
+    let plan = inputs.plan()?;
+    let scenario = inputs.scenario()?;
+    let options = StudyOptions::standard(&plan);
+    Ok(Study::run(machine, plan, scenario, &options, &|_| {})?)
+}
