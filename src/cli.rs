@@ -150,12 +150,26 @@ impl SamplingArgs {
             SamplingOptions::standard(plan)
         };
         if let Some(n) = self.samples {
-            if n < 8 {
-                bail!("--samples: expected at least 8 samples per circle, found {n}");
+            let max = hexacal::measurement::plan::MAX_SAMPLES_PER_CIRCLE;
+            if !(8..=max).contains(&n) {
+                bail!("--samples: expected 8 to {max} samples per circle, found {n}");
             }
             s.samples_per_circle = n;
         }
         Ok(s)
+    }
+}
+
+/// A finite length in mm (a NaN or infinite tool would give lengths of no meaning).
+fn finite_mm(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a length in mm, found `{text}`"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite length in mm, found `{text}`"))
     }
 }
 
@@ -265,7 +279,7 @@ struct InverseArgs {
     #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
     pose: String,
     /// Tool length below the spindle nose, mm (default: the machine's reference tool).
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true, value_parser = finite_mm)]
     tool: Option<f64>,
     /// Machine file (default: built-in).
     #[arg(long, value_name = "FILE")]
@@ -284,7 +298,7 @@ struct ForwardArgs {
     #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
     start: Option<String>,
     /// Tool length below the spindle nose, mm (default: the machine's reference tool).
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true, value_parser = finite_mm)]
     tool: Option<f64>,
     /// Machine file (default: built-in).
     #[arg(long, value_name = "FILE")]

@@ -51,10 +51,58 @@ impl InputError {
     }
 }
 
-/// Reads a whole text file, naming it in the error.
+/// The largest TOML file read (machines, plans, scenarios, manifests), bytes.
+pub const MAX_TOML_BYTES: u64 = 4 << 20;
+/// The largest data file read (a trace CSV: a 1 kHz capture of a whole circle is about 2 MB),
+/// bytes.
+pub const MAX_DATA_BYTES: u64 = 256 << 20;
+
+/// Opens a user's file for reading: a regular file (symbolic links followed) of at most
+/// `max_bytes`. A FIFO, a device or a folder is refused rather than read (a FIFO would block
+/// forever, `/dev/zero` would never end), and so is a file over the cap.
+pub fn open_regular(path: &Path, max_bytes: u64) -> Result<std::fs::File, InputError> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a folder"
+        } else {
+            "not a regular file (a FIFO, socket or device)"
+        };
+        return Err(InputError::new(
+            path,
+            format!("expected a regular file, found {kind}"),
+        ));
+    }
+    if meta.len() > max_bytes {
+        return Err(InputError::new(
+            path,
+            format!(
+                "the file is {} bytes; at most {max_bytes} are read",
+                meta.len()
+            ),
+        ));
+    }
+    std::fs::File::open(path).map_err(|e| InputError::new(path, format!("cannot read file: {e}")))
+}
+
+/// Reads a whole text file (a regular file of at most [`MAX_TOML_BYTES`]), naming it in the
+/// error.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
-    std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))
+    use std::io::Read as _;
+    let file = open_regular(path, MAX_TOML_BYTES)?;
+    let mut text = String::new();
+    // The cap holds even if the file grows after it was measured.
+    file.take(MAX_TOML_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))?;
+    if text.len() as u64 > MAX_TOML_BYTES {
+        return Err(InputError::new(
+            path,
+            format!("the file is over {MAX_TOML_BYTES} bytes"),
+        ));
+    }
+    Ok(text)
 }
 
 /// Parses TOML text into `T`, reporting the line and column of the first problem.
@@ -104,5 +152,31 @@ pub fn check_finite(path: &Path, field: &str, values: &[f64]) -> Result<(), Inpu
             ),
         )),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folders_devices_and_oversized_files_are_refused() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let e = read_text(dir.path()).expect_err("a folder");
+        assert!(e.message.contains("a folder"), "{e}");
+        #[cfg(unix)]
+        {
+            let e = read_text(Path::new("/dev/zero")).expect_err("a device");
+            assert!(e.message.contains("not a regular file"), "{e}");
+            let link = dir.path().join("zero.toml");
+            std::os::unix::fs::symlink("/dev/zero", &link).expect("symlink");
+            let e = read_text(&link).expect_err("a link to a device");
+            assert!(e.to_string().contains("zero.toml"), "{e}");
+        }
+        let big = dir.path().join("big.csv");
+        std::fs::write(&big, vec![b'1'; 100]).expect("write");
+        let e = open_regular(&big, 50).expect_err("over the cap");
+        assert!(e.message.contains("100 bytes"), "{e}");
+        assert!(open_regular(&big, 100).is_ok());
     }
 }

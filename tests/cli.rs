@@ -233,6 +233,44 @@ fn bad_plans_and_scenarios_are_refused() {
         d,
         &["8 samples", "24 free parameters", "too few"],
     );
+    // Sizes that would exhaust memory or time are refused by the plan, naming the field.
+    for (name, from, to, field) in [
+        (
+            "huge.toml",
+            "samples_per_circle = 360",
+            "samples_per_circle = 100000000000",
+            "samples_per_circle",
+        ),
+        (
+            "slow.toml",
+            "feed_mm_per_min = 1000.0",
+            "feed_mm_per_min = 1e-300",
+            "feed_mm_per_min",
+        ),
+        (
+            "step.toml",
+            "step_mm = ",
+            "step_mm = 1e-7 #",
+            "evaluation.parallelity",
+        ),
+        (
+            "twice.toml",
+            "{ number = 2, xy_mm",
+            "{ number = 1, xy_mm",
+            "bore number 1 appears twice",
+        ),
+        (
+            "nopos.toml",
+            "positions = [\"a\", \"d\", \"f\", \"h\", \"j\", \"k\", \"l\", \"n\"]",
+            "positions = []",
+            "evaluation.positions",
+        ),
+    ] {
+        assert!(plan.contains(from), "{from}");
+        std::fs::write(d.join(name), plan.replacen(from, to, 1)).expect("w");
+        fails_with(&["reproduce", "--plan", name], d, &[name, field]);
+        fails_with(&["reproduce", "--raw", "--plan", name], d, &[name, field]);
+    }
     std::fs::write(
         d.join("neg.toml"),
         "name = \"n\"\n[ballbar]\nnoise_sigma_um = -1.0\n",
@@ -294,7 +332,27 @@ fn bad_trace_files_report_file_line_and_column() {
         &["d-ccw.csv:1", "angle_deg,deviation_um"],
     );
     std::fs::remove_file(&csv).expect("rm");
-    fails_with(&["calibrate", "tr"], d, &["d-ccw.csv", "cannot open"]);
+    fails_with(&["calibrate", "tr"], d, &["d-ccw.csv", "cannot read"]);
+    // A trace that is a link to a device, or a FIFO, is refused, never read (it would not end,
+    // or block for ever).
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("/dev/zero", &csv).expect("symlink");
+        fails_with(
+            &["calibrate", "tr"],
+            d,
+            &["d-ccw.csv", "not a regular file"],
+        );
+        std::fs::remove_file(&csv).expect("rm");
+        let made = Command::new("mkfifo").arg(&csv).status().expect("mkfifo");
+        assert!(made.success());
+        fails_with(
+            &["calibrate", "tr"],
+            d,
+            &["d-ccw.csv", "not a regular file"],
+        );
+        std::fs::remove_file(&csv).expect("rm");
+    }
     let manifest = d.join("tr/manifest.toml");
     let m = std::fs::read_to_string(&manifest).expect("manifest");
     std::fs::write(
@@ -316,6 +374,20 @@ fn kinematics_commands_round_trip() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(v["reachable"], true);
+    // A tool of no length is refused, not turned into null lengths; a negative one is a
+    // number, not an option.
+    for bad in ["nan", "inf", "-inf"] {
+        fails_with(
+            &["inverse", "--pose", "0,0,200,0,0,0", "--tool", bad],
+            dir.path(),
+            &["--tool", "finite"],
+        );
+    }
+    let (code, _, err) = hexacal(
+        &["inverse", "--pose", "0,0,200,0,0,0", "--tool", "-5"],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
     let lengths: Vec<String> = v["lengths_mm"]
         .as_array()
         .expect("l")

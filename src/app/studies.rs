@@ -68,7 +68,7 @@ impl HexacalApp {
                 .collect()
         });
         for path in dropped {
-            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let text = crate::input::read_text(&path).unwrap_or_default();
             // The file's own fields tell what it is.
             let slot = if text.contains("base_joints_mm") {
                 0

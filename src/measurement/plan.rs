@@ -9,6 +9,12 @@ use serde::{Deserialize, Serialize};
 use crate::input::{InputError, check_finite, load_toml, parse_toml};
 use crate::model::Pose;
 
+/// The most samples a plan may ask for per circle (sampled or raw): above a 1 kHz bar's count
+/// on a circle of radius 300 mm at 100 mm/min (1.1 million), far above any real capture.
+pub const MAX_SAMPLES_PER_CIRCLE: usize = 2_000_000;
+/// The most steps of the parallelity move (one forward solve each).
+pub const MAX_PARALLELITY_STEPS: usize = 1_000_000;
+
 /// Direction of travel around a test circle, seen from above (+Z).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -289,10 +295,19 @@ impl TestPlan {
                 "feed_mm_per_min and ballbar_sample_rate_hz: expected positive values".into(),
             );
         }
-        if self.samples_per_circle < 8 {
+        if !(8..=MAX_SAMPLES_PER_CIRCLE).contains(&self.samples_per_circle) {
             return err(format!(
-                "samples_per_circle: expected at least 8 samples per circle, found {}",
+                "samples_per_circle: expected 8 to {MAX_SAMPLES_PER_CIRCLE} samples per circle, found {}",
                 self.samples_per_circle
+            ));
+        }
+        // What `--raw` samples: one circle at the feed, at the bar's rate.
+        let raw_seconds = std::f64::consts::TAU * self.radius_mm / (self.feed_mm_per_min / 60.0);
+        let raw = raw_seconds * self.ballbar_sample_rate_hz;
+        if !(raw.is_finite() && raw <= MAX_SAMPLES_PER_CIRCLE as f64) {
+            return err(format!(
+                "feed_mm_per_min = {}, ballbar_sample_rate_hz = {}: a circle of radius {} mm would take {raw:.3e} samples at the bar's rate; at most {MAX_SAMPLES_PER_CIRCLE} are allowed (is the feed in mm/min?)",
+                self.feed_mm_per_min, self.ballbar_sample_rate_hz, self.radius_mm
             ));
         }
         if self.directions.is_empty() {
@@ -301,8 +316,12 @@ impl TestPlan {
         if self.tests.is_empty() {
             return err("tests: the plan has no circular test".into());
         }
+        let mut numbers = std::collections::BTreeSet::new();
         for b in &self.jig.bores {
             check_finite(path, &format!("jig.bores (number {})", b.number), &b.xy_mm)?;
+            if !numbers.insert(b.number) {
+                return err(format!("jig.bores: bore number {} appears twice", b.number));
+            }
         }
         for (name, h) in &self.jig.holders {
             check_finite(
@@ -352,7 +371,16 @@ impl TestPlan {
                 ));
             }
         }
+        if self.evaluation.positions.is_empty() {
+            return err(
+                "evaluation.positions: expected at least one test to evaluate (the first sets the work offset)".into(),
+            );
+        }
+        let mut listed = std::collections::BTreeSet::new();
         for p in &self.evaluation.positions {
+            if !listed.insert(p) {
+                return err(format!("evaluation.positions: \"{p}\" is listed twice"));
+            }
             if !seen.contains(p) {
                 return err(format!(
                     "evaluation.positions: \"{p}\" is not a test of this plan"
@@ -366,6 +394,12 @@ impl TestPlan {
         let pa = &self.evaluation.parallelity;
         if !(pa.length_mm > 0.0 && pa.step_mm > 0.0) {
             return err("evaluation.parallelity: expected positive length_mm and step_mm".into());
+        }
+        let steps = pa.length_mm / pa.step_mm;
+        if !(steps.is_finite() && steps <= MAX_PARALLELITY_STEPS as f64) {
+            return err(format!(
+                "evaluation.parallelity: length_mm / step_mm = {steps:.3e} steps; at most {MAX_PARALLELITY_STEPS} are allowed"
+            ));
         }
         Ok(())
     }

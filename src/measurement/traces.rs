@@ -276,8 +276,7 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
 /// Reads one trace CSV: a header `angle_deg,deviation_um`, then one sample a line; `#` starts
 /// a comment line.
 pub fn read_trace_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
-    let file = std::fs::File::open(path)
-        .map_err(|e| InputError::new(path, format!("cannot open trace: {e}")))?;
+    let file = crate::input::open_regular(path, crate::input::MAX_DATA_BYTES)?;
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)

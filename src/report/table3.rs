@@ -56,11 +56,15 @@ pub struct Table3 {
 
 type Metric = fn(&PositionResult) -> f64;
 
+/// One section's key, title, metric, published values and how many leading positions its mean
+/// leaves out.
+type SectionSpec<'a> = (&'static str, &'static str, Metric, &'a Vec<[f64; 4]>, usize);
+
 /// Table III of `study`.
 pub fn table3(study: &Study) -> Table3 {
     let paper = PaperTable3::published();
     let schemes: Vec<Scheme> = study.results.iter().map(|r| r.scheme).collect();
-    let specs: [(&str, &str, Metric, &Vec<[f64; 4]>, usize); 3] = [
+    let specs: [SectionSpec<'_>; 3] = [
         (
             "a",
             "(a) Centre deviation (work offset zeroed at the first position)",
