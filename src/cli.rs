@@ -16,7 +16,7 @@ use hexacal::calibration::{Problem, SolverOptions, identify};
 use hexacal::evaluation::evaluate_scheme;
 use hexacal::measurement::scenario::streams;
 use hexacal::measurement::{
-    SamplingOptions, Scenario, Scheme, TestPlan, read_trace_set, simulate, write_trace_set,
+    SamplingOptions, Scenario, Scheme, TestPlan, simulate, write_trace_set,
 };
 use hexacal::model::params::ParamSet;
 use hexacal::model::{ForwardOptions, KinematicParams, Machine, Pose, forward, inverse};
@@ -230,9 +230,14 @@ struct SimulateArgs {
 struct CalibrateArgs {
     /// Trace folder (or its manifest.toml).
     traces: PathBuf,
-    /// Machine file the traces were measured on (default: built-in).
+    /// Machine file the traces were measured on (default: built-in). Its name must be the
+    /// manifest's `machine`.
     #[arg(long, value_name = "FILE")]
     machine: Option<PathBuf>,
+    /// Plan the traces follow: its name must be the manifest's `plan`, and every test one of
+    /// its tests (default: the built-in plan when the manifest names it).
+    #[arg(long, value_name = "FILE")]
+    plan: Option<PathBuf>,
     /// Scenario with the true errors, when the traces are simulated: adds truth and recovery.
     #[arg(long, value_name = "FILE")]
     truth: Option<PathBuf>,
@@ -399,7 +404,13 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         None => Machine::builtin(),
     };
     let truth = a.truth.as_deref().map(Scenario::load).transpose()?;
-    let set = read_trace_set(&a.traces)?;
+    let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
+    let set = hexacal::measurement::trace_match::read_checked(
+        &a.traces,
+        &machine,
+        a.machine.is_some(),
+        plan.as_ref(),
+    )?;
     let options = a.solver.options()?;
     let pb = spinner(&format!("identifying from {} samples", set.sample_count()));
     let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));

@@ -341,7 +341,7 @@ fn bad_trace_files_report_file_line_and_column() {
         fails_with(
             &["calibrate", "tr"],
             d,
-            &["d-ccw.csv", "not a regular file"],
+            &["d-ccw.csv", "outside the trace folder"],
         );
         std::fs::remove_file(&csv).expect("rm");
         let made = Command::new("mkfifo").arg(&csv).status().expect("mkfifo");

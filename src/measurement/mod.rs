@@ -7,6 +7,9 @@ pub mod plan;
 pub mod rng;
 pub mod scenario;
 pub mod scheme;
+pub mod trace_checks;
+pub mod trace_csv;
+pub mod trace_match;
 pub mod traces;
 
 pub use ballbar::{SamplingOptions, SimulationError, simulate};

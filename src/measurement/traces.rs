@@ -10,6 +10,10 @@ use serde::{Deserialize, Serialize};
 use crate::input::{InputError, check_finite, load_toml};
 use crate::measurement::plan::Direction;
 use crate::measurement::scheme::Scheme;
+use crate::measurement::trace_checks::{
+    MAX_TRACES, check_samples, check_spreads, check_unique, entry_path,
+};
+use crate::measurement::trace_csv::{TraceSamples, read_trace_csv};
 use crate::model::{KinematicParams, STRUTS};
 
 /// Identifier of the manifest format.
@@ -96,7 +100,10 @@ struct ManifestEntry {
     tool_length_mm: f64,
     center_mm: [f64; 3],
     orientation_deg: [f64; 2],
-    fixed_ball_mm: [f64; 3],
+    /// Required for Proposed (the jig's CMM position); the conventional schemes set the ball
+    /// under the spindle, so for them it defaults to the commanded centre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fixed_ball_mm: Option<[f64; 3]>,
 }
 
 /// File name of a trace's CSV.
@@ -145,7 +152,7 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
             tool_length_mm: t.tool_length_mm,
             center_mm: t.center_mm,
             orientation_deg: t.orientation_deg,
-            fixed_ball_mm: t.fixed_ball_mm,
+            fixed_ball_mm: Some(t.fixed_ball_mm),
         });
     }
     let manifest = Manifest {
@@ -157,7 +164,7 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
         controller,
         traces: entries,
     };
-    let text = toml::to_string_pretty(&manifest)
+    let text = toml::to_string(&manifest)
         .map_err(|e| InputError::new(&manifest_path, format!("cannot encode manifest: {e}")))?;
     let mut f = std::fs::File::create(&manifest_path)
         .map_err(|e| InputError::new(&manifest_path, format!("cannot write: {e}")))?;
@@ -166,13 +173,19 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
     Ok(())
 }
 
-/// Reads a trace folder (or the manifest file itself).
-pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
-    let manifest_path: PathBuf = if path.is_dir() {
+/// The manifest of a trace folder (or the manifest file itself).
+pub fn manifest_path(path: &Path) -> PathBuf {
+    if path.is_dir() {
         path.join(MANIFEST_NAME)
     } else {
         path.to_path_buf()
-    };
+    }
+}
+
+/// Reads a trace folder (or the manifest file itself). It does not know the machine or plan
+/// the traces are used with: [`crate::measurement::trace_match::read_checked`] checks those.
+pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
+    let manifest_path = manifest_path(path);
     if !manifest_path.exists() {
         return Err(InputError::new(
             &manifest_path,
@@ -231,6 +244,21 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
             "traces: the manifest lists no trace",
         ));
     }
+    if m.traces.len() > MAX_TRACES {
+        return Err(InputError::new(
+            &manifest_path,
+            format!(
+                "traces: the manifest lists {} traces; at most {MAX_TRACES} are read",
+                m.traces.len()
+            ),
+        ));
+    }
+    check_unique(
+        &manifest_path,
+        m.traces
+            .iter()
+            .map(|e| (e.test.clone(), e.direction, e.file.clone())),
+    )?;
     let mut traces = Vec::with_capacity(m.traces.len());
     for (i, e) in m.traces.iter().enumerate() {
         let field = format!("traces[{i}] ({} {})", e.test, e.direction.as_str());
@@ -240,17 +268,36 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
             &format!("{field}.orientation_deg"),
             &e.orientation_deg,
         )?;
+        let fixed_ball_mm = match (e.fixed_ball_mm, m.scheme) {
+            (Some(b), _) => b,
+            (None, Scheme::Proposed) => {
+                return Err(InputError::new(
+                    &manifest_path,
+                    format!(
+                        "{field}.fixed_ball_mm: Proposed needs the fixed ball's measured (CMM) position in its bore"
+                    ),
+                ));
+            }
+            (None, _) => e.center_mm,
+        };
         check_finite(
             &manifest_path,
             &format!("{field}.fixed_ball_mm"),
-            &e.fixed_ball_mm,
+            &fixed_ball_mm,
         )?;
         check_finite(
             &manifest_path,
             &format!("{field}.tool_length_mm"),
             &[e.tool_length_mm],
         )?;
-        let (angles_deg, deviation_um) = read_trace_csv(&dir.join(&e.file))?;
+        let csv = entry_path(&dir, &manifest_path, &field, &e.file)?;
+        let samples = read_trace_csv(&csv)?;
+        check_samples(&csv, e.direction, &samples)?;
+        let TraceSamples {
+            angles_deg,
+            deviation_um,
+            ..
+        } = samples;
         traces.push(Trace {
             test: e.test.clone(),
             direction: e.direction,
@@ -258,11 +305,18 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
             tool_length_mm: e.tool_length_mm,
             center_mm: e.center_mm,
             orientation_deg: e.orientation_deg,
-            fixed_ball_mm: e.fixed_ball_mm,
+            fixed_ball_mm,
             angles_deg,
             deviation_um,
         });
     }
+    let csvs: Vec<PathBuf> = m.traces.iter().map(|e| dir.join(&e.file)).collect();
+    let spreads: Vec<(&Path, &[f64])> = csvs
+        .iter()
+        .zip(&traces)
+        .map(|(p, t)| (p.as_path(), t.deviation_um.as_slice()))
+        .collect();
+    check_spreads(&spreads, m.radius_mm)?;
     Ok(TraceSet {
         scheme: m.scheme,
         plan: m.plan,
@@ -271,83 +325,4 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
         controller,
         traces,
     })
-}
-
-/// Reads one trace CSV: a header `angle_deg,deviation_um`, then one sample a line; `#` starts
-/// a comment line.
-pub fn read_trace_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
-    let file = crate::input::open_regular(path, crate::input::MAX_DATA_BYTES)?;
-    let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
-    let headers = reader
-        .headers()
-        .map_err(|e| csv_error(path, &e))?
-        .iter()
-        .map(str::to_string)
-        .collect::<Vec<_>>();
-    if headers != ["angle_deg", "deviation_um"] {
-        return Err(InputError::at(
-            path,
-            1,
-            None,
-            format!(
-                "expected the header `angle_deg,deviation_um`, found `{}`",
-                headers.join(",")
-            ),
-        ));
-    }
-    let mut angles = Vec::new();
-    let mut devs = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| csv_error(path, &e))?;
-        let line = record.position().map_or(0, |p| p.line() as usize);
-        if record.len() != 2 {
-            return Err(InputError::at(
-                path,
-                line,
-                None,
-                format!("expected 2 fields, found {}", record.len()),
-            ));
-        }
-        let mut values = [0.0; 2];
-        for (col, name) in ["angle_deg", "deviation_um"].iter().enumerate() {
-            let field = &record[col];
-            let v: f64 = field.parse().map_err(|_| {
-                InputError::at(
-                    path,
-                    line,
-                    Some(col + 1),
-                    format!("{name}: expected a number, found `{field}`"),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(InputError::at(
-                    path,
-                    line,
-                    Some(col + 1),
-                    format!("{name}: expected a finite number, found `{field}`"),
-                ));
-            }
-            values[col] = v;
-        }
-        angles.push(values[0]);
-        devs.push(values[1]);
-    }
-    if angles.len() < 8 {
-        return Err(InputError::new(
-            path,
-            format!("expected at least 8 samples, found {}", angles.len()),
-        ));
-    }
-    Ok((angles, devs))
-}
-
-fn csv_error(path: &Path, e: &csv::Error) -> InputError {
-    match e.position() {
-        Some(p) => InputError::at(path, p.line() as usize, None, e.to_string()),
-        None => InputError::new(path, e.to_string()),
-    }
 }
