@@ -1,6 +1,7 @@
 //! Command line: `simulate`, `calibrate`, `evaluate`, `reproduce`, `inverse`, `forward`.
 //! Human tables by default, `--json` for machines. Thin: the work is in the library.
 
+mod program;
 mod report;
 mod snapshot;
 
@@ -44,6 +45,8 @@ enum Command {
     Inverse(InverseArgs),
     /// Forward kinematics: the pose of six strut lengths.
     Forward(ForwardArgs),
+    /// Write the part program of each test's ball-bar capture (RS-274, as LinuxCNC reads it).
+    Program(program::ProgramArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
@@ -343,6 +346,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Inverse(a)) => inverse_cmd(a),
         Some(Command::Forward(a)) => forward_cmd(a),
         Some(Command::Snapshot(a)) => snapshot::run(*a),
+        Some(Command::Program(a)) => program::run(a),
     }
 }
 

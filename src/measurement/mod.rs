@@ -2,7 +2,9 @@
 //! procedure, and trace files.
 
 pub mod ballbar;
+pub mod capture_protocol;
 pub mod circle;
+pub mod gcode;
 pub mod plan;
 pub mod rng;
 pub mod scenario;

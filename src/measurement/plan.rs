@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::input::{InputError, check_finite, load_toml, parse_toml};
+use crate::measurement::capture_protocol::CaptureSpec;
 use crate::model::Pose;
 
 /// The most samples a plan may ask for per circle (sampled or raw): above a 1 kHz bar's count
@@ -172,6 +173,9 @@ pub struct TestPlan {
     pub tests: Vec<TestSpec>,
     /// Section IV evaluation.
     pub evaluation: EvaluationSpec,
+    /// How each test's capture is run (the part program's timing, which the importer reads).
+    #[serde(default)]
+    pub capture: CaptureSpec,
 }
 
 /// The built-in plan: the 15 tests of Table II.
@@ -394,6 +398,39 @@ impl TestPlan {
         let pa = &self.evaluation.parallelity;
         if !(pa.length_mm > 0.0 && pa.step_mm > 0.0) {
             return err("evaluation.parallelity: expected positive length_mm and step_mm".into());
+        }
+        let c = &self.capture;
+        check_finite(
+            path,
+            "capture (feed_in_mm, dwell_s, acceleration_mm_s2, trim_deg)",
+            &[c.feed_in_mm, c.dwell_s, c.acceleration_mm_s2, c.trim_deg],
+        )?;
+        if !(0.1..=1.5).contains(&c.feed_in_mm) {
+            return err(format!(
+                "capture.feed_in_mm: expected 0.1 to 1.5 mm (the bar reads the feed-in within its ±2 mm range), found {}",
+                c.feed_in_mm
+            ));
+        }
+        if !(0.2..=60.0).contains(&c.dwell_s) {
+            return err(format!(
+                "capture.dwell_s: expected 0.2 to 60 s, found {}",
+                c.dwell_s
+            ));
+        }
+        let v = self.feed_mm_per_min / 60.0;
+        if !(c.acceleration_mm_s2 >= v * v / c.feed_in_mm && c.acceleration_mm_s2 <= 1e6) {
+            return err(format!(
+                "capture.acceleration_mm_s2: expected at least {:.1} mm/s² (the feed-in must reach the feed) and at most 1e6, found {}",
+                v * v / c.feed_in_mm,
+                c.acceleration_mm_s2
+            ));
+        }
+        let ramp_deg = (v * v / (2.0 * c.acceleration_mm_s2) / self.radius_mm).to_degrees();
+        if !(c.trim_deg > ramp_deg && c.trim_deg < 45.0) {
+            return err(format!(
+                "capture.trim_deg: expected more than the acceleration ramp ({ramp_deg:.3}°) and less than 45°, found {}",
+                c.trim_deg
+            ));
         }
         let steps = pa.length_mm / pa.step_mm;
         if !(steps.is_finite() && steps <= MAX_PARALLELITY_STEPS as f64) {
