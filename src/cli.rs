@@ -1,6 +1,7 @@
 //! Command line: `simulate`, `calibrate`, `evaluate`, `reproduce`, `inverse`, `forward`.
 //! Human tables by default, `--json` for machines. Thin: the work is in the library.
 
+mod capture;
 mod program;
 mod report;
 mod snapshot;
@@ -47,6 +48,8 @@ enum Command {
     Forward(ForwardArgs),
     /// Write the part program of each test's ball-bar capture (RS-274, as LinuxCNC reads it).
     Program(program::ProgramArgs),
+    /// Import raw ball-bar captures (time series of whole programs) into a trace folder.
+    Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
@@ -224,6 +227,8 @@ struct SimulateArgs {
     files: StudyFiles,
     #[command(flatten)]
     sampling: SamplingArgs,
+    #[command(flatten)]
+    raw: capture::RawCaptureArgs,
     /// Print a JSON summary.
     #[arg(long)]
     json: bool,
@@ -231,7 +236,8 @@ struct SimulateArgs {
 
 #[derive(Args)]
 struct CalibrateArgs {
-    /// Trace folder (or its manifest.toml).
+    /// Trace folder (or its manifest.toml), or a folder of raw captures (captures.toml),
+    /// imported on the way.
     traces: PathBuf,
     /// Machine file the traces were measured on (default: built-in). Its name must be the
     /// manifest's `machine`.
@@ -347,6 +353,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Forward(a)) => forward_cmd(a),
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Program(a)) => program::run(a),
+        Some(Command::Import(a)) => capture::import(a),
     }
 }
 
@@ -373,6 +380,9 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let machine = a.files.machine()?;
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;
+    if a.raw.raw_capture {
+        return capture::simulate_raw(&machine, &plan, &scenario, a.scheme, &a.raw, &a.out);
+    }
     let sampling = a.sampling.options(&plan)?;
     let tests = plan.resolved_tests();
     let pb = spinner(&format!(
@@ -409,12 +419,7 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     };
     let truth = a.truth.as_deref().map(Scenario::load).transpose()?;
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
-    let set = hexacal::measurement::trace_match::read_checked(
-        &a.traces,
-        &machine,
-        a.machine.is_some(),
-        plan.as_ref(),
-    )?;
+    let set = capture::load_traces(&a.traces, &machine, a.machine.is_some(), plan.as_ref())?;
     let options = a.solver.options()?;
     let pb = spinner(&format!("identifying from {} samples", set.sample_count()));
     let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));

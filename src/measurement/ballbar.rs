@@ -100,14 +100,53 @@ pub fn check_test_reachable(
 
 /// Per-test random set-up: drawn in test order before the parallel part, so results do not
 /// depend on thread scheduling.
-struct Setup {
+pub(crate) struct Setup {
     /// True fixed-ball position, or `None` when it is set under the spindle.
-    ball_in_bore: Option<Vector3<f64>>,
+    pub ball_in_bore: Option<Vector3<f64>>,
     /// Shift of a ball set under the spindle from the actual tool tip, mm.
-    ball_shift: Vector3<f64>,
+    pub ball_shift: Vector3<f64>,
     /// Moving-ball offset in the tool frame, mm.
-    moving_offset: Vector3<f64>,
-    noise_seed: u64,
+    pub moving_offset: Vector3<f64>,
+    /// Seed of the test's noise.
+    pub noise_seed: u64,
+}
+
+/// The set-up of each of `tests` measured by `scheme`: the ball in its bore (with the jig's
+/// repeatability) or under the spindle (with the set-up errors), the moving-ball offset and the
+/// noise seed, drawn in test order from `stream`.
+pub(crate) fn draw_setups(
+    tests: &[ResolvedTest],
+    scenario: &Scenario,
+    scheme: Scheme,
+    stream: u64,
+) -> Vec<Setup> {
+    let mut rng = Rng::new(scenario.seed, stream);
+    let mm = 1e-3;
+    tests
+        .iter()
+        .map(|t| {
+            let rep_sigma = scenario.repeatability_um(&t.holder) * mm / MEAN_NORM_3D;
+            let bore = Vector3::from(t.center_mm) + Vector3::from(rng.normal3(rep_sigma));
+            let (shift_sigma, moving_sigma) = match scheme {
+                Scheme::ConvA => (
+                    scenario.setup.fixed_ball_shift_sigma_um,
+                    scenario.setup.moving_ball_offset_sigma_um,
+                ),
+                _ => (
+                    scenario.setup.measurement_uncertainty_um,
+                    scenario.setup.measurement_uncertainty_um,
+                ),
+            };
+            let s = rng.normal3(shift_sigma * mm);
+            let m = rng.normal3(moving_sigma * mm);
+            Setup {
+                ball_in_bore: scheme.uses_jig().then_some(bore),
+                ball_shift: Vector3::new(s[0], s[1], 0.0),
+                moving_offset: Vector3::new(m[0], m[1], 0.0),
+                noise_seed: rng.next_u64(),
+            }
+        })
+        .collect()
 }
 
 /// Where the real machine goes on each test's circle: the actual pose at every commanded
@@ -244,33 +283,7 @@ pub fn measure(
 ) -> TraceSet {
     let radius = plan.radius_mm;
     let n = realised.samples;
-    let mut rng = Rng::new(scenario.seed, stream);
-    let mm = 1e-3;
-    let setups: Vec<Setup> = tests
-        .iter()
-        .map(|t| {
-            let rep_sigma = scenario.repeatability_um(&t.holder) * mm / MEAN_NORM_3D;
-            let bore = Vector3::from(t.center_mm) + Vector3::from(rng.normal3(rep_sigma));
-            let (shift_sigma, moving_sigma) = match scheme {
-                Scheme::ConvA => (
-                    scenario.setup.fixed_ball_shift_sigma_um,
-                    scenario.setup.moving_ball_offset_sigma_um,
-                ),
-                _ => (
-                    scenario.setup.measurement_uncertainty_um,
-                    scenario.setup.measurement_uncertainty_um,
-                ),
-            };
-            let s = rng.normal3(shift_sigma * mm);
-            let m = rng.normal3(moving_sigma * mm);
-            Setup {
-                ball_in_bore: scheme.uses_jig().then_some(bore),
-                ball_shift: Vector3::new(s[0], s[1], 0.0),
-                moving_offset: Vector3::new(m[0], m[1], 0.0),
-                noise_seed: rng.next_u64(),
-            }
-        })
-        .collect();
+    let setups = draw_setups(tests, scenario, scheme, stream);
     let bb = &scenario.ballbar;
     let traces: Vec<Trace> = tests
         .iter()

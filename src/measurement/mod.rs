@@ -2,7 +2,10 @@
 //! procedure, and trace files.
 
 pub mod ballbar;
+pub mod capture;
+pub mod capture_import;
 pub mod capture_protocol;
+pub mod capture_sim;
 pub mod circle;
 pub mod gcode;
 pub mod plan;

@@ -121,6 +121,18 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
             "a trace set is already here; choose another folder or remove it first",
         ));
     }
+    // Nothing is written if any file would be overwritten.
+    if let Some(p) = set
+        .traces
+        .iter()
+        .map(|t| dir.join(trace_file_name(&t.test, t.direction)))
+        .find(|p| p.exists())
+    {
+        return Err(InputError::new(
+            &p,
+            "already exists; choose another folder (nothing was written)",
+        ));
+    }
     std::fs::create_dir_all(dir)
         .map_err(|e| InputError::new(dir, format!("cannot create folder: {e}")))?;
     let controller = (set.controller != KinematicParams::zero()).then(|| ControllerEntry {

@@ -1,0 +1,228 @@
+//! Raw captures on the command line: `simulate --raw-capture` writes a capture folder,
+//! `import` turns one into a trace folder, and `calibrate` reads either kind of folder.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use clap::Args;
+use serde_json::json;
+
+use hexacal::measurement::capture::{
+    CaptureToWrite, is_capture_folder, read_capture_set, write_capture_set,
+};
+use hexacal::measurement::capture_import::{CaptureFindings, import_captures};
+use hexacal::measurement::capture_sim::{CaptureOptions, simulate_captures};
+use hexacal::measurement::{Scenario, Scheme, TestPlan, TraceSet, write_trace_set};
+use hexacal::model::{KinematicParams, Machine};
+
+/// What a simulated capture gets wrong, as a real one does.
+#[derive(Args, Clone)]
+pub struct RawCaptureArgs {
+    /// Write raw captures (a time series per test, as the ball bar records the whole program)
+    /// instead of angle-indexed traces.
+    #[arg(long)]
+    pub raw_capture: bool,
+    /// Largest feed error of a capture, per cent (each capture's is drawn within ±this).
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        value_name = "PCT",
+        requires = "raw_capture"
+    )]
+    pub feed_error_pct: f64,
+    /// Longest start delay, s (capture start to cycle start).
+    #[arg(
+        long,
+        default_value_t = 3.0,
+        value_name = "S",
+        requires = "raw_capture"
+    )]
+    pub start_delay_s: f64,
+    /// A burst of this many dropped samples in each capture's first circle.
+    #[arg(long, default_value_t = 0, value_name = "N", requires = "raw_capture")]
+    pub drop_burst: usize,
+}
+
+/// Writes simulated raw captures of every test of `plan` to `out`.
+pub fn simulate_raw(
+    machine: &Machine,
+    plan: &TestPlan,
+    scenario: &Scenario,
+    scheme: Scheme,
+    args: &RawCaptureArgs,
+    out: &Path,
+) -> Result<()> {
+    if !(args.feed_error_pct.is_finite() && (0.0..=5.0).contains(&args.feed_error_pct)) {
+        bail!(
+            "--feed-error-pct: expected 0 to 5, found {}",
+            args.feed_error_pct
+        );
+    }
+    if !(args.start_delay_s.is_finite() && (0.0..=60.0).contains(&args.start_delay_s)) {
+        bail!(
+            "--start-delay-s: expected 0 to 60 s, found {}",
+            args.start_delay_s
+        );
+    }
+    let options = CaptureOptions {
+        feed_error_pct: args.feed_error_pct,
+        max_start_delay_s: args.start_delay_s,
+        dropped_burst: args.drop_burst.min(1000),
+        ..Default::default()
+    };
+    let tests = plan.resolved_tests();
+    let captures = simulate_captures(
+        machine,
+        plan,
+        &tests,
+        scenario,
+        scheme,
+        &KinematicParams::zero(),
+        &options,
+    )?;
+    let to_write: Vec<CaptureToWrite<'_>> = captures
+        .iter()
+        .map(|c| CaptureToWrite {
+            test: &c.test,
+            fixed_ball_mm: (scheme == Scheme::Proposed).then_some(c.fixed_ball_mm),
+            samples: &c.samples,
+        })
+        .collect();
+    write_capture_set(
+        out,
+        scheme,
+        &machine.name,
+        &plan.name,
+        plan.ballbar_sample_rate_hz,
+        &to_write,
+    )?;
+    let samples: usize = captures.iter().map(|c| c.samples.len()).sum();
+    println!(
+        "{}: wrote {} raw captures ({samples} samples at {} Hz) to {}",
+        scheme.label(),
+        captures.len(),
+        plan.ballbar_sample_rate_hz,
+        out.display()
+    );
+    for c in &captures {
+        println!("  {:<4} feed {:+.3} %", c.test, c.feed_error_pct);
+    }
+    Ok(())
+}
+
+/// `hexacal import`.
+#[derive(Args)]
+pub struct ImportArgs {
+    /// Capture folder (with its captures.toml).
+    pub captures: PathBuf,
+    /// Plan the captures were run with: its [capture] timing is the importer's (default: the
+    /// built-in plan).
+    #[arg(long, value_name = "FILE")]
+    pub plan: Option<PathBuf>,
+    /// Machine file the captures were measured on (default: built-in).
+    #[arg(long, value_name = "FILE")]
+    pub machine: Option<PathBuf>,
+    /// Trace folder to write (must not hold traces already).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The traces of a capture folder, with what the import found.
+pub fn import_folder(
+    path: &Path,
+    plan: Option<&TestPlan>,
+    machine: &Machine,
+) -> Result<(TraceSet, Vec<CaptureFindings>)> {
+    let builtin;
+    let plan = match plan {
+        Some(p) => p,
+        None => {
+            builtin = TestPlan::builtin();
+            &builtin
+        }
+    };
+    let set = read_capture_set(path)?;
+    Ok(import_captures(&set, plan, machine)?)
+}
+
+/// Prints what the import found, to stderr (the command's own output stays on stdout).
+pub fn report_findings(findings: &[CaptureFindings]) {
+    for f in findings {
+        let kept: Vec<String> = f
+            .samples
+            .iter()
+            .map(|(d, n)| format!("{} {n}", d.as_str()))
+            .collect();
+        eprintln!(
+            "{:<4} feed-in at {:.3} s (step {:.1} µm), feed {:+.3} %, samples {}{}",
+            f.test,
+            f.feed_in_s,
+            f.step_um,
+            f.feed_error_pct,
+            kept.join(", "),
+            if f.dropped > 0 {
+                format!(", {} dropped", f.dropped)
+            } else {
+                String::new()
+            }
+        );
+        for w in &f.warnings {
+            eprintln!("     warning: {w}");
+        }
+    }
+}
+
+pub fn import(a: ImportArgs) -> Result<()> {
+    let machine = match &a.machine {
+        Some(p) => Machine::load(p)?,
+        None => Machine::builtin(),
+    };
+    let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
+    let (set, findings) = import_folder(&a.captures, plan.as_ref(), &machine)?;
+    write_trace_set(&a.out, &set)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "captures": findings,
+                "traces": set.traces.len(),
+                "samples": set.sample_count(),
+                "out": a.out.display().to_string(),
+            }))?
+        );
+    } else {
+        report_findings(&findings);
+        println!(
+            "imported {} captures into {} traces ({} samples) in {}",
+            findings.len(),
+            set.traces.len(),
+            set.sample_count(),
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// The traces of `path`: a trace folder, checked against the machine and plan, or a capture
+/// folder, imported.
+pub fn load_traces(
+    path: &Path,
+    machine: &Machine,
+    machine_given: bool,
+    plan: Option<&TestPlan>,
+) -> Result<TraceSet> {
+    if is_capture_folder(path) {
+        let (set, findings) = import_folder(path, plan, machine)?;
+        report_findings(&findings);
+        return Ok(set);
+    }
+    Ok(hexacal::measurement::trace_match::read_checked(
+        path,
+        machine,
+        machine_given,
+        plan,
+    )?)
+}

@@ -1,0 +1,334 @@
+//! From raw captures to angle-indexed traces. In each capture the importer finds the feed-in
+//! and the feed-out (the bar's reading steps by `1000·f` µm; each is timed where the reading
+//! crosses halfway between the plateaus on its two sides, which for the symmetric motion
+//! profile is the move's midpoint in time), estimates the actual feed from the time between
+//! them (the program's dwells are exact; real feeds are off by up to a per cent), maps each
+//! later sample to the commanded angle through the timeline of
+//! [`crate::measurement::capture_protocol`], and keeps each circle's samples from `trim_deg`
+//! to `360 − trim_deg`, away from the acceleration ramps. What it finds per capture is reported.
+
+use crate::input::InputError;
+use crate::measurement::capture::{Capture, CaptureSet};
+use crate::measurement::capture_protocol::{Timeline, move_position_mm};
+use crate::measurement::plan::{Direction, TestPlan};
+use crate::measurement::trace_checks::MAX_DEVIATION_UM;
+use crate::measurement::traces::{Trace, TraceSet};
+use crate::model::Machine;
+
+/// What the importer found in one capture.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CaptureFindings {
+    /// Test name.
+    pub test: String,
+    /// When the feed-in's midpoint came, s from the start of the capture.
+    pub feed_in_s: f64,
+    /// The feed-in step, µm (expected `1000·f`).
+    pub step_um: f64,
+    /// The actual feed relative to the programmed one, per cent.
+    pub feed_error_pct: f64,
+    /// Samples kept, per direction.
+    pub samples: Vec<(Direction, usize)>,
+    /// Samples the instrument dropped, in the whole capture.
+    pub dropped: usize,
+    /// Out-of-range readings outside the circles (ignored).
+    pub out_of_range: usize,
+    /// Things the user should know (data kept).
+    pub warnings: Vec<String>,
+}
+
+/// Largest share of a circle's samples that may be missing before the capture is refused.
+pub const MAX_DROPPED_SHARE: f64 = 0.05;
+/// Largest feed error the importer accepts, per cent.
+pub const MAX_FEED_ERROR_PCT: f64 = 5.0;
+/// How far the measured feed-in step may be from the programmed one, as a share of it.
+pub const STEP_TOLERANCE: f64 = 0.25;
+
+/// Imports every capture of `set` with `plan`'s timing on `machine`: the traces (CCW and CW of
+/// each capture's test) and what was found in each capture.
+pub fn import_captures(
+    set: &CaptureSet,
+    plan: &TestPlan,
+    machine: &Machine,
+) -> Result<(TraceSet, Vec<CaptureFindings>), InputError> {
+    if set.plan != plan.name {
+        return Err(InputError::new(
+            &set.manifest,
+            format!(
+                "plan: the captures follow plan \"{}\", but the plan used is \"{}\"",
+                set.plan, plan.name
+            ),
+        ));
+    }
+    if set.machine != machine.name {
+        return Err(InputError::new(
+            &set.manifest,
+            format!(
+                "machine: the captures were measured on \"{}\", but the machine used is \"{}\": pass --machine FILE with that machine's geometry",
+                set.machine, machine.name
+            ),
+        ));
+    }
+    let mut traces = Vec::new();
+    let mut findings = Vec::new();
+    for (i, c) in set.captures.iter().enumerate() {
+        let Some(test) = plan.resolve(&c.test) else {
+            return Err(InputError::new(
+                &set.manifest,
+                format!(
+                    "captures[{i}]: test \"{}\" is not a test of plan \"{}\" ({})",
+                    c.test,
+                    plan.name,
+                    plan.test_names().join(", ")
+                ),
+            ));
+        };
+        let (dirs, found) = import_one(c, plan, set.sample_rate_hz)?;
+        let fixed_ball_mm = c.fixed_ball_mm.unwrap_or(test.center_mm);
+        for (direction, angles_deg, deviation_um) in dirs {
+            traces.push(Trace {
+                test: test.name.clone(),
+                direction,
+                holder: test.holder.clone(),
+                tool_length_mm: test.tool_length_mm,
+                center_mm: test.commanded_center_mm(),
+                orientation_deg: test.orientation_deg,
+                fixed_ball_mm,
+                angles_deg,
+                deviation_um,
+            });
+        }
+        findings.push(found);
+    }
+    Ok((
+        TraceSet {
+            scheme: set.scheme,
+            plan: plan.name.clone(),
+            machine: machine.name.clone(),
+            radius_mm: plan.radius_mm,
+            controller: set.controller,
+            traces,
+        },
+        findings,
+    ))
+}
+
+/// The median of the finite values of `v` (NaN for none).
+fn median(v: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}
+
+/// The finite readings of samples with times in `[from, to]`.
+fn window(c: &Capture, from: f64, to: f64) -> impl Iterator<Item = f64> + '_ {
+    let s = &c.samples;
+    let start = s.time_s.partition_point(|t| *t < from);
+    let end = s.time_s.partition_point(|t| *t <= to);
+    s.deviation_um[start..end.max(start)].iter().copied()
+}
+
+/// The time at which the reading crosses `level` between samples `k − 1` and `k` (linear).
+fn crossing(c: &Capture, k: usize, level: f64) -> f64 {
+    let s = &c.samples;
+    let (t0, t1) = (s.time_s[k - 1], s.time_s[k]);
+    let (d0, d1) = (s.deviation_um[k - 1], s.deviation_um[k]);
+    if d1 == d0 {
+        return t1;
+    }
+    t0 + (d0 - level) / (d0 - d1) * (t1 - t0)
+}
+
+type Directions = Vec<(Direction, Vec<f64>, Vec<f64>)>;
+
+fn import_one(
+    c: &Capture,
+    plan: &TestPlan,
+    rate_hz: f64,
+) -> Result<(Directions, CaptureFindings), InputError> {
+    let spec = &plan.capture;
+    let s = &c.samples;
+    let err = |m: String| InputError::new(&c.file, m);
+    let step = spec.feed_in_mm * 1e3;
+    let v0 = plan.feed_mm_per_min / 60.0;
+    let nominal = Timeline::new(spec, plan.radius_mm, v0, plan.directions.len());
+    let (first, last) = (s.time_s[0], s.time_s[s.time_s.len() - 1]);
+    let plateau = (spec.dwell_s * 0.2).max(0.05);
+    // The feed-in: the first reading half a step below the starting plateau.
+    let hi0 = median(window(c, first, first + plateau));
+    let valid = |k: usize| s.deviation_um[k].is_finite();
+    let Some(k_in) = (1..s.time_s.len())
+        .find(|&k| valid(k) && valid(k - 1) && s.deviation_um[k] < hi0 - step / 2.0)
+    else {
+        return Err(err(format!(
+            "no feed-in found: the reading never falls by half the programmed {step} µm step from its start ({hi0:.1} µm); was the bar seated before the capture started, and was the program `hexacal program` wrote for plan {} run?",
+            plan.name
+        )));
+    };
+    let rough_in = s.time_s[k_in];
+    let settle = nominal.feed_s() / 2.0;
+    let lo_in = median(window(
+        c,
+        rough_in + settle + 0.1 * spec.dwell_s,
+        rough_in + settle + 0.9 * spec.dwell_s,
+    ));
+    let step_in = hi0 - lo_in;
+    if !((step_in - step).abs() <= STEP_TOLERANCE * step) {
+        return Err(err(format!(
+            "the feed-in step is {step_in:.1} µm, expected {step} µm (the program's {} mm feed-in): the bar was not seated, or the program was another",
+            spec.feed_in_mm
+        )));
+    }
+    let mid_in = (hi0 + lo_in) / 2.0;
+    let k_mid = (k_in.saturating_sub(50).max(1)..s.time_s.len())
+        .find(|&k| {
+            valid(k)
+                && valid(k - 1)
+                && s.deviation_um[k - 1] >= mid_in
+                && s.deviation_um[k] < mid_in
+        })
+        .unwrap_or(k_in);
+    let t_in = crossing(c, k_mid, mid_in);
+    // The feed-out: the last reading half a step below the closing plateau.
+    let hi1 = median(window(c, last - plateau, last));
+    let Some(k_out) = (1..s.time_s.len())
+        .rev()
+        .find(|&k| valid(k) && valid(k - 1) && s.deviation_um[k - 1] < hi1 - step / 2.0)
+    else {
+        return Err(err("no feed-out found after the circles: was the capture stopped before the program ended?".into()));
+    };
+    let rough_out = s.time_s[k_out];
+    let lo_out = median(window(
+        c,
+        rough_out - settle - 0.9 * spec.dwell_s,
+        rough_out - settle - 0.1 * spec.dwell_s,
+    ));
+    let step_out = hi1 - lo_out;
+    if !((step_out - step).abs() <= STEP_TOLERANCE * step) {
+        return Err(err(format!(
+            "the feed-out step is {step_out:.1} µm, expected {step} µm: the bar moved in its cups, or the capture ended early"
+        )));
+    }
+    let mid_out = (hi1 + lo_out) / 2.0;
+    let k_mid_out = (1..(k_out + 50).min(s.time_s.len()))
+        .rev()
+        .find(|&k| {
+            valid(k)
+                && valid(k - 1)
+                && s.deviation_um[k - 1] < mid_out
+                && s.deviation_um[k] >= mid_out
+        })
+        .unwrap_or(k_out);
+    let t_out = crossing(c, k_mid_out, mid_out);
+    let circles = plan.directions.len();
+    let Some(v) = Timeline::feed_from_span(spec, plan.radius_mm, circles, t_out - t_in, v0) else {
+        return Err(err(format!(
+            "the {:.3} s from the feed-in to the feed-out fit no feed: the capture is of another program",
+            t_out - t_in
+        )));
+    };
+    let feed_error_pct = (v / v0 - 1.0) * 100.0;
+    if feed_error_pct.abs() > MAX_FEED_ERROR_PCT {
+        return Err(err(format!(
+            "the {:.3} s from the feed-in to the feed-out mean a feed {feed_error_pct:+.2} % off the programmed F{}: beyond ±{MAX_FEED_ERROR_PCT} %, the capture is of another program or was paused",
+            t_out - t_in,
+            plan.feed_mm_per_min
+        )));
+    }
+    let tl = Timeline::new(spec, plan.radius_mm, v, circles);
+    let feed_in_start = t_in - tl.feed_s() / 2.0;
+    let r = plan.radius_mm;
+    let trim = spec.trim_deg;
+    let mut dirs = Vec::new();
+    let mut counts = Vec::new();
+    let mut warnings = Vec::new();
+    let period = 1.0 / rate_hz;
+    for (k, &direction) in plan.directions.iter().enumerate() {
+        let start = feed_in_start + tl.circle_start_s(k);
+        let end = start + tl.circle_s();
+        let from = s.time_s.partition_point(|t| *t < start);
+        let to = s.time_s.partition_point(|t| *t <= end);
+        let mut angles = Vec::new();
+        let mut devs = Vec::new();
+        let mut expected = 0usize;
+        for j in from..to {
+            let arc_deg =
+                (move_position_mm(s.time_s[j] - start, tl.arc_mm, v, tl.a_mm_s2) / r).to_degrees();
+            if arc_deg < trim || arc_deg > 360.0 - trim {
+                continue;
+            }
+            expected += 1;
+            let d = s.deviation_um[j];
+            if !d.is_finite() || d.abs() > MAX_DEVIATION_UM {
+                return Err(InputError::at(
+                    &c.file,
+                    s.lines[j],
+                    Some(2),
+                    format!(
+                        "the reading is out of the bar's range during the {} circle at {arc_deg:.1}°: was the bar seated?",
+                        direction.as_str().to_uppercase()
+                    ),
+                ));
+            }
+            let angle = match direction {
+                Direction::Ccw => arc_deg,
+                Direction::Cw => (360.0 - arc_deg) % 360.0,
+            };
+            angles.push(angle);
+            devs.push(d);
+        }
+        // Samples the circle should hold at the capture's rate against those it holds.
+        // Past the trim the machine is at its cruise feed.
+        let kept_s = tl.arc_mm * (360.0 - 2.0 * trim) / 360.0 / v;
+        let should = (kept_s / period).round() as usize;
+        let missing = should.saturating_sub(expected);
+        if missing as f64 > MAX_DROPPED_SHARE * should as f64 {
+            return Err(err(format!(
+                "{missing} of the {} circle's {should} samples are missing (more than {:.0} %): capture it again",
+                direction.as_str().to_uppercase(),
+                MAX_DROPPED_SHARE * 100.0
+            )));
+        }
+        if missing > 0 {
+            warnings.push(format!(
+                "{} circle: {missing} of {should} samples dropped by the instrument (the rest are used)",
+                direction.as_str().to_uppercase()
+            ));
+        }
+        if angles.len() < 8 {
+            return Err(err(format!(
+                "the {} circle holds {} samples: too few",
+                direction.as_str().to_uppercase(),
+                angles.len()
+            )));
+        }
+        counts.push((direction, angles.len()));
+        dirs.push((direction, angles, devs));
+    }
+    let out_of_range = s
+        .deviation_um
+        .iter()
+        .filter(|d| !d.is_finite() || d.abs() > MAX_DEVIATION_UM)
+        .count();
+    if out_of_range > 0 {
+        warnings.push(format!(
+            "{out_of_range} out-of-range readings outside the circles (ignored)"
+        ));
+    }
+    Ok((
+        dirs,
+        CaptureFindings {
+            test: c.test.clone(),
+            feed_in_s: t_in,
+            step_um: step_in,
+            feed_error_pct,
+            samples: counts,
+            dropped: s.dropped,
+            out_of_range,
+            warnings,
+        },
+    ))
+}

@@ -1,0 +1,242 @@
+//! Raw captures end to end: simulated as a ball bar records the whole program (start delay,
+//! feed-in, both circles, feed-out, a feed off by up to a per cent, acceleration ramps, a burst
+//! of dropped samples), written in the documented format, read back and imported. Noise-free,
+//! the identification from the imported traces recovers the truth to far below 10 nm; the
+//! importer's feed estimate is the simulated feed; and captures it cannot read right are
+//! refused with the file, the line where there is one, and the reason.
+
+use std::path::Path;
+
+use hexacal::calibration::{Problem, SolverOptions, identify};
+use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
+use hexacal::measurement::capture_import::import_captures;
+use hexacal::measurement::capture_sim::{CaptureOptions, SimulatedCapture, simulate_captures};
+use hexacal::measurement::{Scenario, Scheme, TestPlan};
+use hexacal::model::{KinematicParams, Machine};
+
+/// A truth with no common Z shift of the base (blind to Proposed, see tests/identification.rs).
+fn truth() -> KinematicParams {
+    let mut t = KinematicParams::zero();
+    t.dl_mm = [103.7, 197.2, 63.9, 149.1, 94.4, 124.1].map(|v| v * 1e-3);
+    let dq = [
+        [-130.7, -294.6, -39.1],
+        [-227.8, -373.5, 380.5],
+        [-39.1, -14.9, 194.2],
+        [200.3, -179.0, 62.4],
+        [-103.5, 101.5, -169.7],
+        [-320.8, -149.9, -428.3],
+    ];
+    for i in 0..6 {
+        t.dq_mm[i] = dq[i].map(|v| v * 1e-3);
+    }
+    t
+}
+
+fn write(dir: &Path, plan: &TestPlan, machine: &Machine, captures: &[SimulatedCapture]) {
+    let to_write: Vec<CaptureToWrite<'_>> = captures
+        .iter()
+        .map(|c| CaptureToWrite {
+            test: &c.test,
+            fixed_ball_mm: Some(c.fixed_ball_mm),
+            samples: &c.samples,
+        })
+        .collect();
+    write_capture_set(
+        dir,
+        Scheme::Proposed,
+        &machine.name,
+        &plan.name,
+        plan.ballbar_sample_rate_hz,
+        &to_write,
+    )
+    .expect("write captures");
+}
+
+#[test]
+fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let scenario = Scenario::noise_free("captures", truth());
+    let options = CaptureOptions {
+        dropped_burst: 150,
+        ..Default::default()
+    };
+    let tests = plan.resolved_tests();
+    let captures = simulate_captures(
+        &machine,
+        &plan,
+        &tests,
+        &scenario,
+        Scheme::Proposed,
+        &KinematicParams::zero(),
+        &options,
+    )
+    .expect("simulate");
+    let dir = tempfile::tempdir().expect("tmp");
+    write(dir.path(), &plan, &machine, &captures);
+    let set = read_capture_set(dir.path()).expect("read");
+    let (traces, findings) = import_captures(&set, &plan, &machine).expect("import");
+    assert_eq!(traces.traces.len(), 2 * tests.len());
+    for (c, f) in captures.iter().zip(&findings) {
+        // The feed from the timing, to far better than the per cent it is off.
+        assert!(
+            (f.feed_error_pct - c.feed_error_pct).abs() < 1e-6,
+            "{}: {} vs {}",
+            c.test,
+            f.feed_error_pct,
+            c.feed_error_pct
+        );
+        assert!(c.feed_error_pct.abs() <= 1.0);
+        assert_eq!(f.dropped, 150, "{}", c.test);
+        assert!(
+            f.warnings.iter().any(|w| w.contains("dropped")),
+            "{}: {:?}",
+            c.test,
+            f.warnings
+        );
+    }
+    let problem = Problem::new(&machine, &traces).expect("problem");
+    let id = identify(&problem, &machine, &SolverOptions::default()).expect("identify");
+    let error_mm = id.observable_error_mm(&truth());
+    assert!(
+        error_mm < 1e-5,
+        "observable error {:.3e} µm",
+        error_mm * 1e3
+    );
+    assert_eq!(id.observability.rank, 23);
+}
+
+/// One capture of test `a`, noise-free, to be broken in various ways.
+fn one_capture() -> (Machine, TestPlan, SimulatedCapture) {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let scenario = Scenario::noise_free("captures", truth());
+    let test = plan.resolve("a").expect("a");
+    let mut captures = simulate_captures(
+        &machine,
+        &plan,
+        &[test],
+        &scenario,
+        Scheme::Proposed,
+        &KinematicParams::zero(),
+        &CaptureOptions::default(),
+    )
+    .expect("simulate");
+    let c = captures.pop().expect("one");
+    (machine, plan, c)
+}
+
+fn import_error(machine: &Machine, plan: &TestPlan, c: &SimulatedCapture) -> String {
+    let dir = tempfile::tempdir().expect("tmp");
+    write(dir.path(), plan, machine, std::slice::from_ref(c));
+    let set = read_capture_set(dir.path()).expect("read");
+    match import_captures(&set, plan, machine) {
+        Ok(_) => panic!("the capture was imported"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn captures_that_cannot_be_read_right_are_refused() {
+    let (machine, plan, good) = one_capture();
+    // The bar was not seated: no step where the feed-in should be.
+    let mut flat = good.clone();
+    for s in &mut flat.samples {
+        s.1 = 12.0 + (s.0 % 7) as f64;
+    }
+    let e = import_error(&machine, &plan, &flat);
+    assert!(e.contains("a.csv") && e.contains("no feed-in found"), "{e}");
+    // A step of half the programmed feed-in: another program.
+    let mut half = good.clone();
+    let first = half.samples[0].1;
+    for s in &mut half.samples {
+        if s.1 > first - 600.0 && s.1 < first + 600.0 && s.1 > 400.0 {
+            s.1 -= 500.0;
+        }
+    }
+    let e = import_error(&machine, &plan, &half);
+    assert!(e.contains("step"), "{e}");
+    // Out of range in the middle of a circle: the reading's line is named.
+    let mut lost = good.clone();
+    let mid = lost.samples.len() / 3;
+    lost.samples[mid].1 = f64::NAN;
+    let e = import_error(&machine, &plan, &lost);
+    assert!(
+        e.contains("out of the bar's range") && e.contains("a.csv:"),
+        "{e}"
+    );
+    // Too many samples dropped in a circle.
+    let mut holes = good.clone();
+    let n = holes.samples.len();
+    holes.samples.drain(n / 4..n / 4 + 5000);
+    let e = import_error(&machine, &plan, &holes);
+    assert!(e.contains("missing"), "{e}");
+    // The capture stopped before the feed-out.
+    let mut short = good.clone();
+    short.samples.truncate(n * 2 / 3);
+    let e = import_error(&machine, &plan, &short);
+    assert!(e.contains("feed-out"), "{e}");
+    // The untouched capture imports.
+    let dir = tempfile::tempdir().expect("tmp");
+    write(dir.path(), &plan, &machine, std::slice::from_ref(&good));
+    let set = read_capture_set(dir.path()).expect("read");
+    assert!(import_captures(&set, &plan, &machine).is_ok());
+}
+
+#[test]
+fn the_cli_imports_a_capture_folder_and_calibrates_from_it() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_hexacal"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .expect("run")
+    };
+    let sim = run(&[
+        "simulate",
+        "--raw-capture",
+        "--drop-burst",
+        "50",
+        "--out",
+        "caps",
+    ]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let imp = run(&["import", "caps", "--out", "tr", "--json"]);
+    assert!(
+        imp.status.success(),
+        "{}",
+        String::from_utf8_lossy(&imp.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&imp.stdout).expect("json");
+    assert_eq!(v["traces"], 30);
+    assert_eq!(v["captures"].as_array().map(Vec::len), Some(15));
+    // Both folders calibrate, to the same parameters.
+    let a = run(&["calibrate", "tr", "--json"]);
+    let b = run(&["calibrate", "caps", "--json"]);
+    assert!(a.status.success() && b.status.success());
+    let (a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_slice(&a.stdout).expect("a"),
+        serde_json::from_slice(&b.stdout).expect("b"),
+    );
+    // The trace folder holds the angles and deviations rounded (1e-9°, 1e-6 µm).
+    let ids = |v: &serde_json::Value| -> Vec<f64> {
+        v["identified_um"]
+            .as_object()
+            .expect("identified")
+            .values()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    for (x, y) in ids(&a).iter().zip(ids(&b)) {
+        assert!((x - y).abs() < 1e-3, "{x} vs {y}");
+    }
+    assert_eq!(a["rank"], 23);
+    // Importing again onto the folder overwrites nothing.
+    let again = run(&["import", "caps", "--out", "tr"]);
+    assert!(!again.status.success());
+}
