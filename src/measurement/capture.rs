@@ -11,6 +11,7 @@
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::input::{InputError, MAX_DATA_BYTES, check_finite, load_toml, open_regular};
@@ -174,7 +175,7 @@ pub fn read_capture_set(path: &Path) -> Result<CaptureSet, InputError> {
         ));
     }
     let mut seen = std::collections::BTreeSet::new();
-    let mut captures = Vec::with_capacity(m.captures.len());
+    let mut files = Vec::with_capacity(m.captures.len());
     for (i, e) in m.captures.iter().enumerate() {
         let field = format!("captures[{i}] ({})", e.test);
         if !seen.insert(e.test.clone()) {
@@ -186,15 +187,24 @@ pub fn read_capture_set(path: &Path) -> Result<CaptureSet, InputError> {
         if let Some(b) = &e.fixed_ball_mm {
             check_finite(&manifest, &format!("{field}.fixed_ball_mm"), b)?;
         }
-        let file = entry_path(&dir, &manifest, &field, &e.file)?;
-        let samples = read_capture_csv(&file, m.sample_rate_hz)?;
-        captures.push(Capture {
-            test: e.test.clone(),
-            file,
-            fixed_ball_mm: e.fixed_ball_mm,
-            samples,
-        });
+        files.push(entry_path(&dir, &manifest, &field, &e.file)?);
     }
+    // The files side by side (parsing is most of an import); the first error in manifest order
+    // is the one reported.
+    let captures = m
+        .captures
+        .par_iter()
+        .zip(files)
+        .map(|(e, file)| {
+            let samples = read_capture_csv(&file, m.sample_rate_hz)?;
+            Ok(Capture {
+                test: e.test.clone(),
+                file,
+                fixed_ball_mm: e.fixed_ball_mm,
+                samples,
+            })
+        })
+        .collect::<Result<Vec<_>, InputError>>()?;
     Ok(CaptureSet {
         manifest,
         scheme: m.scheme,
@@ -242,9 +252,9 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
         lines: Vec::new(),
     };
     let mut last_index: Option<u64> = None;
-    let mut record = csv::StringRecord::new();
+    let mut record = csv::ByteRecord::new();
     loop {
-        match reader.read_record(&mut record) {
+        match reader.read_byte_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => return Err(csv_error(path, &e)),
@@ -266,16 +276,17 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
                 format!("more than {MAX_CAPTURE_SAMPLES} samples: at most that many are read"),
             ));
         }
+        let text = |i: usize| std::str::from_utf8(&record[i]).unwrap_or("\u{fffd}");
         let t = match axis {
             TimeAxis::Sample => {
-                let k: u64 = record[0].parse().map_err(|_| {
+                let k: u64 = text(0).parse().map_err(|_| {
                     InputError::at(
                         path,
                         line,
                         Some(1),
                         format!(
                             "sample: expected a sample index (0, 1, 2, …), found `{}`",
-                            &record[0]
+                            text(0)
                         ),
                     )
                 })?;
@@ -294,12 +305,12 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
                 k as f64 / rate_hz
             }
             TimeAxis::Seconds => {
-                let t: f64 = record[0].parse().map_err(|_| {
+                let t: f64 = text(0).parse().map_err(|_| {
                     InputError::at(
                         path,
                         line,
                         Some(1),
-                        format!("time_s: expected a time in seconds, found `{}`", &record[0]),
+                        format!("time_s: expected a time in seconds, found `{}`", text(0)),
                     )
                 })?;
                 let prev = out.time_s.last().copied();
@@ -311,7 +322,7 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
                         format!(
                             "time_s: expected a finite time after {}, found `{}`",
                             prev.unwrap_or(f64::NEG_INFINITY),
-                            &record[0]
+                            text(0)
                         ),
                     ));
                 }
@@ -322,7 +333,7 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
                 t
             }
         };
-        let field = &record[1];
+        let field = text(1);
         let d = if field.is_empty() || field.eq_ignore_ascii_case("nan") {
             f64::NAN
         } else {
