@@ -1,5 +1,6 @@
 //! Speed of the numerical core: a warm forward-kinematics solve, one full Proposed
-//! identification (standard and raw sampling), and the whole `reproduce` pipeline.
+//! identification (standard and raw sampling), the whole `reproduce` pipeline, and the
+//! leave-one-test-out validation.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -109,5 +110,38 @@ fn reproduce(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, forward_warm, identification, reproduce);
+/// Leave-one-test-out over the 15 tests of Table II (360 samples a circle, CW and CCW): 15
+/// identifications from 14 tests, each predicting the one left out.
+fn leave_one_out(c: &mut Criterion) {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let set = simulate(
+        &machine,
+        &plan,
+        &plan.resolved_tests(),
+        &Scenario::builtin(),
+        Scheme::Proposed,
+        &KinematicParams::zero(),
+        &SamplingOptions::standard(&plan),
+        streams::MEASURE,
+    )
+    .expect("simulate");
+    let options = SolverOptions::default();
+    let mut group = c.benchmark_group("validation");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(10));
+    group.bench_function("leave_one_test_out_15_tests", |b| {
+        b.iter(|| hexacal::calibration::leave_one_test_out(&machine, black_box(&set), &options))
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    forward_warm,
+    identification,
+    reproduce,
+    leave_one_out
+);
 criterion_main!(benches);

@@ -252,6 +252,9 @@ struct CalibrateArgs {
     truth: Option<PathBuf>,
     #[command(flatten)]
     solver: SolverArgs,
+    /// Skip the leave-one-test-out validation (one identification per test).
+    #[arg(long)]
+    no_validation: bool,
     /// Save the identified parameters to this file (must not exist).
     #[arg(long, value_name = "FILE")]
     save: Option<PathBuf>,
@@ -431,7 +434,19 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
             &format!("{} traces in {}", set.scheme.key(), a.traces.display()),
         )?;
     }
-    report::calibrated(set.scheme, &id, truth.as_ref().map(|s| &s.truth), a.json)
+    let validation = (!a.no_validation).then(|| {
+        let pb = spinner("leave-one-test-out validation");
+        let v = hexacal::calibration::leave_one_test_out(&machine, &set, &options);
+        pb.finish_and_clear();
+        v
+    });
+    report::calibrated(
+        set.scheme,
+        &id,
+        truth.as_ref().map(|s| &s.truth),
+        validation.as_ref(),
+        a.json,
+    )
 }
 
 fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {

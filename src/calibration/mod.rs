@@ -9,7 +9,9 @@ mod prepared;
 pub mod problem;
 pub mod sensitivity;
 pub mod solver;
+pub mod validation;
 
 pub use observability::{BlindDirection, Observability};
 pub use problem::{CalibrationError, Problem, TraceFit};
 pub use solver::{Identification, IterationRecord, SolverOptions, Uncertainty, identify};
+pub use validation::{HeldOut, Validation, leave_one_test_out};

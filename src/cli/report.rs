@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde_json::{Value, json};
 
-use hexacal::calibration::Identification;
+use hexacal::calibration::{Identification, Validation};
 use hexacal::evaluation::{PaperTable3, SchemeEvaluation};
 use hexacal::measurement::{Scheme, TraceSet};
 use hexacal::model::params::{PARAM_COUNT, param_name};
@@ -178,15 +178,51 @@ pub fn calibrated(
     scheme: Scheme,
     id: &Identification,
     truth: Option<&KinematicParams>,
+    validation: Option<&Validation>,
     as_json: bool,
 ) -> Result<()> {
     if as_json {
-        return print_json(&identification_json(scheme, id, truth));
+        let mut v = identification_json(scheme, id, truth);
+        if let (Some(val), Some(map)) = (validation, v.as_object_mut()) {
+            map.insert("validation".into(), serde_json::to_value(val)?);
+        }
+        return print_json(&v);
     }
     let mut s = String::new();
     identification_text(&mut s, scheme, id, truth);
+    if let Some(val) = validation {
+        validation_text(&mut s, val);
+    }
     print!("{s}");
     Ok(())
+}
+
+/// The leave-one-test-out table: how the model identified without each test predicts it.
+fn validation_text(out: &mut String, v: &Validation) {
+    let _ = writeln!(
+        out,
+        "  leave-one-test-out: each test predicted by the identification from the others"
+    );
+    let _ = writeln!(
+        out,
+        "  {:<6} {:>6} {:>10} {:>10}",
+        "test", "rank", "RMS µm", "max µm"
+    );
+    for t in &v.tests {
+        match &t.failed {
+            None => {
+                let _ = writeln!(
+                    out,
+                    "  {:<6} {:>6} {:>10.3} {:>10.3}",
+                    t.test, t.rank, t.rms_um, t.max_um
+                );
+            }
+            Some(why) => {
+                let _ = writeln!(out, "  {:<6} not validated: {why}", t.test);
+            }
+        }
+    }
+    let _ = writeln!(out, "  held-out RMS over all tests: {:.3} µm", v.rms_um);
 }
 
 fn evaluation_json(e: &SchemeEvaluation) -> Value {

@@ -63,6 +63,18 @@ pub struct TraceSet {
 }
 
 impl TraceSet {
+    /// The same scheme, plan, machine, radius and controller, with no trace.
+    pub fn clone_empty(&self) -> Self {
+        Self {
+            scheme: self.scheme,
+            plan: self.plan.clone(),
+            machine: self.machine.clone(),
+            radius_mm: self.radius_mm,
+            controller: self.controller,
+            traces: Vec::new(),
+        }
+    }
+
     /// Total number of samples.
     pub fn sample_count(&self) -> usize {
         self.traces.iter().map(|t| t.angles_deg.len()).sum()

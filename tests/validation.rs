@@ -1,0 +1,69 @@
+//! Leave-one-test-out validation: each test is predicted by the identification made without
+//! it. Noise-free, with a truth the remaining tests still see whole, every prediction is exact;
+//! with noise and unmodelled errors, a held-out test is predicted worse than the fit explains
+//! the data it was fitted to, which is what the validation is there to show.
+
+mod common;
+
+use hexacal::calibration::{Problem, SolverOptions, identify, leave_one_test_out};
+use hexacal::measurement::{Scenario, Scheme, TestPlan};
+use hexacal::model::{KinematicParams, Machine};
+
+#[test]
+fn noise_free_every_held_out_test_is_predicted_exactly() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let mut truth = KinematicParams::zero();
+    truth.dl_mm = [0.05, -0.03, 0.02, 0.04, -0.06, 0.01];
+    truth.dq_mm[1] = [0.08, -0.02, 0.03];
+    truth.dq_mm[4] = [-0.05, 0.07, -0.03];
+    let scenario = Scenario::noise_free("validation", truth);
+    let set = common::measure_plan(
+        &machine,
+        &scenario,
+        Scheme::Proposed,
+        90,
+        plan.directions.clone(),
+    );
+    let v = leave_one_test_out(&machine, &set, &SolverOptions::default());
+    assert_eq!(v.tests.len(), plan.tests.len());
+    for t in &v.tests {
+        assert!(t.failed.is_none(), "{}: {:?}", t.test, t.failed);
+        assert_eq!(t.rank, 23, "{}", t.test);
+        assert!(t.rms_um < 1e-3, "{}: {} µm", t.test, t.rms_um);
+        assert!(t.samples > 0);
+    }
+}
+
+#[test]
+fn with_noise_held_out_tests_are_predicted_worse_than_the_fit() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let set = common::measure_plan(
+        &machine,
+        &Scenario::builtin(),
+        Scheme::Proposed,
+        360,
+        plan.directions.clone(),
+    );
+    let options = SolverOptions::default();
+    let id = identify(
+        &Problem::new(&machine, &set).expect("problem"),
+        &machine,
+        &options,
+    )
+    .expect("id");
+    let v = leave_one_test_out(&machine, &set, &options);
+    assert!(
+        v.tests
+            .iter()
+            .all(|t| t.failed.is_none() && t.rms_um.is_finite())
+    );
+    // The residual σ of the full fit against the held-out RMS.
+    assert!(
+        v.rms_um > id.uncertainty.residual_sigma_um,
+        "held out {} µm, fit {} µm",
+        v.rms_um,
+        id.uncertainty.residual_sigma_um
+    );
+}
