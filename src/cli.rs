@@ -2,6 +2,7 @@
 //! Human tables by default, `--json` for machines. Thin: the work is in the library.
 
 mod capture;
+mod export;
 mod program;
 mod report;
 mod snapshot;
@@ -48,6 +49,8 @@ enum Command {
     Forward(ForwardArgs),
     /// Write the part program of each test's ball-bar capture (RS-274, as LinuxCNC reads it).
     Program(program::ProgramArgs),
+    /// Export identified parameters for the controller (LinuxCNC), as a machine file, JSON or CSV.
+    Export(export::ExportArgs),
     /// Import raw ball-bar captures (time series of whole programs) into a trace folder.
     Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
@@ -357,6 +360,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
+        Some(Command::Export(a)) => export::run(a),
     }
 }
 
@@ -429,10 +433,14 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     pb.finish_and_clear();
     let id = result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
     if let Some(p) = &a.save {
-        id.params.save(
-            p,
-            &format!("{} traces in {}", set.scheme.key(), a.traces.display()),
-        )?;
+        let provenance = hexacal::model::params::Provenance {
+            source: format!("{} traces in {}", set.scheme.key(), a.traces.display()),
+            machine: machine.name.clone(),
+            created: hexacal::input::utc_date_today(),
+            hexacal: env!("CARGO_PKG_VERSION").into(),
+            inputs: hexacal::input::folder_inputs(&a.traces)?,
+        };
+        id.params.save(p, &provenance)?;
     }
     let validation = (!a.no_validation).then(|| {
         let pb = spinner("leave-one-test-out validation");

@@ -141,6 +141,78 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The SHA-256 of a regular file (at most [`MAX_DATA_BYTES`]), hex: what a report or an export
+/// names its inputs by.
+pub fn sha256_hex(path: &Path) -> Result<String, InputError> {
+    use sha2::Digest as _;
+    use std::io::Read as _;
+    let mut file = open_regular(path, MAX_DATA_BYTES)?;
+    let mut hasher = sha2::Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = file
+            .read(&mut buf)
+            .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+/// The files of a measurement folder (its `.toml` manifest and `.csv` data, sorted by name)
+/// with their SHA-256; a file given instead of a folder is taken with its folder.
+pub fn folder_inputs(path: &Path) -> Result<Vec<crate::model::params::InputFile>, InputError> {
+    let dir = if path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent().map(Path::to_path_buf).unwrap_or_default()
+    };
+    let entries = std::fs::read_dir(&dir)
+        .map_err(|e| InputError::new(&dir, format!("cannot read folder: {e}")))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml" || x == "csv"))
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| {
+            Ok(crate::model::params::InputFile {
+                file: f.display().to_string(),
+                sha256: sha256_hex(f)?,
+            })
+        })
+        .collect()
+}
+
+/// Today's UTC date, `YYYY-MM-DD`.
+pub fn utc_date_today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    utc_date(secs)
+}
+
+/// The UTC date of `secs` after 1970-01-01, `YYYY-MM-DD` (the civil calendar from a day count).
+pub fn utc_date(secs: u64) -> String {
+    let days = (secs / 86_400) as i64 + 719_468;
+    let era = days.div_euclid(146_097);
+    let doe = days.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
 /// Checks that every number is finite, naming the field.
 pub fn check_finite(path: &Path, field: &str, values: &[f64]) -> Result<(), InputError> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -158,6 +230,20 @@ pub fn check_finite(path: &Path, field: &str, values: &[f64]) -> Result<(), Inpu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dates_and_hashes() {
+        assert_eq!(utc_date(0), "1970-01-01");
+        assert_eq!(utc_date(951_782_400), "2000-02-29");
+        assert_eq!(utc_date(1_797_379_200), "2026-12-16");
+        let dir = tempfile::tempdir().expect("tempdir");
+        let f = dir.path().join("abc.txt");
+        std::fs::write(&f, "abc").expect("write");
+        assert_eq!(
+            sha256_hex(&f).expect("hash"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
 
     #[test]
     fn folders_devices_and_oversized_files_are_refused() {

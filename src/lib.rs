@@ -25,6 +25,7 @@
 pub mod app;
 pub mod calibration;
 pub mod evaluation;
+pub mod export;
 pub mod input;
 pub mod measurement;
 pub mod model;

@@ -18,6 +18,8 @@ pub struct PreparedTrace {
     pub nominal: Geometry,
     /// Known fixed-ball position, mm.
     pub fixed_ball: Vector3<f64>,
+    /// The machine model's own strut offsets, mm (identified ΔL are on top of them).
+    pub strut_offsets_mm: [f64; STRUTS],
     /// Commanded angles, rad.
     pub theta: Vec<f64>,
     /// `(cos θ, sin θ)` of each sample (the centre compensation's basis).

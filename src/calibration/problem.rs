@@ -210,6 +210,7 @@ impl Problem {
                     direction: t.direction,
                     nominal,
                     fixed_ball: Vector3::from(t.fixed_ball_mm),
+                    strut_offsets_mm: machine.strut_offsets_mm,
                     theta,
                     unit,
                     commanded,
@@ -309,7 +310,7 @@ impl Problem {
         mut visit: impl FnMut(usize, f64, &ParamVector),
     ) -> Result<TraceWarm, CalibrationError> {
         let g = params.apply_to(&t.nominal);
-        let dl = params.dl_mm;
+        let dl: [f64; STRUTS] = std::array::from_fn(|i| t.strut_offsets_mm[i] + params.dl_mm[i]);
         let fail = |theta: f64, reason| CalibrationError::Kinematics {
             test: t.test.clone(),
             direction: t.direction.as_str(),

@@ -18,11 +18,12 @@ pub struct StrutModel {
 }
 
 impl StrutModel {
-    /// The model `nominal + params` for a tool of `tool_length_mm`.
+    /// The model `nominal + params` for a tool of `tool_length_mm` (the machine's own strut
+    /// offsets included).
     pub fn new(machine: &Machine, tool_length_mm: f64, params: &KinematicParams) -> Self {
         Self {
             geometry: params.apply_to(&machine.geometry(tool_length_mm)),
-            dl_mm: params.dl_mm,
+            dl_mm: std::array::from_fn(|i| machine.strut_offsets_mm[i] + params.dl_mm[i]),
         }
     }
 

@@ -34,6 +34,10 @@ pub struct Machine {
     pub base_axes: [Vector3<f64>; STRUTS],
     /// Unit axis of each platform joint in the platform frame (strut direction at home).
     pub platform_axes: [Vector3<f64>; STRUTS],
+    /// Strut reference-length offsets of this model, mm: each real strut is its commanded
+    /// length plus this (zero for a design machine; a calibrated model exported by hexacal
+    /// carries the identified ΔL here). Identified ΔL are on top of them.
+    pub strut_offsets_mm: [f64; STRUTS],
 }
 
 /// Strut length range.
@@ -100,6 +104,8 @@ struct MachineFile {
     joint_limits: JointLimits,
     workspace: Workspace,
     home_pose: [f64; 6],
+    #[serde(default)]
+    strut_length_offsets_um: Option<Vec<f64>>,
 }
 
 /// The built-in representative machine (not Okuma's dimensions, which are not public).
@@ -182,6 +188,32 @@ impl Machine {
             ));
         }
         check_finite(path, "home_pose", &f.home_pose)?;
+        let mut strut_offsets_mm = [0.0; STRUTS];
+        if let Some(v) = &f.strut_length_offsets_um {
+            if v.len() != STRUTS {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "strut_length_offsets_um: expected {STRUTS} values (one per strut), found {}",
+                        v.len()
+                    ),
+                ));
+            }
+            check_finite(path, "strut_length_offsets_um", v)?;
+            if let Some(x) = v.iter().find(|x| x.abs() > 10_000.0) {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "strut_length_offsets_um: expected corrections of at most 10 mm (in µm), found {x}"
+                    ),
+                ));
+            }
+            for i in 0..STRUTS {
+                strut_offsets_mm[i] = v[i] * 1e-3;
+            }
+        }
+        check_distinct(path, "base_joints_mm", &base)?;
+        check_distinct(path, "platform_joints_mm", &platform)?;
         let home = Pose::from_array(f.home_pose);
         let _ = f.description;
         let mut machine = Machine {
@@ -194,6 +226,7 @@ impl Machine {
             home,
             base_axes: [Vector3::z(); STRUTS],
             platform_axes: [Vector3::z(); STRUTS],
+            strut_offsets_mm,
         };
         let geometry = machine.geometry(ws.reference_tool_mm);
         for i in 0..STRUTS {
@@ -219,7 +252,88 @@ impl Machine {
                 ));
             }
         }
+        // An architecture singularity (a platform similar to the base and parallel to it,
+        // joints on a line, …) makes forward kinematics fail everywhere: say so here.
+        let (j, _, _) = crate::model::kinematics::jacobian(&geometry, &home);
+        let sv = j.singular_values();
+        let (lo, hi) = (sv.min(), sv.max());
+        if !(hi > 0.0 && lo / hi > 1e-6) {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "base_joints_mm, platform_joints_mm: the machine is singular at its home pose (Jacobian condition {:.1e}): forward kinematics cannot solve it; a platform similar to the base and parallel to it, or joints on one line, do this",
+                    hi / lo.max(1e-300)
+                ),
+            ));
+        }
         Ok(machine)
+    }
+
+    /// The machine as hexacal's machine TOML, with `params` folded in: base joints `Q + ΔQ`,
+    /// strut offsets `+ ΔL`. What a calibrated controller model is, usable as `--machine`.
+    pub fn to_toml_with(&self, params: &crate::model::KinematicParams, header: &str) -> String {
+        use std::fmt::Write as _;
+        let mut t = String::new();
+        for line in header.lines() {
+            let _ = writeln!(t, "# {line}");
+        }
+        let _ = writeln!(t, "name = {:?}", self.name);
+        let _ = writeln!(t, "base_joints_mm = [");
+        for i in 0..STRUTS {
+            let q = self.base_joints[i] + Vector3::from(params.dq_mm[i]);
+            let _ = writeln!(t, "    [{:.9}, {:.9}, {:.9}],", q.x, q.y, q.z);
+        }
+        let _ = writeln!(t, "]\nplatform_joints_mm = [");
+        for p in &self.platform_joints_nose {
+            let _ = writeln!(t, "    [{:.9}, {:.9}, {:.9}],", p.x, p.y, p.z);
+        }
+        let offsets: Vec<String> = (0..STRUTS)
+            .map(|i| format!("{:.6}", (self.strut_offsets_mm[i] + params.dl_mm[i]) * 1e3))
+            .collect();
+        let _ = writeln!(t, "]\nstrut_length_offsets_um = [{}]", offsets.join(", "));
+        let h = self.home.to_array();
+        let _ = writeln!(
+            t,
+            "home_pose = [{}, {}, {}, {}, {}, {}]",
+            h[0], h[1], h[2], h[3], h[4], h[5]
+        );
+        let _ = writeln!(
+            t,
+            "\n[stroke]\nmin_mm = {}\nmax_mm = {}",
+            self.stroke.min_mm, self.stroke.max_mm
+        );
+        let jl = &self.joint_limits;
+        let _ = writeln!(
+            t,
+            "\n[joint_limits]\nbase_max_tilt_deg = {}\nplatform_max_tilt_deg = {}",
+            jl.base_max_tilt_deg, jl.platform_max_tilt_deg
+        );
+        let ws = &self.workspace;
+        let _ = writeln!(
+            t,
+            "\n[workspace]\nradius_mm = {}\nz_min_mm = {}\nz_max_mm = {}\nmax_tilt_deg = {}\nreference_tool_mm = {}",
+            ws.radius_mm, ws.z_min_mm, ws.z_max_mm, ws.max_tilt_deg, ws.reference_tool_mm
+        );
+        t
+    }
+
+    /// The parameters that make `self` (the nominal machine) into `model`: `ΔQ = Q' − Q`,
+    /// `ΔL = offsets' − offsets`. `None` when `model` is not a model of this machine (another
+    /// name, other platform joints or limits).
+    pub fn params_of(&self, model: &Machine) -> Option<crate::model::KinematicParams> {
+        let same = model.name == self.name
+            && model.platform_joints_nose == self.platform_joints_nose
+            && model.stroke == self.stroke
+            && model.workspace == self.workspace;
+        if !same {
+            return None;
+        }
+        let mut p = crate::model::KinematicParams::zero();
+        for i in 0..STRUTS {
+            p.dq_mm[i] = (model.base_joints[i] - self.base_joints[i]).into();
+            p.dl_mm[i] = model.strut_offsets_mm[i] - self.strut_offsets_mm[i];
+        }
+        Some(p)
     }
 
     /// Joints in the frame of a tool whose tip is `tool_length_mm` below the spindle nose.
@@ -230,6 +344,36 @@ impl Machine {
             platform: self.platform_joints_nose.map(|p| p + offset),
         }
     }
+}
+
+/// Refuses two joints of one kind closer than a millimetre, and joints on one line.
+fn check_distinct(path: &Path, field: &str, p: &[Vector3<f64>; STRUTS]) -> Result<(), InputError> {
+    for i in 0..STRUTS {
+        for j in i + 1..STRUTS {
+            if (p[i] - p[j]).norm() < 1.0 {
+                return Err(InputError::new(
+                    path,
+                    format!(
+                        "{field}[{i}] and {field}[{j}]: the joints are {:.3} mm apart; expected distinct joints (at least 1 mm apart)",
+                        (p[i] - p[j]).norm()
+                    ),
+                ));
+            }
+        }
+    }
+    let spread = (1..STRUTS)
+        .flat_map(|i| (1..STRUTS).map(move |j| (i, j)))
+        .map(|(i, j)| (p[i] - p[0]).cross(&(p[j] - p[0])).norm())
+        .fold(0.0, f64::max);
+    if spread < 1.0 {
+        return Err(InputError::new(
+            path,
+            format!(
+                "{field}: the six joints lie on one line; expected them spread round the base or platform"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn six_points(

@@ -21,8 +21,42 @@ struct ParamsFile {
     format: String,
     #[serde(default)]
     source: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    machine: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    created: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    hexacal: String,
     dL_um: Vec<f64>,
     dQ_um: Vec<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    inputs: Vec<InputFile>,
+}
+
+/// A file an identification was made from, with its SHA-256.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputFile {
+    /// The path as given.
+    pub file: String,
+    /// Its SHA-256, hex.
+    pub sha256: String,
+}
+
+/// Where a parameter file came from: what it was identified from, on which machine, when and
+/// by which hexacal. Carried into every export of it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Provenance {
+    /// What it was identified from, in words.
+    pub source: String,
+    /// The machine it was identified on (empty in files from before it was recorded).
+    pub machine: String,
+    /// UTC date, `YYYY-MM-DD`.
+    pub created: String,
+    /// hexacal's version.
+    pub hexacal: String,
+    /// The input files with their SHA-256.
+    pub inputs: Vec<InputFile>,
 }
 
 /// Number of identifiable parameters: 6 ΔL + 6×3 ΔQ.
@@ -88,8 +122,8 @@ impl KinematicParams {
 }
 
 impl KinematicParams {
-    /// Writes a parameter file (µm). Refuses to overwrite an existing file.
-    pub fn save(&self, path: &Path, source: &str) -> Result<(), InputError> {
+    /// Writes a parameter file (µm) with its provenance. Refuses to overwrite a file.
+    pub fn save(&self, path: &Path, provenance: &Provenance) -> Result<(), InputError> {
         if path.exists() {
             return Err(InputError::new(
                 path,
@@ -98,17 +132,26 @@ impl KinematicParams {
         }
         let f = ParamsFile {
             format: PARAMS_FORMAT.into(),
-            source: source.into(),
+            source: provenance.source.clone(),
+            machine: provenance.machine.clone(),
+            created: provenance.created.clone(),
+            hexacal: provenance.hexacal.clone(),
             dL_um: self.dl_mm.iter().map(|v| v * 1e3).collect(),
             dQ_um: self.dq_mm.iter().map(|q| q.map(|v| v * 1e3)).collect(),
+            inputs: provenance.inputs.clone(),
         };
-        let text = toml::to_string_pretty(&f)
+        let text = toml::to_string(&f)
             .map_err(|e| InputError::new(path, format!("cannot encode: {e}")))?;
         std::fs::write(path, text).map_err(|e| InputError::new(path, format!("cannot write: {e}")))
     }
 
     /// Reads a parameter file (µm).
     pub fn load(path: &Path) -> Result<Self, InputError> {
+        Ok(Self::load_with_provenance(path)?.0)
+    }
+
+    /// Reads a parameter file (µm) and where it came from.
+    pub fn load_with_provenance(path: &Path) -> Result<(Self, Provenance), InputError> {
         let f: ParamsFile = load_toml(path)?;
         if f.format != PARAMS_FORMAT {
             return Err(InputError::new(
@@ -136,7 +179,16 @@ impl KinematicParams {
             p.dl_mm[i] = f.dL_um[i] * 1e-3;
             p.dq_mm[i] = f.dQ_um[i].map(|v| v * 1e-3);
         }
-        Ok(p)
+        Ok((
+            p,
+            Provenance {
+                source: f.source,
+                machine: f.machine,
+                created: f.created,
+                hexacal: f.hexacal,
+                inputs: f.inputs,
+            },
+        ))
     }
 }
 

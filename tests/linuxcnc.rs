@@ -1,0 +1,270 @@
+//! The exported geometry run in LinuxCNC itself. LinuxCNC 2.9's `hexapod-sim` sample
+//! configuration (from the `linuxcnc-uspace` package, which CI installs) is set up headless in
+//! mm (`DISPLAY = linuxcncrsh`, the GUI-only lines dropped), with `hexacal export --format
+//! linuxcnc`'s `setp` lines as its kinematics and its home offsets in the joints. Driven over
+//! linuxcncrsh, the controller's joint positions at poses across the workspace equal the
+//! identified model's strut lengths to 1e-5 mm, and after homing each joint sits at its
+//! exported home offset.
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use hexacal::model::kinematics::inverse;
+use hexacal::model::{KinematicParams, Machine, Pose};
+
+const SAMPLE: &str = "/usr/share/doc/linuxcnc/examples/sample-configs/sim/axis/vismach/hexapod-sim";
+const PORT: u16 = 5007;
+
+fn hexacal(args: &[&str], dir: &Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The sample INI made headless and metric, with each joint homed at `home_offsets`.
+fn headless_ini(sample: &str, home_offsets: &[f64]) -> String {
+    let mut out = String::new();
+    let mut joint: Option<usize> = None;
+    for line in sample.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            joint = t
+                .strip_prefix("[JOINT_")
+                .and_then(|r| r.strip_suffix(']'))
+                .and_then(|n| n.parse().ok());
+        }
+        let key = t.split('=').next().unwrap_or("").trim();
+        let value = match key {
+            "PYVCP" | "POSTGUI_HALFILE" | "INTRO_GRAPHIC" | "INTRO_TIME" => continue,
+            "HALCMD" if t.contains("hexagui") => continue,
+            "DISPLAY" => "linuxcncrsh".to_string(),
+            "LINEAR_UNITS" => "mm".into(),
+            "RS274NGC_STARTUP_CODE" => "G21 G10l2P0 x0 y0 z0 a0 b0 c0".into(),
+            "HOME" if joint.is_none() => "0 0 200 0 0 0".into(),
+            "HOME" | "HOME_OFFSET" => match joint.and_then(|j| home_offsets.get(j)) {
+                Some(v) => format!("{v:.6}"),
+                None => continue,
+            },
+            "MIN_LIMIT" if joint.is_some() => "100.0".into(),
+            "MAX_LIMIT" if joint.is_some() => "2000.0".into(),
+            "MAX_VELOCITY" | "MAX_LINEAR_VELOCITY" | "DEFAULT_LINEAR_VELOCITY" => "500.0".into(),
+            "MAX_ACCELERATION" | "MAX_LINEAR_ACCELERATION" | "DEFAULT_LINEAR_ACCELERATION" => {
+                "5000.0".into()
+            }
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+                continue;
+            }
+        };
+        out.push_str(&format!("{key} = {value}\n"));
+    }
+    out
+}
+
+struct Shell {
+    reader: BufReader<TcpStream>,
+    writer: TcpStream,
+}
+
+impl Shell {
+    fn connect() -> Self {
+        let started = Instant::now();
+        loop {
+            if let Ok(s) = TcpStream::connect(("127.0.0.1", PORT)) {
+                s.set_read_timeout(Some(Duration::from_secs(60)))
+                    .expect("timeout");
+                let writer = s.try_clone().expect("clone");
+                return Self {
+                    reader: BufReader::new(s),
+                    writer,
+                };
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(90),
+                "linuxcncrsh never listened"
+            );
+            std::thread::sleep(Duration::from_millis(250));
+        }
+    }
+
+    fn send(&mut self, command: &str) -> String {
+        self.writer
+            .write_all(format!("{command}\r\n").as_bytes())
+            .expect("send");
+        let mut line = String::new();
+        self.reader.read_line(&mut line).expect("reply");
+        line.trim().to_string()
+    }
+
+    fn ok(&mut self, command: &str) {
+        let reply = self.send(command);
+        assert!(
+            reply.ends_with("ACK") && !reply.ends_with("NAK"),
+            "{command}: {reply}"
+        );
+    }
+
+    fn numbers(&mut self, command: &str, tag: &str) -> Vec<f64> {
+        let reply = self.send(command);
+        let rest = reply
+            .strip_prefix(tag)
+            .unwrap_or_else(|| panic!("{command}: {reply}"));
+        rest.split_whitespace()
+            .map(|v| v.parse().expect("number"))
+            .collect()
+    }
+}
+
+#[test]
+fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    // An identification to export: simulated traces of the built-in study.
+    hexacal(&["simulate", "--out", "tr", "--samples", "90"], d);
+    hexacal(
+        &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
+        d,
+    );
+    let hal = hexacal(
+        &["export", "--params", "id.toml", "--format", "linuxcnc"],
+        d,
+    );
+    let home_offsets: Vec<f64> = hal
+        .lines()
+        .filter_map(|l| l.strip_prefix("# HOME_OFFSET = "))
+        .map(|v| v.parse().expect("home offset"))
+        .collect();
+    assert_eq!(home_offsets.len(), 6, "{hal}");
+    // The configuration.
+    let config = d.join("config");
+    std::fs::create_dir_all(config.join("remap_subs")).expect("mkdir");
+    let sample = std::fs::read_to_string(Path::new(SAMPLE).join("hexapod.ini")).expect(
+        "LinuxCNC's hexapod-sim sample (apt-get install --no-install-recommends linuxcnc-uspace)",
+    );
+    std::fs::write(
+        config.join("hexapod.ini"),
+        headless_ini(&sample, &home_offsets),
+    )
+    .expect("ini");
+    std::fs::write(
+        config.join("kinematics.hal"),
+        format!("{hal}net tool-offset genhexkins.tool-offset motion.tooloffset.z\n"),
+    )
+    .expect("hal");
+    for e in std::fs::read_dir(Path::new(SAMPLE).join("remap_subs")).expect("remaps") {
+        let e = e.expect("entry");
+        std::fs::copy(e.path(), config.join("remap_subs").join(e.file_name())).expect("copy");
+    }
+    // rtapi_app runs as an unprivileged user when started as root: its socket must be in a
+    // folder that user can write.
+    let fifo = d.join("fifo");
+    std::fs::create_dir_all(&fifo).expect("fifo dir");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        for p in [d, fifo.as_path()] {
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o777)).expect("chmod");
+        }
+    }
+    let log = std::fs::File::create(d.join("linuxcnc.log")).expect("log");
+    let mut linuxcnc = Command::new("linuxcnc")
+        .arg("-r")
+        .arg("hexapod.ini")
+        .current_dir(&config)
+        .env("RTAPI_UID", "65534")
+        .env("RTAPI_FIFO_PATH", fifo.join("rtapi"))
+        .env_remove("DISPLAY")
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().expect("log"))
+        .stderr(log)
+        .spawn()
+        .expect("linuxcnc (apt-get install --no-install-recommends linuxcnc-uspace)");
+    let machine = Machine::builtin();
+    let params = KinematicParams::load(&d.join("id.toml")).expect("params");
+    let g = params.apply_to(&machine.geometry(machine.workspace.reference_tool_mm));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut sh = Shell::connect();
+        assert!(sh.send("hello EMC hexacal 1.0").starts_with("HELLO ACK"));
+        sh.send("set echo off");
+        sh.ok("set verbose on");
+        sh.ok("set enable EMCTOO");
+        sh.ok("set estop off");
+        sh.ok("set machine on");
+        sh.ok("set mode manual");
+        sh.ok("set home -1");
+        let started = Instant::now();
+        while sh.send("get joint_homed") != "JOINT_HOMED YES YES YES YES YES YES" {
+            assert!(started.elapsed() < Duration::from_secs(30), "never homed");
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        // Homed: each joint at its exported home offset.
+        let at_home = sh.numbers("get joint_pos", "JOINT_POS");
+        for (j, h) in at_home.iter().zip(&home_offsets) {
+            assert!((j - h).abs() < 1e-5, "{at_home:?} vs {home_offsets:?}");
+        }
+        sh.ok("set mode mdi");
+        let poses = [
+            [0.0, 0.0, 200.0, 0.0, 0.0, 0.0],
+            [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
+            [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
+            [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
+            [-150.0, -150.0, 250.0, -10.0, -10.0, 0.0],
+            [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
+            [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
+        ];
+        for pose in poses {
+            sh.ok(&format!(
+                "set mdi G0 X{} Y{} Z{} A{} B{} C{}",
+                pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
+            ));
+            sh.ok("set wait done");
+            let joints = sh.numbers("get joint_pos", "JOINT_POS");
+            let expected = inverse(&g, &Pose::from_array(pose));
+            for i in 0..6 {
+                assert!(
+                    (joints[i] - expected[i]).abs() < 1e-5,
+                    "{pose:?}: joint {i} {} vs {}",
+                    joints[i],
+                    expected[i]
+                );
+            }
+            let at = sh.numbers("get abs_act_pos", "ABS_ACT_POS");
+            for k in 0..6 {
+                assert!((at[k] - pose[k]).abs() < 1e-5, "{pose:?}: {at:?}");
+            }
+        }
+        sh.send("shutdown");
+    }));
+    // LinuxCNC ends itself after `shutdown`; if the session failed, it is stopped here.
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = linuxcnc.try_wait().expect("wait") {
+            break Some(s);
+        }
+        if started.elapsed() > Duration::from_secs(60) {
+            let _ = linuxcnc.kill();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let log = std::fs::read_to_string(d.join("linuxcnc.log")).unwrap_or_default();
+    if let Err(e) = result {
+        panic!("{e:?}\nLinuxCNC's log:\n{log}");
+    }
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "LinuxCNC did not end cleanly:\n{log}"
+    );
+}
