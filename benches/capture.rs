@@ -41,6 +41,7 @@ fn import(c: &mut Criterion) {
         &machine.name,
         &plan.name,
         plan.ballbar_sample_rate_hz,
+        &KinematicParams::zero(),
         &to_write,
     )
     .expect("write");

@@ -6,6 +6,7 @@ mod export;
 mod program;
 mod report;
 mod snapshot;
+mod verify;
 
 use snapshot::SnapshotArgs;
 
@@ -51,6 +52,8 @@ enum Command {
     Program(program::ProgramArgs),
     /// Export identified parameters for the controller (LinuxCNC), as a machine file, JSON or CSV.
     Export(export::ExportArgs),
+    /// Compare a measurement after the compensation with the one before, and with the model's prediction.
+    Verify(verify::VerifyArgs),
     /// Import raw ball-bar captures (time series of whole programs) into a trace folder.
     Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
@@ -232,6 +235,10 @@ struct SimulateArgs {
     sampling: SamplingArgs,
     #[command(flatten)]
     raw: capture::RawCaptureArgs,
+    /// The model the controller runs while measuring: a parameter file (`calibrate --save`) or
+    /// a machine file of this machine (`export --format machine`); default: the design values.
+    #[arg(long, value_name = "FILE")]
+    controller: Option<PathBuf>,
     /// Print a JSON summary.
     #[arg(long)]
     json: bool,
@@ -361,6 +368,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
         Some(Command::Export(a)) => export::run(a),
+        Some(Command::Verify(a)) => verify::run(a),
     }
 }
 
@@ -387,8 +395,20 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let machine = a.files.machine()?;
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;
+    let controller = match &a.controller {
+        Some(p) => load_controller(p, &machine)?,
+        None => KinematicParams::zero(),
+    };
     if a.raw.raw_capture {
-        return capture::simulate_raw(&machine, &plan, &scenario, a.scheme, &a.raw, &a.out);
+        return capture::simulate_raw(
+            &machine,
+            &plan,
+            &scenario,
+            a.scheme,
+            &controller,
+            &a.raw,
+            &a.out,
+        );
     }
     let sampling = a.sampling.options(&plan)?;
     let tests = plan.resolved_tests();
@@ -404,7 +424,7 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         &tests,
         &scenario,
         a.scheme,
-        &KinematicParams::zero(),
+        &controller,
         &sampling,
         stream,
     );
@@ -412,6 +432,23 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let set = set?;
     write_trace_set(&a.out, &set)?;
     report::simulated(&set, &a.out, a.json)
+}
+
+/// A controller model: a parameter file, or a machine file that is a model of `machine`.
+fn load_controller(path: &Path, machine: &Machine) -> Result<KinematicParams> {
+    let text = hexacal::input::read_text(path)?;
+    if text.contains(hexacal::model::params::PARAMS_FORMAT) {
+        return Ok(KinematicParams::load(path)?);
+    }
+    let model = Machine::load(path)?;
+    machine.params_of(&model).with_context(|| {
+        format!(
+            "{}: machine \"{}\" is not a model of \"{}\" (another name, other platform joints or limits): --controller takes a parameter file or a machine file exported from this machine",
+            path.display(),
+            model.name,
+            machine.name
+        )
+    })
 }
 
 fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {

@@ -47,6 +47,7 @@ fn write(dir: &Path, plan: &TestPlan, machine: &Machine, captures: &[SimulatedCa
         &machine.name,
         &plan.name,
         plan.ballbar_sample_rate_hz,
+        &KinematicParams::zero(),
         &to_write,
     )
     .expect("write captures");

@@ -7,6 +7,7 @@ pub mod normal;
 pub mod observability;
 mod prepared;
 pub mod problem;
+pub mod residual;
 pub mod sensitivity;
 pub mod solver;
 pub mod validation;

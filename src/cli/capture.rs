@@ -49,6 +49,7 @@ pub fn simulate_raw(
     plan: &TestPlan,
     scenario: &Scenario,
     scheme: Scheme,
+    controller: &KinematicParams,
     args: &RawCaptureArgs,
     out: &Path,
 ) -> Result<()> {
@@ -72,13 +73,7 @@ pub fn simulate_raw(
     };
     let tests = plan.resolved_tests();
     let captures = simulate_captures(
-        machine,
-        plan,
-        &tests,
-        scenario,
-        scheme,
-        &KinematicParams::zero(),
-        &options,
+        machine, plan, &tests, scenario, scheme, controller, &options,
     )?;
     let to_write: Vec<CaptureToWrite<'_>> = captures
         .iter()
@@ -94,6 +89,7 @@ pub fn simulate_raw(
         &machine.name,
         &plan.name,
         plan.ballbar_sample_rate_hz,
+        controller,
         &to_write,
     )?;
     let samples: usize = captures.iter().map(|c| c.samples.len()).sum();

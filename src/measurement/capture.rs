@@ -388,6 +388,7 @@ pub fn write_capture_set(
     machine: &str,
     plan: &str,
     sample_rate_hz: f64,
+    controller: &KinematicParams,
     captures: &[CaptureToWrite<'_>],
 ) -> Result<(), InputError> {
     let manifest_path = dir.join(CAPTURES_NAME);
@@ -425,7 +426,14 @@ pub fn write_capture_set(
         machine: machine.into(),
         plan: plan.into(),
         sample_rate_hz,
-        controller: None,
+        controller: (*controller != KinematicParams::zero()).then(|| ControllerEntry {
+            dL_um: controller.dl_mm.iter().map(|v| v * 1e3).collect(),
+            dQ_um: controller
+                .dq_mm
+                .iter()
+                .map(|q| q.map(|v| v * 1e3))
+                .collect(),
+        }),
         captures: captures
             .iter()
             .map(|c| Entry {

@@ -11,11 +11,13 @@ pub mod fig7;
 pub mod parameters;
 pub mod scale;
 pub mod table3;
+pub mod verify;
 
 pub use fig7::{Fig7, fig7};
 pub use parameters::{ParameterRow, ParameterTable, parameter_table};
 pub use scale::round_1_2_5;
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};
+pub use verify::{Figures, VerifyReport, VerifyRow, verify};
 
 /// `v` with one decimal, never "-0.0" (a value that rounds to zero reads 0.0).
 pub fn fmt_1(v: f64) -> String {

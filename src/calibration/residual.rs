@@ -1,0 +1,30 @@
+//! What a compensated machine should read: the part of a measurement that the identified model
+//! does not explain. With the controller on the identified model, the machine's remaining error
+//! is the truth minus the model, which the fit residual `measured − predicted` shows sample by
+//! sample (to first order in that difference).
+
+use crate::calibration::problem::{CalibrationError, Problem};
+use crate::measurement::traces::TraceSet;
+use crate::model::{KinematicParams, Machine};
+
+/// `set` with each deviation replaced by its residual under `params`, µm.
+pub fn residual_traces(
+    machine: &Machine,
+    set: &TraceSet,
+    params: &KinematicParams,
+) -> Result<TraceSet, CalibrationError> {
+    let problem = Problem::new(machine, set)?;
+    let eval = problem.evaluate(&params.to_vector(), None, true)?;
+    let fits = eval.fits.unwrap_or_default();
+    let mut out = set.clone();
+    for (t, fit) in out.traces.iter_mut().zip(&fits) {
+        t.deviation_um = fit
+            .measured_um
+            .iter()
+            .zip(&fit.predicted_um)
+            .map(|(m, p)| f64::from(*m) - f64::from(*p))
+            .collect();
+    }
+    out.controller = *params;
+    Ok(out)
+}

@@ -1,0 +1,119 @@
+//! `hexacal export`: the machine file of the identified model loads as a machine and gives the
+//! identified parameters back; JSON and CSV carry them; the provenance (machine, input files
+//! with their SHA-256) heads every format; parameters of another machine, a file in the way
+//! and an unknown format are refused.
+
+use std::path::Path;
+use std::process::Command;
+
+use hexacal::model::{KinematicParams, Machine};
+
+fn run(args: &[&str], dir: &Path) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn every_format_carries_the_identified_model_and_its_provenance() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    assert!(run(&["simulate", "--out", "tr", "--samples", "90"], d).0);
+    assert!(
+        run(
+            &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
+            d
+        )
+        .0
+    );
+    let params = KinematicParams::load(&d.join("id.toml")).expect("params");
+    let manifest_hash = hexacal::input::sha256_hex(&d.join("tr/manifest.toml")).expect("hash");
+    // The machine file: a model of the built-in machine, the parameters folded in.
+    let (ok, _, err) = run(
+        &[
+            "export", "--params", "id.toml", "--format", "machine", "--out", "m.toml",
+        ],
+        d,
+    );
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(d.join("m.toml")).expect("m");
+    assert!(text.contains(&manifest_hash), "{text}");
+    let model = Machine::load(&d.join("m.toml")).expect("loads as a machine");
+    let back = Machine::builtin()
+        .params_of(&model)
+        .expect("a model of the machine");
+    let (a, b) = (back.to_vector(), params.to_vector());
+    assert!((a - b).amax() < 1e-9, "{a} vs {b}");
+    // JSON and CSV.
+    let (ok, json, _) = run(&["export", "--params", "id.toml", "--format", "json"], d);
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    assert_eq!(v["machine"], "pm600-like");
+    let dl = v["dL_um"][2].as_f64().expect("dL3");
+    assert!((dl - params.dl_mm[2] * 1e3).abs() < 1e-9);
+    assert!(json.contains(&manifest_hash));
+    let (ok, csv, _) = run(&["export", "--params", "id.toml", "--format", "csv"], d);
+    assert!(ok);
+    let row: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("4,"))
+        .expect("strut 4")
+        .split(',')
+        .collect();
+    let dq4y: f64 = row[3].parse().expect("dQ4.y");
+    assert!((dq4y - params.dq_mm[3][1] * 1e3).abs() < 1e-5);
+    // LinuxCNC: the header names the inputs.
+    let (ok, hal, _) = run(
+        &["export", "--params", "id.toml", "--format", "linuxcnc"],
+        d,
+    );
+    assert!(ok && hal.contains(&manifest_hash) && hal.contains("setp genhexkins.base.5.z"));
+}
+
+#[test]
+fn another_machines_parameters_a_file_in_the_way_and_unknown_formats_are_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    std::fs::write(
+        d.join("other.toml"),
+        "format = \"hexacal-params/1\"\nmachine = \"shop-floor-2\"\ndL_um = [0, 0, 0, 0, 0, 0]\ndQ_um = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]\n",
+    )
+    .expect("w");
+    let (ok, _, err) = run(
+        &["export", "--params", "other.toml", "--format", "linuxcnc"],
+        d,
+    );
+    assert!(
+        !ok && err.contains("shop-floor-2") && err.contains("--machine"),
+        "{err}"
+    );
+    std::fs::write(d.join("taken.hal"), "keep").expect("w");
+    let zero = "format = \"hexacal-params/1\"\ndL_um = [0, 0, 0, 0, 0, 0]\ndQ_um = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]\n";
+    std::fs::write(d.join("zero.toml"), zero).expect("w");
+    let (ok, _, err) = run(
+        &[
+            "export",
+            "--params",
+            "zero.toml",
+            "--format",
+            "linuxcnc",
+            "--out",
+            "taken.hal",
+        ],
+        d,
+    );
+    assert!(!ok && err.contains("exists"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(d.join("taken.hal")).expect("r"),
+        "keep"
+    );
+    let (ok, _, err) = run(&["export", "--params", "zero.toml", "--format", "fanuc"], d);
+    assert!(!ok && err.contains("linuxcnc, machine, json, csv"), "{err}");
+}
