@@ -83,6 +83,9 @@ struct AppArgs {
 }
 
 fn app(a: AppArgs) -> Result<()> {
+    if let Some(shot) = &a.screenshot {
+        hexacal::input::refuse_overwriting_inputs(shot, &a.files.given())?;
+    }
     let inputs = hexacal::study::StudyInputs {
         machine: a.files.machine.clone(),
         plan: a.files.plan.clone(),
@@ -123,6 +126,14 @@ struct StudyFiles {
 }
 
 impl StudyFiles {
+    /// The files given, for outputs that must not replace them.
+    fn given(&self) -> Vec<&Path> {
+        [&self.machine, &self.plan, &self.scenario]
+            .into_iter()
+            .filter_map(|p| p.as_deref())
+            .collect()
+    }
+
     fn machine(&self) -> Result<Machine> {
         Ok(match &self.machine {
             Some(p) => Machine::load(p)?,
@@ -590,6 +601,20 @@ fn forward_cmd(a: ForwardArgs) -> Result<()> {
         None => Machine::builtin(),
     };
     let lengths = parse_numbers::<6>("--lengths", &a.lengths)?;
+    // Lengths the struts cannot take have a pose only on paper.
+    if let Some((i, l)) = lengths
+        .iter()
+        .enumerate()
+        .find(|(_, l)| **l < machine.stroke.min_mm || **l > machine.stroke.max_mm)
+    {
+        bail!(
+            "--lengths: L{} = {l} mm is outside the stroke {}–{} mm of machine {}",
+            i + 1,
+            machine.stroke.min_mm,
+            machine.stroke.max_mm,
+            machine.name
+        );
+    }
     let tool = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
     let start = match &a.start {
         Some(s) => Pose::from_array(parse_numbers::<6>("--start", s)?),

@@ -191,6 +191,27 @@ pub fn folder_inputs(path: &Path) -> Result<Vec<crate::model::params::InputFile>
         .collect()
 }
 
+/// Refuses an output path that is one of the `inputs` (the same file, links followed): an
+/// output never replaces what it was made from.
+pub fn refuse_overwriting_inputs(out: &Path, inputs: &[&Path]) -> Result<(), InputError> {
+    let Ok(out_real) = out.canonicalize() else {
+        // Not there yet: it cannot be an input.
+        return Ok(());
+    };
+    for input in inputs {
+        if input.canonicalize().is_ok_and(|i| i == out_real) {
+            return Err(InputError::new(
+                out,
+                format!(
+                    "is an input of this command ({}); choose another output name (nothing was written)",
+                    input.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Today's UTC date, `YYYY-MM-DD`.
 pub fn utc_date_today() -> String {
     let secs = std::time::SystemTime::now()

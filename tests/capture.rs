@@ -26,8 +26,8 @@ fn truth() -> KinematicParams {
         [-103.5, 101.5, -169.7],
         [-320.8, -149.9, -428.3],
     ];
-    for i in 0..6 {
-        t.dq_mm[i] = dq[i].map(|v| v * 1e-3);
+    for (q, row) in t.dq_mm.iter_mut().zip(dq) {
+        *q = row.map(|v| v * 1e-3);
     }
     t
 }

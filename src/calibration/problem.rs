@@ -62,6 +62,18 @@ pub enum CalibrationError {
     /// No parameter was left free.
     #[error("no parameter is free: select at least one (e.g. `all`)")]
     NoFreeParameters,
+    /// A Gauss–Newton step led to a model that cannot reach the data.
+    #[error(
+        "the identification diverged at iteration {iteration} (a step of {step_um:.1} µm): {reason}; the data do not determine these parameters well enough (try --lm, fewer free parameters with --free, or more tests)"
+    )]
+    Diverged {
+        /// The iteration whose step diverged.
+        iteration: usize,
+        /// Its size, µm (∞-norm).
+        step_um: f64,
+        /// What the model could not do.
+        reason: Box<CalibrationError>,
+    },
     /// The scheme measures nothing.
     #[error("scheme {0} has no measurement to identify from")]
     NoMeasurement(Scheme),

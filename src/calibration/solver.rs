@@ -151,11 +151,22 @@ pub fn identify(
                 t.warm = std::mem::take(&mut eval.warm);
                 t
             }
-            None => problem.evaluate(
-                &trial_k,
-                Some(std::mem::take(&mut eval.warm)),
-                options.record_traces,
-            )?,
+            None => problem
+                .evaluate(
+                    &trial_k,
+                    Some(std::mem::take(&mut eval.warm)),
+                    options.record_traces,
+                )
+                // The model a step leads to cannot reach the data: the iteration diverged, which
+                // is what the user must hear, not the kinematics underneath.
+                .map_err(|e| match e {
+                    CalibrationError::Kinematics { .. } => CalibrationError::Diverged {
+                        iteration,
+                        step_um: step_inf * 1e3,
+                        reason: Box::new(e),
+                    },
+                    other => other,
+                })?,
         };
         if damping > 0.0 && trial.residual_sq > eval.residual_sq {
             // Levenberg–Marquardt: reject, damp harder, try again from the same point.

@@ -212,6 +212,7 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     if a.frames < 2 || a.frames > 720 {
         bail!("--frames: expected 2 to 720, found {}", a.frames);
     }
+    hexacal::input::refuse_overwriting_inputs(&a.out, &a.files.given())?;
     let machine = a.files.machine()?;
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;

@@ -176,7 +176,9 @@ fn import_one(
         rough_in + settle + 0.9 * spec.dwell_s,
     ));
     let step_in = hi0 - lo_in;
-    if !((step_in - step).abs() <= STEP_TOLERANCE * step) {
+    // NaN (no plateau to read) fails too.
+    let step_ok = |measured: f64| (measured - step).abs() <= STEP_TOLERANCE * step;
+    if !step_ok(step_in) {
         return Err(err(format!(
             "the feed-in step is {step_in:.1} µm, expected {step} µm (the program's {} mm feed-in): the bar was not seated, or the program was another",
             spec.feed_in_mm
@@ -207,7 +209,7 @@ fn import_one(
         rough_out - settle - 0.1 * spec.dwell_s,
     ));
     let step_out = hi1 - lo_out;
-    if !((step_out - step).abs() <= STEP_TOLERANCE * step) {
+    if !step_ok(step_out) {
         return Err(err(format!(
             "the feed-out step is {step_out:.1} µm, expected {step} µm: the bar moved in its cups, or the capture ended early"
         )));

@@ -261,8 +261,7 @@ impl Machine {
             return Err(InputError::new(
                 path,
                 format!(
-                    "base_joints_mm, platform_joints_mm: the machine is singular at its home pose (Jacobian condition {:.1e}): forward kinematics cannot solve it; a platform similar to the base and parallel to it, or joints on one line, do this",
-                    hi / lo.max(1e-300)
+                    "base_joints_mm, platform_joints_mm: the machine is singular at its home pose (Jacobian singular values {lo:.1e} to {hi:.1e}): forward kinematics cannot solve it; a platform similar to the base and parallel to it, or joints on one line, do this"
                 ),
             ));
         }
