@@ -68,6 +68,9 @@ enum Command {
 struct AppArgs {
     #[command(flatten)]
     files: StudyFiles,
+    /// A measurement folder (traces or raw captures) to open: a study of measured data.
+    #[arg(long, value_name = "DIR")]
+    traces: Option<PathBuf>,
     /// Start in demo mode.
     #[arg(long)]
     demo: bool,
@@ -91,6 +94,7 @@ fn app(a: AppArgs) -> Result<()> {
         plan: a.files.plan.clone(),
         scenario: a.files.scenario.clone(),
         scenario_override: None,
+        traces: a.traces.clone(),
     };
     // Bad files are reported here, before a window opens.
     let started = std::time::Instant::now();
@@ -526,7 +530,9 @@ fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {
         label,
         &model,
         &sampling,
-        streams::EVALUATE,
+        // The re-measurement drawn as `reproduce` draws it for the same scheme, so that the
+        // same model gives the same figures in both.
+        streams::EVALUATE + Scheme::ALL.iter().position(|s| *s == label).unwrap_or(0) as u64,
     )?;
     report::evaluated(
         &e,

@@ -34,8 +34,12 @@ pub enum Command {
     OpenFiles,
     /// Recompute on the built-in machine, plan and scenario.
     BuiltIns,
-    /// Save the study's scenario.
+    /// Choose where to save the study's scenario.
     SaveScenario,
+    /// Save the study's scenario to this file.
+    SaveScenarioTo(std::path::PathBuf),
+    /// Open a file dialog.
+    OpenDialog(super::dialogs::DialogPurpose),
     /// Recompute with an edited scenario.
     WhatIf(Box<Scenario>),
     /// Hide the error line.
@@ -83,7 +87,9 @@ impl HexacalApp {
                 self.paths = Default::default();
                 self.load_files();
             }
-            Command::SaveScenario => super::panel::save_scenario(self),
+            Command::SaveScenario => self.open_dialog(super::dialogs::DialogPurpose::SaveScenario),
+            Command::SaveScenarioTo(path) => super::panel::save_scenario(self, &path),
+            Command::OpenDialog(purpose) => self.open_dialog(purpose),
             Command::WhatIf(scenario) => {
                 let inputs = StudyInputs {
                     scenario_override: Some(*scenario),

@@ -4,6 +4,7 @@
 
 mod command;
 mod curves;
+mod dialogs;
 mod focus;
 mod frames;
 mod panel;
@@ -65,6 +66,8 @@ pub enum PlotTab {
     Singular,
     /// Table III.
     Table,
+    /// A measured study's fit: residual per test and leave-one-test-out.
+    Measured,
     /// Flatness and parallelity.
     Flatness,
 }
@@ -131,7 +134,9 @@ pub struct HexacalApp {
     screenshot_requested: bool,
     snapshot_dir: PathBuf,
     /// Paths typed in the file fields.
-    paths: [String; 3],
+    paths: [String; 4],
+    /// The file dialog, while one is open.
+    dialog: Option<dialogs::OpenDialog>,
     /// Frame times, for the status line and the logged figure.
     frame_times: frames::FrameTimes,
     /// A new study arrived: when it was asked for, and its computing time (ms), until the
@@ -178,6 +183,7 @@ impl HexacalApp {
             path_text(&options.inputs.machine),
             path_text(&options.inputs.plan),
             path_text(&options.inputs.scenario),
+            path_text(&options.inputs.traces),
         ];
         Self {
             study: Arc::new(study),
@@ -203,6 +209,7 @@ impl HexacalApp {
             screenshot_requested: false,
             snapshot_dir: PathBuf::from("."),
             paths,
+            dialog: None,
             frame_times: frames::FrameTimes::new(),
             update_pending: None,
             preview: false,
@@ -285,7 +292,26 @@ impl HexacalApp {
         plan: Option<PathBuf>,
         scenario: Option<PathBuf>,
     ) {
-        self.paths = [path_text(&machine), path_text(&plan), path_text(&scenario)];
+        self.paths = [
+            path_text(&machine),
+            path_text(&plan),
+            path_text(&scenario),
+            String::new(),
+        ];
+        self.load_files();
+    }
+
+    /// Sets one of the Files fields (0 machine, 1 plan, 2 scenario, 3 traces), as typing does.
+    pub fn set_path_field(&mut self, slot: usize, text: &str) {
+        if let Some(p) = self.paths.get_mut(slot) {
+            *p = text.to_string();
+        }
+    }
+
+    /// Opens a measurement folder (traces or raw captures) on the machine and plan of the
+    /// Files fields, as the Files section, the dialog and drag and drop do.
+    pub fn open_measurement(&mut self, folder: PathBuf) {
+        self.paths[3] = folder.display().to_string();
         self.load_files();
     }
 
@@ -492,6 +518,7 @@ impl eframe::App for HexacalApp {
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE.inner_margin(4.0))
             .show(ui, |ui| viewport::show(self, ui));
+        self.show_dialog(&ctx);
         self.apply_commands();
         self.show_asked_study_now(&ctx, generation);
         self.screenshot_flow(&ctx);

@@ -14,9 +14,13 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
         .show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.heading("hexacal");
+                let what = match &app.study.measured {
+                    Some(m) => format!("measured: {}", m.source),
+                    None => format!("scenario {}", app.study.scenario.name),
+                };
                 ui.label(format!(
-                    "{} · {} · {}",
-                    app.study.machine.name, app.study.plan.name, app.study.scenario.name
+                    "{} · {} · {what}",
+                    app.study.machine.name, app.study.plan.name
                 ));
                 ui.separator();
                 ui.label(format!(
@@ -93,14 +97,22 @@ fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
 pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     egui::ScrollArea::vertical().show(ui, |ui| {
         ui.collapsing("Files", |ui| {
-            for (i, label) in ["Machine", "Plan", "Scenario"].iter().enumerate() {
+            for (i, label) in ["Machine", "Plan", "Scenario", "Traces"].iter().enumerate() {
                 ui.horizontal(|ui| {
                     ui.label(format!("{label}:"));
                     ui.add(
                         egui::TextEdit::singleline(&mut app.paths[i])
-                            .hint_text("built-in")
-                            .desired_width(190.0),
+                            .hint_text(if i == 3 { "none: simulated" } else { "built-in" })
+                            .desired_width(160.0),
                     );
+                    let what = ["machine file", "test plan", "scenario", "measurement folder"][i];
+                    if ui
+                        .button("…")
+                        .on_hover_text(format!("choose the {what}"))
+                        .clicked()
+                    {
+                        app.push(Command::OpenDialog(super::dialogs::DialogPurpose::Open(i)));
+                    }
                 });
             }
             ui.horizontal(|ui| {
@@ -110,11 +122,11 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 if ui.button("Built-ins").clicked() {
                     app.push(Command::BuiltIns);
                 }
-                if ui.button("Save scenario").clicked() {
+                if ui.button("Save scenario…").clicked() {
                     app.push(Command::SaveScenario);
                 }
             });
-            ui.label("Or drop machine, plan or scenario files on the window.");
+            ui.label("Or drop machine, plan or scenario files, or a measurement folder, on the window.");
         });
         section_gap(ui);
         ui.strong("Scheme");
@@ -222,15 +234,13 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     });
 }
 
-pub(super) fn save_scenario(app: &mut HexacalApp) {
-    let path =
-        std::path::PathBuf::from(format!("hexacal-scenario-{}.toml", app.study.scenario.seed));
+pub(super) fn save_scenario(app: &mut HexacalApp, path: &std::path::Path) {
     if path.exists() {
         app.error = Some(format!("{}: file exists; not overwritten", path.display()));
         return;
     }
-    match toml::to_string_pretty(&app.study.scenario) {
-        Ok(text) => match std::fs::write(&path, text) {
+    match app.study.scenario.to_toml() {
+        Ok(text) => match std::fs::write(path, text) {
             Ok(()) => app.status = format!("saved {}", path.display()),
             Err(e) => app.error = Some(format!("{}: {e}", path.display())),
         },

@@ -68,14 +68,19 @@ impl HexacalApp {
                 .collect()
         });
         for path in dropped {
-            let text = crate::input::read_text(&path).unwrap_or_default();
-            // The file's own fields tell what it is.
-            let slot = if text.contains("base_joints_mm") {
-                0
-            } else if text.contains("[[tests]]") {
-                1
+            // A folder of traces or captures is a measurement; a file says what it is by its
+            // own fields.
+            let slot = if crate::measurement::folder::is_measurement(&path) {
+                3
             } else {
-                2
+                let text = crate::input::read_text(&path).unwrap_or_default();
+                if text.contains("base_joints_mm") {
+                    0
+                } else if text.contains("[[tests]]") {
+                    1
+                } else {
+                    2
+                }
             };
             self.paths[slot] = path.display().to_string();
             self.load_files();
@@ -92,6 +97,7 @@ impl HexacalApp {
         inputs.machine = to_path(&self.paths[0]);
         inputs.plan = to_path(&self.paths[1]);
         inputs.scenario = to_path(&self.paths[2]);
+        inputs.traces = to_path(&self.paths[3]);
         inputs.scenario_override = None;
         self.worker.submit(inputs);
     }

@@ -7,9 +7,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use serde_json::json;
 
-use hexacal::measurement::capture::{
-    CaptureToWrite, is_capture_folder, read_capture_set, write_capture_set,
-};
+use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
 use hexacal::measurement::capture_import::{CaptureFindings, import_captures};
 use hexacal::measurement::capture_sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::{Scenario, Scheme, TestPlan, TraceSet, write_trace_set};
@@ -203,22 +201,17 @@ pub fn import(a: ImportArgs) -> Result<()> {
 }
 
 /// The traces of `path`: a trace folder, checked against the machine and plan, or a capture
-/// folder, imported.
+/// folder, imported (what the import found goes to stderr).
 pub fn load_traces(
     path: &Path,
     machine: &Machine,
     machine_given: bool,
     plan: Option<&TestPlan>,
 ) -> Result<TraceSet> {
-    if is_capture_folder(path) {
-        let (set, findings) = import_folder(path, plan, machine)?;
-        report_findings(&findings);
-        return Ok(set);
+    let (set, findings) =
+        hexacal::measurement::folder::read_measurement(path, machine, machine_given, plan)?;
+    if let Some(f) = findings {
+        report_findings(&f);
     }
-    Ok(hexacal::measurement::trace_match::read_checked(
-        path,
-        machine,
-        machine_given,
-        plan,
-    )?)
+    Ok(set)
 }

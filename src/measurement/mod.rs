@@ -7,6 +7,7 @@ pub mod capture_import;
 pub mod capture_protocol;
 pub mod capture_sim;
 pub mod circle;
+pub mod folder;
 pub mod gcode;
 pub mod plan;
 pub mod rng;

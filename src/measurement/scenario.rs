@@ -246,6 +246,59 @@ impl Scenario {
         })
     }
 
+    /// The scenario in its file format (every number explicit, µm), as `Scenario::load` reads
+    /// it back: what the app's *Save scenario* writes.
+    pub fn to_toml(&self) -> Result<String, String> {
+        use std::fmt::Write as _;
+        let um3 = |v: &[[f64; 3]; STRUTS]| -> String {
+            let rows: Vec<String> = v
+                .iter()
+                .map(|q| format!("[{}, {}, {}]", q[0] * 1e3, q[1] * 1e3, q[2] * 1e3))
+                .collect();
+            format!("[{}]", rows.join(", "))
+        };
+        let mut t = String::new();
+        let quoted = |s: &str| toml::Value::String(s.to_string()).to_string();
+        let _ = writeln!(t, "name = {}", quoted(&self.name));
+        let _ = writeln!(t, "description = {}", quoted(&self.description));
+        let _ = writeln!(t, "seed = {}", self.seed);
+        let dl: Vec<String> = self
+            .truth
+            .dl_mm
+            .iter()
+            .map(|v| format!("{}", v * 1e3))
+            .collect();
+        let _ = writeln!(t, "\n[truth]\ndL_um = [{}]", dl.join(", "));
+        let _ = writeln!(t, "dQ_um = {}", um3(&self.truth.dq_mm));
+        let _ = writeln!(t, "dP_um = {}", um3(&self.platform_errors.dp_mm));
+        let s = &self.setup;
+        let _ = writeln!(
+            t,
+            "\n[setup]\nfixed_ball_shift_sigma_um = {}\nmoving_ball_offset_sigma_um = {}\nmeasurement_uncertainty_um = {}",
+            s.fixed_ball_shift_sigma_um,
+            s.moving_ball_offset_sigma_um,
+            s.measurement_uncertainty_um
+        );
+        let rep: Vec<String> = self
+            .jig_repeatability_um
+            .iter()
+            .map(|(k, v)| format!("{} = {v}", quoted(k)))
+            .collect();
+        let _ = writeln!(t, "\n[jig]\nrepeatability_um = {{ {} }}", rep.join(", "));
+        let b = &self.ballbar;
+        let _ = writeln!(
+            t,
+            "\n[ballbar]\nnoise_sigma_um = {}\nresolution_um = {}\nlength_error_um = {}",
+            b.noise_sigma_um, b.resolution_um, b.length_error_um
+        );
+        // What is written must read back as this scenario.
+        match Scenario::from_toml_str(Path::new("scenario"), &t) {
+            Ok(back) if back == *self => Ok(t),
+            Ok(_) => Err("the scenario does not survive its file format".into()),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
     /// Mean ball-location repeatability of a holder, µm (0 when the scenario names none).
     pub fn repeatability_um(&self, holder: &str) -> f64 {
         self.jig_repeatability_um

@@ -19,6 +19,8 @@ pub struct StudyInputs {
     pub scenario: Option<PathBuf>,
     /// A scenario edited in the UI, used instead of the file.
     pub scenario_override: Option<Scenario>,
+    /// A measurement folder (traces or raw captures): the study is then of measured data.
+    pub traces: Option<PathBuf>,
 }
 
 /// Why a study could not be loaded or computed.
@@ -65,6 +67,17 @@ impl StudyInputs {
 pub fn compute_study(inputs: &StudyInputs) -> Result<Study, LoadError> {
     let machine = inputs.machine()?;
     let plan = inputs.plan()?;
+    if let Some(dir) = &inputs.traces {
+        let (set, _) = crate::measurement::folder::read_measurement(
+            dir,
+            &machine,
+            inputs.machine.is_some(),
+            inputs.plan.is_some().then_some(&plan),
+        )?;
+        let options = StudyOptions::standard(&plan);
+        let source = format!("{} traces in {}", set.scheme.label(), dir.display());
+        return Ok(Study::from_measured(machine, plan, set, source, &options)?);
+    }
     let scenario = inputs.scenario()?;
     let options = StudyOptions::standard(&plan);
     Ok(Study::run(machine, plan, scenario, &options, &|_| {})?)

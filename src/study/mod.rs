@@ -2,9 +2,11 @@
 //! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
 
 mod inputs;
+mod measured;
 mod views;
 
 pub use inputs::{LoadError, StudyInputs, compute_study};
+pub use measured::Measured;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -83,6 +85,9 @@ pub struct Study {
     pub scenario: Scenario,
     /// Default, Conv-A, Conv-B, Proposed.
     pub results: Vec<SchemeResult>,
+    /// For a study of measured data: what was measured and what is known of the fit (`None`
+    /// for a simulated study, whose scenario is the truth).
+    pub measured: Option<Measured>,
 }
 
 impl Study {
@@ -184,6 +189,7 @@ impl Study {
             plan,
             scenario,
             results,
+            measured: None,
         })
     }
 

@@ -5,6 +5,7 @@
 
 mod convergence;
 mod fig7;
+mod measured;
 mod parameters;
 mod polar;
 mod singular;
@@ -42,6 +43,11 @@ pub(super) fn legend() -> Legend {
 
 /// The right panel.
 pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    let measured = app.study.measured.is_some();
+    // A measured study's own tab; a simulated study has none to show.
+    if app.tab == PlotTab::Measured && !measured {
+        app.tab = PlotTab::Polar;
+    }
     ui.horizontal_wrapped(|ui| {
         for (tab, label) in [
             (PlotTab::Polar, "Polar"),
@@ -50,7 +56,11 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Singular, "Singular values"),
             (PlotTab::Table, "Table III"),
             (PlotTab::Flatness, "Flatness · parallelity"),
+            (PlotTab::Measured, "Measured fit"),
         ] {
+            if tab == PlotTab::Measured && !measured {
+                continue;
+            }
             ui.selectable_value(&mut app.tab, tab, label);
         }
     });
@@ -62,6 +72,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         PlotTab::Singular => singular::show(app, ui),
         PlotTab::Table => table3::show(app, ui),
         PlotTab::Flatness => fig7::show(app, ui),
+        PlotTab::Measured => measured::show(app, ui),
     }
 }
 

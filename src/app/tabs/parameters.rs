@@ -13,11 +13,18 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let Some(id) = identification_or_say(&study, app.view.scheme, ui) else {
         return;
     };
-    let table = crate::report::parameter_table(id, app.iteration(), Some(&study.scenario.truth));
+    // Measured data has no truth: its scenario is the identified model itself.
+    let truth = study.measured.is_none().then_some(&study.scenario.truth);
+    let table = crate::report::parameter_table(id, app.iteration(), truth);
     ui.label(format!(
-        "{} at iteration {}: identified (bars, ±1σ), true injected values (red dots), µm",
+        "{} at iteration {}: identified (bars, ±1σ){}, µm",
         app.view.scheme.label(),
-        table.iteration
+        table.iteration,
+        if truth.is_some() {
+            ", true injected values (red dots)"
+        } else {
+            "; measured data: no truth to show"
+        }
     ));
     let names: Vec<String> = table.rows.iter().map(|r| r.name.clone()).collect();
     let bars: Vec<Bar> = table
