@@ -165,9 +165,19 @@ pub fn sha256_hex(path: &Path) -> Result<String, InputError> {
         .collect())
 }
 
+/// A file an identification was made from, with its SHA-256.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputFile {
+    /// The path as given.
+    pub file: String,
+    /// Its SHA-256, hex.
+    pub sha256: String,
+}
+
 /// The files of a measurement folder (its `.toml` manifest and `.csv` data, sorted by name)
 /// with their SHA-256; a file given instead of a folder is taken with its folder.
-pub fn folder_inputs(path: &Path) -> Result<Vec<crate::model::params::InputFile>, InputError> {
+pub fn folder_inputs(path: &Path) -> Result<Vec<InputFile>, InputError> {
     let dir = if path.is_dir() {
         path.to_path_buf()
     } else {
@@ -183,7 +193,7 @@ pub fn folder_inputs(path: &Path) -> Result<Vec<crate::model::params::InputFile>
     files
         .iter()
         .map(|f| {
-            Ok(crate::model::params::InputFile {
+            Ok(InputFile {
                 file: f.display().to_string(),
                 sha256: sha256_hex(f)?,
             })

@@ -422,7 +422,7 @@ fn kinematics_commands_round_trip() {
     fails_with(
         &["forward", "--lengths", "10,10,10,10,10,10"],
         dir.path(),
-        &["forward kinematics"],
+        &["L1 = 10 mm", "outside the stroke"],
     );
 }
 

@@ -1,7 +1,7 @@
 //! Checks that a trace folder means what its reader will take it to mean: the angle convention
 //! (counter-clockwise from +X in both directions, so a CW trace's angles decrease), deviations
 //! in µm (not mm, not the bar length), degrees (not radians), every (test, direction) once,
-//! files inside the folder ([`crate::measurement::trace_match`] checks the manifest's machine
+//! files inside the folder (`trace_match` checks the manifest's machine
 //! and plan against the ones used). Each refusal names the file, the entry and what was
 //! expected: a folder read the wrong way would give an identification that looks plausible and
 //! is wrong.

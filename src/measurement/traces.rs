@@ -207,7 +207,7 @@ pub fn manifest_path(path: &Path) -> PathBuf {
 }
 
 /// Reads a trace folder (or the manifest file itself). It does not know the machine or plan
-/// the traces are used with: [`crate::measurement::trace_match::read_checked`] checks those.
+/// the traces are used with: `trace_match::read_checked` checks those.
 pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
     let manifest_path = manifest_path(path);
     if !manifest_path.exists() {

@@ -1,6 +1,7 @@
 //! The hexapod model: pose convention, machine description, inverse and forward kinematics,
 //! and the kinematic parameter vector K.
 
+pub mod calibrated;
 pub mod controller;
 pub mod kinematics;
 pub mod lu6;

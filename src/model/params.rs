@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use std::path::Path;
 
+pub use crate::input::InputFile;
 use crate::input::{InputError, check_finite, load_toml};
 use crate::model::machine::{Geometry, STRUTS};
 
@@ -31,16 +32,6 @@ struct ParamsFile {
     dQ_um: Vec<[f64; 3]>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     inputs: Vec<InputFile>,
-}
-
-/// A file an identification was made from, with its SHA-256.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InputFile {
-    /// The path as given.
-    pub file: String,
-    /// Its SHA-256, hex.
-    pub sha256: String,
 }
 
 /// Where a parameter file came from: what it was identified from, on which machine, when and
