@@ -217,8 +217,8 @@ fn the_cli_imports_a_capture_folder_and_calibrates_from_it() {
     assert_eq!(v["traces"], 30);
     assert_eq!(v["captures"].as_array().map(Vec::len), Some(15));
     // Both folders calibrate, to the same parameters.
-    let a = run(&["calibrate", "tr", "--json"]);
-    let b = run(&["calibrate", "caps", "--json"]);
+    let a = run(&["calibrate", "tr", "--json", "--no-validation"]);
+    let b = run(&["calibrate", "caps", "--json", "--no-validation"]);
     assert!(a.status.success() && b.status.success());
     let (a, b): (serde_json::Value, serde_json::Value) = (
         serde_json::from_slice(&a.stdout).expect("a"),

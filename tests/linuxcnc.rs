@@ -6,6 +6,9 @@
 //! identified model's strut lengths to 1e-5 mm, and after homing each joint sits at its
 //! exported home offset.
 
+mod common;
+
+use common::hexacal_ok;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::path::Path;
@@ -17,20 +20,6 @@ use hexacal::model::{KinematicParams, Machine, Pose};
 
 const SAMPLE: &str = "/usr/share/doc/linuxcnc/examples/sample-configs/sim/axis/vismach/hexapod-sim";
 const PORT: u16 = 5007;
-
-fn hexacal(args: &[&str], dir: &Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
 
 /// The sample INI made headless and metric, with each joint homed at `home_offsets`.
 fn headless_ini(sample: &str, home_offsets: &[f64]) -> String {
@@ -132,12 +121,12 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
     // An identification to export: simulated traces of the built-in study.
-    hexacal(&["simulate", "--out", "tr", "--samples", "90"], d);
-    hexacal(
+    hexacal_ok(&["simulate", "--out", "tr", "--samples", "90"], d);
+    hexacal_ok(
         &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
         d,
     );
-    let hal = hexacal(
+    let hal = hexacal_ok(
         &["export", "--params", "id.toml", "--format", "linuxcnc"],
         d,
     );

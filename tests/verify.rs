@@ -4,29 +4,16 @@
 //! (the residual of the fit), and what the Section IV evaluation of the same model gives,
 //! within the noise; the centre deviation falls by an order of magnitude.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn hexacal(args: &[&str], dir: &Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use common::hexacal_ok;
 
 #[test]
 fn simulate_calibrate_export_remeasure_and_verify() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
-    hexacal(&["simulate", "--out", "before"], d);
-    hexacal(
+    hexacal_ok(&["simulate", "--out", "before"], d);
+    hexacal_ok(
         &[
             "calibrate",
             "before",
@@ -36,7 +23,7 @@ fn simulate_calibrate_export_remeasure_and_verify() {
         ],
         d,
     );
-    hexacal(
+    hexacal_ok(
         &[
             "export",
             "--params",
@@ -48,11 +35,11 @@ fn simulate_calibrate_export_remeasure_and_verify() {
         ],
         d,
     );
-    hexacal(
+    hexacal_ok(
         &["simulate", "--controller", "model.toml", "--out", "after"],
         d,
     );
-    let v: serde_json::Value = serde_json::from_str(&hexacal(
+    let v: serde_json::Value = serde_json::from_str(&hexacal_ok(
         &[
             "verify", "--before", "before", "--after", "after", "--params", "id.toml", "--json",
         ],
@@ -82,23 +69,37 @@ fn simulate_calibrate_export_remeasure_and_verify() {
         "{v}"
     );
     // The Section IV evaluation of the same model, with the same scenario.
-    let e: serde_json::Value =
-        serde_json::from_str(&hexacal(&["evaluate", "--params", "id.toml", "--json"], d))
-            .expect("json");
-    for p in e["positions"].as_array().expect("positions") {
+    let e: serde_json::Value = serde_json::from_str(&hexacal_ok(
+        &["evaluate", "--params", "id.toml", "--json"],
+        d,
+    ))
+    .expect("json");
+    // Two measurements of the same compensated machine with independent draws of the noise
+    // (σ 0.3 µm) and of the holders' seating in their bores (mean 1.0 µm short, 3.2 µm long):
+    // each position within three times the long holder's repeatability, and the means over
+    // the positions (what Table III quotes) within it.
+    let mut sums = [[0.0f64; 2]; 2];
+    let positions = e["positions"].as_array().expect("positions");
+    for p in positions {
         let test = p["test"].as_str().expect("test");
         let row = rows.iter().find(|r| r["test"] == test).expect("row");
-        for (key, ours) in [
-            ("circularity_um", "circularity_um"),
-            ("center_deviation_um", "center_deviation_um"),
-        ] {
-            let evaluated = p[key].as_f64().expect("value");
-            let after = f(row, "after", ours);
-            // Two measurements with independent noise and jig draws (σ 0.3 µm and 1–3 µm).
+        for (k, key) in ["circularity_um", "center_deviation_um"].iter().enumerate() {
+            let evaluated = p[*key].as_f64().expect("value");
+            let after = f(row, "after", key);
             assert!(
-                (after - evaluated).abs() < 4.0,
+                (after - evaluated).abs() < 9.6,
                 "{test}: {key} after {after} vs evaluation {evaluated}"
             );
+            sums[k][0] += after;
+            sums[k][1] += evaluated;
         }
+    }
+    for (k, key) in ["circularity", "centre deviation"].iter().enumerate() {
+        let n = positions.len() as f64;
+        let (after, evaluated) = (sums[k][0] / n, sums[k][1] / n);
+        assert!(
+            (after - evaluated).abs() < 3.2,
+            "mean {key}: after {after} vs evaluation {evaluated}"
+        );
     }
 }

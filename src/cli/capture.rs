@@ -7,8 +7,8 @@ use anyhow::{Result, bail};
 use clap::Args;
 use serde_json::json;
 
-use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
-use hexacal::measurement::capture_import::{CaptureFindings, import_captures};
+use hexacal::measurement::capture::{CaptureToWrite, write_capture_set};
+use hexacal::measurement::capture_import::CaptureFindings;
 use hexacal::measurement::capture_sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::{Scenario, Scheme, TestPlan, TraceSet, write_trace_set};
 use hexacal::model::{KinematicParams, Machine};
@@ -124,24 +124,6 @@ pub struct ImportArgs {
     pub json: bool,
 }
 
-/// The traces of a capture folder, with what the import found.
-pub fn import_folder(
-    path: &Path,
-    plan: Option<&TestPlan>,
-    machine: &Machine,
-) -> Result<(TraceSet, Vec<CaptureFindings>)> {
-    let builtin;
-    let plan = match plan {
-        Some(p) => p,
-        None => {
-            builtin = TestPlan::builtin();
-            &builtin
-        }
-    };
-    let set = read_capture_set(path)?;
-    Ok(import_captures(&set, plan, machine)?)
-}
-
 /// Prints what the import found, to stderr (the command's own output stays on stdout).
 pub fn report_findings(findings: &[CaptureFindings]) {
     for f in findings {
@@ -175,7 +157,18 @@ pub fn import(a: ImportArgs) -> Result<()> {
         None => Machine::builtin(),
     };
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
-    let (set, findings) = import_folder(&a.captures, plan.as_ref(), &machine)?;
+    let (set, findings) = hexacal::measurement::folder::read_measurement(
+        &a.captures,
+        &machine,
+        a.machine.is_some(),
+        plan.as_ref(),
+    )?;
+    let Some(findings) = findings else {
+        bail!(
+            "{}: not a folder of raw captures (no captures.toml); a trace folder is read by calibrate as it is",
+            a.captures.display()
+        );
+    };
     write_trace_set(&a.out, &set)?;
     if a.json {
         println!(

@@ -302,27 +302,11 @@ pub fn measure(
             for (k, &theta) in angles.iter().enumerate() {
                 let pose = &poses[ccw_index(k, n, direction)];
                 let moving = pose.position + pose.rotation * setup.moving_offset;
-                let length = (moving - ball).norm();
-                let mut dev = (length - radius) * 1e3
-                    + bb.length_error_um
-                    + noise.normal() * bb.noise_sigma_um;
-                if bb.resolution_um > 0.0 {
-                    dev = (dev / bb.resolution_um).round() * bb.resolution_um;
-                }
+                let dev = bb.reading_um((moving - ball).norm(), radius, noise.normal());
                 angles_deg.push(angle_deg_normalised(theta));
                 deviation_um.push(dev);
             }
-            Trace {
-                test: test.name.clone(),
-                direction,
-                holder: test.holder.clone(),
-                tool_length_mm: test.tool_length_mm,
-                center_mm: test.commanded_center_mm(),
-                orientation_deg: test.orientation_deg,
-                fixed_ball_mm: test.center_mm,
-                angles_deg,
-                deviation_um,
-            }
+            Trace::of_test(test, direction, test.center_mm, angles_deg, deviation_um)
         })
         .collect();
     TraceSet {

@@ -17,7 +17,9 @@ use serde::{Deserialize, Serialize};
 use crate::input::{InputError, MAX_DATA_BYTES, check_finite, load_toml, open_regular};
 use crate::measurement::scheme::Scheme;
 use crate::measurement::trace_checks::entry_path;
-use crate::model::{KinematicParams, STRUTS};
+use crate::measurement::trace_csv::csv_error;
+use crate::measurement::traces::ControllerEntry;
+use crate::model::KinematicParams;
 
 /// Identifier of the capture manifest format.
 pub const CAPTURES_FORMAT: &str = "hexacal-captures/1";
@@ -95,14 +97,6 @@ struct Manifest {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-#[allow(non_snake_case)]
-struct ControllerEntry {
-    dL_um: Vec<f64>,
-    dQ_um: Vec<[f64; 3]>,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct Entry {
     file: String,
     test: String,
@@ -153,21 +147,10 @@ pub fn read_capture_set(path: &Path) -> Result<CaptureSet, InputError> {
             ),
         ));
     }
-    let mut controller = KinematicParams::zero();
-    if let Some(c) = &m.controller {
-        if c.dL_um.len() != STRUTS || c.dQ_um.len() != STRUTS {
-            return Err(InputError::new(
-                &manifest,
-                format!("controller: expected {STRUTS} dL_um and {STRUTS} dQ_um entries"),
-            ));
-        }
-        check_finite(&manifest, "controller.dL_um", &c.dL_um)?;
-        for i in 0..STRUTS {
-            check_finite(&manifest, &format!("controller.dQ_um[{i}]"), &c.dQ_um[i])?;
-            controller.dl_mm[i] = c.dL_um[i] * 1e-3;
-            controller.dq_mm[i] = c.dQ_um[i].map(|v| v * 1e-3);
-        }
-    }
+    let controller = match &m.controller {
+        Some(c) => c.params(&manifest)?,
+        None => KinematicParams::zero(),
+    };
     if m.captures.is_empty() {
         return Err(InputError::new(
             &manifest,
@@ -363,13 +346,6 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
     Ok(out)
 }
 
-fn csv_error(path: &Path, e: &csv::Error) -> InputError {
-    match e.position() {
-        Some(p) => InputError::at(path, p.line() as usize, None, e.to_string()),
-        None => InputError::new(path, e.to_string()),
-    }
-}
-
 /// One capture to write: its test, the fixed ball, and `(sample index, deviation µm)` pairs.
 pub struct CaptureToWrite<'a> {
     /// Test name.
@@ -426,14 +402,7 @@ pub fn write_capture_set(
         machine: machine.into(),
         plan: plan.into(),
         sample_rate_hz,
-        controller: (*controller != KinematicParams::zero()).then(|| ControllerEntry {
-            dL_um: controller.dl_mm.iter().map(|v| v * 1e3).collect(),
-            dQ_um: controller
-                .dq_mm
-                .iter()
-                .map(|q| q.map(|v| v * 1e3))
-                .collect(),
-        }),
+        controller: ControllerEntry::of(controller),
         captures: captures
             .iter()
             .map(|c| Entry {

@@ -85,17 +85,13 @@ pub fn import_captures(
         let (dirs, found) = import_one(c, plan, set.sample_rate_hz)?;
         let fixed_ball_mm = c.fixed_ball_mm.unwrap_or(test.center_mm);
         for (direction, angles_deg, deviation_um) in dirs {
-            traces.push(Trace {
-                test: test.name.clone(),
+            traces.push(Trace::of_test(
+                &test,
                 direction,
-                holder: test.holder.clone(),
-                tool_length_mm: test.tool_length_mm,
-                center_mm: test.commanded_center_mm(),
-                orientation_deg: test.orientation_deg,
                 fixed_ball_mm,
                 angles_deg,
                 deviation_um,
-            });
+            ));
         }
         findings.push(found);
     }

@@ -159,12 +159,7 @@ pub fn simulate_captures(
                 let sol = real.realise(&ctrl.command(&cmd), &warm).map_err(fail)?;
                 warm = sol.pose;
                 let moving = sol.pose.position + sol.pose.rotation * setup.moving_offset;
-                let mut dev = ((moving - ball).norm() - radius) * 1e3
-                    + bb.length_error_um
-                    + noise.normal() * bb.noise_sigma_um;
-                if bb.resolution_um > 0.0 {
-                    dev = (dev / bb.resolution_um).round() * bb.resolution_um;
-                }
+                let dev = bb.reading_um((moving - ball).norm(), radius, noise.normal());
                 if !burst.contains(&k) {
                     samples.push((k, dev));
                 }

@@ -35,6 +35,22 @@ pub struct BallBarErrors {
     pub length_error_um: f64,
 }
 
+impl BallBarErrors {
+    /// What the bar reads for a true ball distance of `length_mm` against its nominal length
+    /// `nominal_mm`, µm: plus its length error and `standard_normal` of its noise, to its
+    /// resolution.
+    pub fn reading_um(&self, length_mm: f64, nominal_mm: f64, standard_normal: f64) -> f64 {
+        let dev = (length_mm - nominal_mm) * 1e3
+            + self.length_error_um
+            + standard_normal * self.noise_sigma_um;
+        if self.resolution_um > 0.0 {
+            (dev / self.resolution_um).round() * self.resolution_um
+        } else {
+            dev
+        }
+    }
+}
+
 /// A resolved scenario: every number concrete.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {

@@ -94,7 +94,8 @@ pub fn read_trace_csv(path: &Path) -> Result<TraceSamples, InputError> {
     })
 }
 
-fn csv_error(path: &Path, e: &csv::Error) -> InputError {
+/// A CSV reader's error with its line.
+pub(crate) fn csv_error(path: &Path, e: &csv::Error) -> InputError {
     match e.position() {
         Some(p) => InputError::at(path, p.line() as usize, None, e.to_string()),
         None => InputError::new(path, e.to_string()),

@@ -62,6 +62,30 @@ pub struct TraceSet {
     pub traces: Vec<Trace>,
 }
 
+impl Trace {
+    /// A trace of `test` in `direction`: its holder, tool, commanded centre and orientation,
+    /// with the fixed ball at `fixed_ball_mm` and these samples.
+    pub fn of_test(
+        test: &crate::measurement::plan::ResolvedTest,
+        direction: Direction,
+        fixed_ball_mm: [f64; 3],
+        angles_deg: Vec<f64>,
+        deviation_um: Vec<f64>,
+    ) -> Self {
+        Self {
+            test: test.name.clone(),
+            direction,
+            holder: test.holder.clone(),
+            tool_length_mm: test.tool_length_mm,
+            center_mm: test.commanded_center_mm(),
+            orientation_deg: test.orientation_deg,
+            fixed_ball_mm,
+            angles_deg,
+            deviation_um,
+        }
+    }
+}
+
 impl TraceSet {
     /// The same scheme, plan, machine, radius and controller, with no trace.
     pub fn clone_empty(&self) -> Self {
@@ -94,12 +118,41 @@ struct Manifest {
     traces: Vec<ManifestEntry>,
 }
 
+/// The `[controller]` table of a manifest: the model the controller ran while measuring, µm.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-struct ControllerEntry {
+pub(crate) struct ControllerEntry {
     dL_um: Vec<f64>,
     dQ_um: Vec<[f64; 3]>,
+}
+
+impl ControllerEntry {
+    /// The table of `p`; none for the design values.
+    pub(crate) fn of(p: &KinematicParams) -> Option<Self> {
+        (*p != KinematicParams::zero()).then(|| Self {
+            dL_um: p.dl_mm.iter().map(|v| v * 1e3).collect(),
+            dQ_um: p.dq_mm.iter().map(|q| q.map(|v| v * 1e3)).collect(),
+        })
+    }
+
+    /// The parameters of the table, checked, naming `manifest` in errors.
+    pub(crate) fn params(&self, manifest: &Path) -> Result<KinematicParams, InputError> {
+        if self.dL_um.len() != STRUTS || self.dQ_um.len() != STRUTS {
+            return Err(InputError::new(
+                manifest,
+                format!("controller: expected {STRUTS} dL_um and {STRUTS} dQ_um entries"),
+            ));
+        }
+        check_finite(manifest, "controller.dL_um", &self.dL_um)?;
+        let mut p = KinematicParams::zero();
+        for i in 0..STRUTS {
+            check_finite(manifest, &format!("controller.dQ_um[{i}]"), &self.dQ_um[i])?;
+            p.dl_mm[i] = self.dL_um[i] * 1e-3;
+            p.dq_mm[i] = self.dQ_um[i].map(|v| v * 1e-3);
+        }
+        Ok(p)
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -147,15 +200,7 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
     }
     std::fs::create_dir_all(dir)
         .map_err(|e| InputError::new(dir, format!("cannot create folder: {e}")))?;
-    let controller = (set.controller != KinematicParams::zero()).then(|| ControllerEntry {
-        dL_um: set.controller.dl_mm.iter().map(|v| v * 1e3).collect(),
-        dQ_um: set
-            .controller
-            .dq_mm
-            .iter()
-            .map(|q| q.map(|v| v * 1e3))
-            .collect(),
-    });
+    let controller = ControllerEntry::of(&set.controller);
     let mut entries = Vec::new();
     for t in &set.traces {
         let file = trace_file_name(&t.test, t.direction);
@@ -243,25 +288,10 @@ pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
             format!("radius_mm: expected > 0, found {}", m.radius_mm),
         ));
     }
-    let mut controller = KinematicParams::zero();
-    if let Some(c) = &m.controller {
-        if c.dL_um.len() != STRUTS || c.dQ_um.len() != STRUTS {
-            return Err(InputError::new(
-                &manifest_path,
-                format!("controller: expected {STRUTS} dL_um and {STRUTS} dQ_um entries"),
-            ));
-        }
-        check_finite(&manifest_path, "controller.dL_um", &c.dL_um)?;
-        for i in 0..STRUTS {
-            check_finite(
-                &manifest_path,
-                &format!("controller.dQ_um[{i}]"),
-                &c.dQ_um[i],
-            )?;
-            controller.dl_mm[i] = c.dL_um[i] * 1e-3;
-            controller.dq_mm[i] = c.dQ_um[i].map(|v| v * 1e-3);
-        }
-    }
+    let controller = match &m.controller {
+        Some(c) => c.params(&manifest_path)?,
+        None => KinematicParams::zero(),
+    };
     if m.traces.is_empty() {
         return Err(InputError::new(
             &manifest_path,

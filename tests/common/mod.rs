@@ -119,3 +119,18 @@ pub fn measure_plan(
     )
     .expect("simulate")
 }
+
+/// Runs the `hexacal` binary in `dir`; asserts it succeeded and returns its standard output.
+pub fn hexacal_ok(args: &[&str], dir: &Path) -> String {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
