@@ -484,6 +484,26 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));
     pb.finish_and_clear();
     let id = result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
+    if !id.converged {
+        // The figures are shown, but nothing unfinished is saved or passed on as a result.
+        report::calibrated(
+            set.scheme,
+            &id,
+            truth.as_ref().map(|s| &s.truth),
+            None,
+            a.json,
+        )?;
+        bail!(
+            "calibrating from {}: the identification did not converge in {} iterations{}; try --lm, fewer free parameters (--free) or a higher --rank-threshold",
+            a.traces.display(),
+            id.iterations(),
+            if a.save.is_some() {
+                "; nothing was saved"
+            } else {
+                ""
+            }
+        );
+    }
     if let Some(p) = &a.save {
         let provenance = hexacal::model::params::Provenance {
             source: format!("{} traces in {}", set.scheme.key(), a.traces.display()),

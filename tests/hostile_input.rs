@@ -316,3 +316,41 @@ fn degenerate_machines_out_of_stroke_lengths_and_outputs_onto_inputs_are_refused
         assert_eq!(std::fs::read_to_string(d.join("m.toml")).expect("r"), src);
     }
 }
+
+#[test]
+fn an_identification_the_data_cannot_fix_is_an_error_not_a_result() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, err) = run_limited(
+        &[
+            "simulate",
+            "--scheme",
+            "conv-a",
+            "--samples",
+            "90",
+            "--out",
+            "ca",
+        ],
+        d,
+    );
+    assert_eq!(code, Some(0), "{err}");
+    // A threshold that lets Conv-A's near-blind directions in.
+    let (code, err) = run_limited(
+        &[
+            "calibrate",
+            "ca",
+            "--rank-threshold",
+            "1e-14",
+            "--no-validation",
+            "--save",
+            "p.toml",
+        ],
+        d,
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("--rank-threshold") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(!d.join("p.toml").exists());
+}

@@ -62,6 +62,14 @@ pub enum CalibrationError {
     /// No parameter was left free.
     #[error("no parameter is free: select at least one (e.g. `all`)")]
     NoFreeParameters,
+    /// The normal equations cannot be solved in the observable subspace.
+    #[error(
+        "the normal equations cannot be solved in the observable subspace (condition number {condition_number:.1e}): the rank threshold lets in directions the data do not fix; raise --rank-threshold or free fewer parameters"
+    )]
+    Unsolvable {
+        /// Of the sensitivity matrix in that subspace.
+        condition_number: f64,
+    },
     /// A Gauss–Newton step led to a model that cannot reach the data.
     #[error(
         "the identification diverged at iteration {iteration} (a step of {step_um:.1} µm): {reason}; the data do not determine these parameters well enough (try --lm, fewer free parameters with --free, or more tests)"

@@ -131,6 +131,12 @@ pub fn identify(
     for iteration in 1..=options.max_iterations {
         let Some(step) = reduced_step(&observability.basis, &eval.normal, &eval.gradient, damping)
         else {
+            // Not even a first step: the subspace let in directions the data cannot fix.
+            if iteration == 1 {
+                return Err(CalibrationError::Unsolvable {
+                    condition_number: observability.condition_number,
+                });
+            }
             break;
         };
         let step_inf = step.amax();
