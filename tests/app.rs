@@ -176,4 +176,30 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
         identified(after)
     );
     assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
+    // Reset what-if: back to the scenario the study started from.
+    h.get_by_label("Reset what-if").click();
+    h.run_steps(1);
+    let reset = h.state().study();
+    assert!((reset.scenario.truth.dl_mm[0] - before.scenario.truth.dl_mm[0]).abs() < 1e-12);
+    assert!((identified(reset) - identified(&before)).abs() < 1e-12);
+}
+
+/// Key presses that arrive within one frame all count: three quick ↓ are three tests on.
+#[test]
+fn three_presses_in_one_frame_are_three_steps() {
+    let mut h = harness();
+    assert_eq!(h.state().view().test, "d");
+    for _ in 0..3 {
+        for pressed in [true, false] {
+            h.input_mut().events.push(egui::Event::Key {
+                key: egui::Key::ArrowDown,
+                pressed,
+                modifiers: egui::Modifiers::NONE,
+                repeat: false,
+                physical_key: None,
+            });
+        }
+    }
+    h.run_steps(2);
+    assert_eq!(h.state().view().test, "g");
 }

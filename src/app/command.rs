@@ -42,6 +42,8 @@ pub enum Command {
     OpenDialog(super::dialogs::DialogPurpose),
     /// Recompute with an edited scenario.
     WhatIf(Box<Scenario>),
+    /// Undo every what-if edit: back to the scenario file.
+    ResetWhatIf,
     /// Hide the error line.
     DismissError,
 }
@@ -93,6 +95,14 @@ impl HexacalApp {
             Command::WhatIf(scenario) => {
                 let inputs = StudyInputs {
                     scenario_override: Some(*scenario),
+                    ..self.inputs.clone()
+                };
+                self.worker.submit(inputs);
+            }
+            Command::ResetWhatIf => {
+                self.scenario_edit = None;
+                let inputs = StudyInputs {
+                    scenario_override: None,
                     ..self.inputs.clone()
                 };
                 self.worker.submit(inputs);

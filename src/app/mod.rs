@@ -372,7 +372,8 @@ impl HexacalApp {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
-        let pressed = |k: Key| ctx.input(|i| i.key_pressed(k));
+        // Every press counts: three quick presses within one frame are three steps.
+        let pressed = |k: Key| ctx.input(|i| i.num_presses(k));
         let keys = [
             (Key::ArrowLeft, Command::StepIteration(-1)),
             (Key::ArrowRight, Command::StepIteration(1)),
@@ -387,8 +388,8 @@ impl HexacalApp {
             (Key::S, Command::SaveSnapshot),
         ];
         for (k, command) in keys {
-            if pressed(k) {
-                self.push(command);
+            for _ in 0..pressed(k) {
+                self.push(command.clone());
             }
         }
     }

@@ -251,6 +251,18 @@ pub(super) fn save_scenario(app: &mut HexacalApp, path: &std::path::Path) {
 /// Every injected error of the scenario, editable; a change recomputes the study off the UI
 /// thread.
 fn what_if(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    if app.study.measured.is_some() {
+        ui.label("A measured study has no scenario to edit: its truth is unknown, and what it predicts comes from the identified model.");
+        return;
+    }
+    let edited = app.inputs.scenario_override.is_some();
+    if ui
+        .add_enabled(edited, egui::Button::new("Reset what-if"))
+        .on_hover_text("back to the scenario file (or the built-in scenario)")
+        .clicked()
+    {
+        app.push(Command::ResetWhatIf);
+    }
     let study_scenario = app.study.scenario.clone();
     let s = app.scenario_edit.get_or_insert(study_scenario);
     let mut changed = false;
