@@ -112,6 +112,9 @@ struct Caches {
     scene: Option<(usize, ViewState, Arc<scene::Scene>)>,
     /// Both directions' trajectories of the last (study, test, scheme, iteration).
     traces: Option<(usize, ViewState, Arc<DirectionTraces>)>,
+    /// The largest |deviation| of a (study, test)'s uncalibrated jig test, µm: the polar
+    /// plot's one scale for every iteration and scheme.
+    polar_peak: Option<(usize, String, f64)>,
 }
 
 /// The application.
@@ -149,6 +152,8 @@ pub struct HexacalApp {
     scenario_edit: Option<crate::measurement::Scenario>,
     /// Whether the polar plot also shows the calibration trace and the model's prediction.
     polar_calibration: bool,
+    /// Whether the polar plot keeps one scale for every iteration and scheme of the test.
+    polar_one_scale: bool,
     /// What is derived from the study and kept until it or the view changes.
     cache: Caches,
     /// Whether the window has been given the keyboard focus, or need not be (see `focus`).
@@ -214,7 +219,9 @@ impl HexacalApp {
             update_pending: None,
             preview: false,
             scenario_edit: None,
-            polar_calibration: true,
+            // Off at start: at its scale the jig test under inspection would read as a circle.
+            polar_calibration: false,
+            polar_one_scale: true,
             cache: Caches::default(),
             focus_settled: false,
         }
@@ -262,6 +269,35 @@ impl HexacalApp {
         let t = Arc::new(t);
         self.cache.traces = Some((key, v, t.clone()));
         t
+    }
+
+    /// The largest |deviation| of the selected test's jig test on the uncalibrated machine
+    /// (cached), µm: what every iteration and scheme of it is drawn against.
+    pub fn uncalibrated_peak_um(&mut self) -> f64 {
+        let key = self.study_key();
+        if let Some((k, test, peak)) = &self.cache.polar_peak
+            && *k == key
+            && *test == self.view.test
+        {
+            return *peak;
+        }
+        let peak = self
+            .study
+            .trace_views(
+                Scheme::Default,
+                &self.view.test,
+                &DIRECTIONS,
+                IterationSel::Last,
+            )
+            .map(|views| {
+                views
+                    .iter()
+                    .flat_map(|v| v.measured_um.iter())
+                    .fold(0.0f64, |a, x| a.max(x.abs()))
+            })
+            .unwrap_or(0.0);
+        self.cache.polar_peak = Some((key, self.view.test.clone(), peak));
+        peak
     }
 
     /// The study shown.

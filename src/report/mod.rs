@@ -15,7 +15,7 @@ pub mod verify;
 
 pub use fig7::{Fig7, fig7};
 pub use parameters::{ParameterRow, ParameterTable, parameter_table};
-pub use scale::round_1_2_5;
+pub use scale::{round_1_2_5, round_up_1_2_5};
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};
 pub use verify::{Figures, VerifyReport, VerifyRow, verify};
 

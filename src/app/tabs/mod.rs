@@ -76,9 +76,11 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     }
 }
 
-/// A round µm-per-division for a peak deviation.
+/// A round µm-per-division for a peak deviation: the rings reach ±4 divisions about the
+/// reference circle, so the smallest round division that keeps the peak inside them (no trace
+/// leaves the outer ring or crosses the centre).
 pub fn division_um(peak_um: f64) -> f64 {
-    crate::report::round_1_2_5((peak_um / 3.0).max(0.5))
+    crate::report::round_up_1_2_5((peak_um / 4.0).max(0.5))
 }
 
 /// The fewest of `points` (first and last kept) whose polyline stays within `tolerance` of

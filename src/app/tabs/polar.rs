@@ -10,13 +10,18 @@ use crate::app::curves::Curve;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let traces = app.traces();
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.checkbox(
             &mut app.polar_calibration,
             "calibration trace and the model's prediction of it",
         );
+        ui.checkbox(
+            &mut app.polar_one_scale,
+            "one scale for every iteration and scheme",
+        );
     });
     let with_calibration = app.polar_calibration;
+    let one_scale = app.polar_one_scale.then(|| app.uncalibrated_peak_um());
     let peak = traces
         .iter()
         .flat_map(|(_, v)| {
@@ -33,7 +38,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             v.measured_um.iter().chain(predicted).chain(calibration)
         })
         .fold(0.0f64, |a, x| a.max(x.abs()));
-    let div = division_um(peak);
+    // At one scale, stepping the iterations shows the error shrink instead of being rescaled.
+    let div = division_um(one_scale.map_or(peak, |p| p.max(peak)));
     // The reference circle sits four divisions out, so that −4 div still plots inside.
     let r0 = 5.0 * div;
     ui.label(format!(
@@ -107,6 +113,25 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         .color(c)
                         .allow_hover(false),
                 );
+                // Every other ring named by its deviation from the reference circle.
+                if k % 2 == 1 {
+                    let a = 62f64.to_radians();
+                    let value = f64::from(k - 5) * div;
+                    plot.text(
+                        egui_plot::Text::new(
+                            "",
+                            egui_plot::PlotPoint::new(r * a.cos(), r * a.sin()),
+                            egui::RichText::new(if k == 5 {
+                                "0 µm".to_string()
+                            } else {
+                                format!("{value:+} µm")
+                            })
+                            .size(10.0),
+                        )
+                        .color(Color32::from_gray(150))
+                        .allow_hover(false),
+                    );
+                }
             }
             for (d, v) in traces.iter() {
                 let (name, colour) = match d {
@@ -116,7 +141,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     ),
                     crate::measurement::plan::Direction::Cw => (
                         "jig test with this model, CW",
-                        Color32::from_rgb(0, 170, 200),
+                        Color32::from_rgb(30, 160, 70),
                     ),
                 };
                 plot.add(
