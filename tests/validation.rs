@@ -67,3 +67,50 @@ fn with_noise_held_out_tests_are_predicted_worse_than_the_fit() {
         id.uncertainty.residual_sigma_um
     );
 }
+
+/// What the parameters tab draws: with a truth that has a component along Proposed's blind
+/// direction (a common Z shift of the base), the identification lands near the truth's
+/// observable part, not near the raw truth; the table gives both.
+#[test]
+fn the_parameter_table_shows_the_observable_part_of_the_truth() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let mut truth = KinematicParams::zero();
+    truth.dl_mm = [0.05, -0.03, 0.02, 0.04, -0.06, 0.01];
+    for q in &mut truth.dq_mm {
+        q[2] += 0.1;
+    }
+    let scenario = Scenario::noise_free("blind", truth);
+    let set = common::measure_plan(
+        &machine,
+        &scenario,
+        Scheme::Proposed,
+        90,
+        plan.directions.clone(),
+    );
+    let id = identify(
+        &Problem::new(&machine, &set).expect("problem"),
+        &machine,
+        &SolverOptions::default(),
+    )
+    .expect("id");
+    let table = hexacal::report::parameter_table(&id, id.iterations(), Some(&truth));
+    let mut far_from_raw = 0;
+    for r in &table.rows {
+        let (t, o) = (
+            r.true_um.expect("true"),
+            r.observable_true_um.expect("observable"),
+        );
+        assert!(
+            (r.value_um - o).abs() < 10.0,
+            "{}: {} vs observable {o}",
+            r.name,
+            r.value_um
+        );
+        if (r.value_um - t).abs() > 50.0 {
+            far_from_raw += 1;
+        }
+    }
+    // The six base Z's carry the shift the scheme cannot see.
+    assert!(far_from_raw >= 6, "{far_from_raw}");
+}

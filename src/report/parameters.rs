@@ -18,6 +18,9 @@ pub struct ParameterRow {
     pub std_um: f64,
     /// The injected value, µm, when known.
     pub true_um: Option<f64>,
+    /// Its part in the observable subspace, µm: what the identification can recover. The rest
+    /// lies along the blind directions, which the identification holds at the prior.
+    pub observable_true_um: Option<f64>,
 }
 
 /// The parameter table.
@@ -44,6 +47,13 @@ pub fn parameter_table(
         .map_or(id.params, |h| h.params)
         .to_vector();
     let t = truth.map(KinematicParams::to_vector);
+    let observable = t.map(|t| {
+        let mut p = t * 0.0;
+        for b in &id.observability.basis {
+            p += b * b.dot(&t);
+        }
+        p
+    });
     ParameterTable {
         iteration,
         rows: (0..PARAM_COUNT)
@@ -52,6 +62,7 @@ pub fn parameter_table(
                 value_um: k[j] * 1e3,
                 std_um: id.uncertainty.std_um.get(j).copied().unwrap_or(0.0),
                 true_um: t.map(|t| t[j] * 1e3),
+                observable_true_um: observable.map(|o| o[j] * 1e3),
             })
             .collect(),
         correlation: id.uncertainty.correlation.clone(),

@@ -1,12 +1,19 @@
-//! The identified parameters of the selected scheme at the selected iteration: bars with ±1σ
-//! and the injected truth, from [`crate::report::parameter_table`].
+//! The identified parameters of the selected scheme at the selected iteration, one labelled
+//! row each: bars with ±1σ, the injected truth and its observable part (what the scheme can
+//! recover; the difference lies along the blind directions), and the correlation matrix as a
+//! heat map. From [`crate::report::parameter_table`].
 
 use egui::Color32;
-use egui_plot::{Bar, BarChart, Line, Points};
+use egui_plot::{Bar, BarChart, Line, MarkerShape, Points};
 
 use super::{identification_or_say, legend, plot, scheme_colour};
 use crate::app::HexacalApp;
 use crate::model::params::PARAM_COUNT;
+
+/// The row of parameter `j`, the first at the top.
+fn row_y(j: usize) -> f64 {
+    (PARAM_COUNT - 1 - j) as f64
+}
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
@@ -21,54 +28,147 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         app.view.scheme.label(),
         table.iteration,
         if truth.is_some() {
-            ", true injected values (red dots)"
+            "; injected truth (red dots) and its observable part (diamonds)"
         } else {
             "; measured data: no truth to show"
         }
     ));
-    let names: Vec<String> = table.rows.iter().map(|r| r.name.clone()).collect();
+    if truth.is_some() && !id.observability.blind_directions.is_empty() {
+        ui.label(
+            "The identified values converge to the diamonds, not the dots: the difference is the truth's component along the blind directions, which no measurement of this scheme sees.",
+        );
+    }
+    // Every row named, left of everything drawn (the axis would drop most labels as too dense).
+    let left = table
+        .rows
+        .iter()
+        .flat_map(|r| {
+            [
+                Some(r.value_um - r.std_um),
+                r.true_um,
+                r.observable_true_um,
+                Some(0.0),
+            ]
+        })
+        .flatten()
+        .fold(0.0f64, f64::min);
+    let right = table
+        .rows
+        .iter()
+        .flat_map(|r| [Some(r.value_um + r.std_um), r.true_um, r.observable_true_um])
+        .flatten()
+        .fold(0.0f64, f64::max);
+    let name_x = left - 0.04 * (right - left).max(1e-3);
     let bars: Vec<Bar> = table
         .rows
         .iter()
         .enumerate()
-        .map(|(j, r)| Bar::new(j as f64, r.value_um).name(&r.name).width(0.7))
+        .map(|(j, r)| Bar::new(row_y(j), r.value_um).name(&r.name).width(0.7))
         .collect();
+    // The ±1σ bars in the strong text colour: they read on a dark theme as on a light one.
+    let strong = ui.visuals().strong_text_color();
     plot("parameters")
-        .legend(legend())
-        .x_axis_formatter(move |mark, _| {
-            let j = mark.value.round() as usize;
-            if (mark.value - j as f64).abs() < 1e-6 && j < PARAM_COUNT {
-                names.get(j).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
-        .height(ui.available_height().min(420.0))
+        .legend(legend().position(egui_plot::Corner::RightBottom))
+        .show_y(false)
+        .y_axis_formatter(|_, _| String::new())
+        .x_axis_label("µm")
+        .height((ui.available_height() - 40.0).clamp(240.0, 560.0))
         .show(ui, |plot| {
-            plot.bar_chart(BarChart::new("identified", bars).color(scheme_colour(app.view.scheme)));
+            for (j, r) in table.rows.iter().enumerate() {
+                plot.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(name_x, row_y(j)),
+                        egui::RichText::new(&r.name).size(11.0),
+                    )
+                    .anchor(egui::Align2::RIGHT_CENTER)
+                    .color(strong)
+                    .allow_hover(false),
+                );
+            }
+            plot.bar_chart(
+                BarChart::new("identified", bars)
+                    .horizontal()
+                    .color(scheme_colour(app.view.scheme)),
+            );
             for (j, r) in table.rows.iter().enumerate() {
                 if r.std_um > 0.0 {
-                    let x = j as f64;
+                    let y = row_y(j);
                     plot.line(
                         Line::new(
                             "±1σ",
-                            vec![[x, r.value_um - r.std_um], [x, r.value_um + r.std_um]],
+                            vec![[r.value_um - r.std_um, y], [r.value_um + r.std_um, y]],
                         )
-                        .color(Color32::BLACK)
+                        .color(strong)
                         .width(1.5),
                     );
                 }
             }
-            let t: Vec<[f64; 2]> = table
-                .rows
-                .iter()
-                .enumerate()
-                .filter_map(|(j, r)| Some([j as f64, r.true_um?]))
-                .collect();
+            let points = |get: fn(&crate::report::ParameterRow) -> Option<f64>| -> Vec<[f64; 2]> {
+                table
+                    .rows
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, r)| Some([get(r)?, row_y(j)]))
+                    .collect()
+            };
             plot.points(
-                Points::new("true", t)
+                Points::new("true", points(|r| r.true_um))
                     .radius(3.5)
                     .color(Color32::from_rgb(220, 30, 30)),
             );
+            plot.points(
+                Points::new(
+                    "observable part of the truth",
+                    points(|r| r.observable_true_um),
+                )
+                .shape(MarkerShape::Diamond)
+                .radius(4.5)
+                .filled(false)
+                .color(strong),
+            );
         });
+    egui::CollapsingHeader::new("Correlations (heat map)")
+        .default_open(false)
+        .show(ui, |ui| correlation_heat_map(ui, &table));
+}
+
+/// The correlation matrix at the solution, one cell a pair, blue −1 … red +1.
+fn correlation_heat_map(ui: &mut egui::Ui, table: &crate::report::ParameterTable) {
+    ui.label("Correlations at the solution (blue −1, white 0, red +1; hover a cell):");
+    let n = table.correlation.len();
+    let cell = ((ui.available_width() - 8.0) / n.max(1) as f32).clamp(3.0, 9.0);
+    let (rect, response) = ui.allocate_exact_size(
+        egui::vec2(cell * n as f32, cell * n as f32),
+        egui::Sense::hover(),
+    );
+    let painter = ui.painter_at(rect);
+    for (i, row) in table.correlation.iter().enumerate() {
+        for (j, c) in row.iter().enumerate() {
+            let c = c.clamp(-1.0, 1.0) as f32;
+            let fade = |v: f32| (255.0 * (1.0 - v.abs())) as u8;
+            let colour = if c >= 0.0 {
+                Color32::from_rgb(255, fade(c), fade(c))
+            } else {
+                Color32::from_rgb(fade(c), fade(c), 255)
+            };
+            let min = rect.min + egui::vec2(j as f32 * cell, i as f32 * cell);
+            painter.rect_filled(
+                egui::Rect::from_min_size(min, egui::vec2(cell, cell)),
+                0.0,
+                colour,
+            );
+        }
+    }
+    if let Some(pos) = response.hover_pos() {
+        let j = ((pos.x - rect.min.x) / cell) as usize;
+        let i = ((pos.y - rect.min.y) / cell) as usize;
+        if let (Some(a), Some(b), Some(c)) = (
+            table.rows.get(i),
+            table.rows.get(j),
+            table.correlation.get(i).and_then(|r| r.get(j)),
+        ) {
+            response.on_hover_text(format!("{} · {}: {c:+.3}", a.name, b.name));
+        }
+    }
 }
