@@ -3,6 +3,7 @@
 
 mod capture;
 mod export;
+mod kinematics;
 mod program;
 mod report;
 mod snapshot;
@@ -23,7 +24,7 @@ use hexacal::measurement::{
     SamplingOptions, Scenario, Scheme, TestPlan, simulate, write_trace_set,
 };
 use hexacal::model::params::ParamSet;
-use hexacal::model::{ForwardOptions, KinematicParams, Machine, Pose, forward, inverse};
+use hexacal::model::{KinematicParams, Machine};
 use hexacal::study::{Study, StudyOptions};
 
 /// Kinematic calibration of hexapod machine tools by circular ball-bar tests.
@@ -45,9 +46,9 @@ enum Command {
     /// Run the whole Section IV experiment and print Table III beside the paper's values.
     Reproduce(ReproduceArgs),
     /// Inverse kinematics: strut lengths of a pose.
-    Inverse(InverseArgs),
+    Inverse(kinematics::InverseArgs),
     /// Forward kinematics: the pose of six strut lengths.
-    Forward(ForwardArgs),
+    Forward(kinematics::ForwardArgs),
     /// Write the part program of each test's ball-bar capture (RS-274, as LinuxCNC reads it).
     Program(program::ProgramArgs),
     /// Export identified parameters for the controller (LinuxCNC), as a machine file, JSON or CSV.
@@ -129,6 +130,22 @@ struct StudyFiles {
     scenario: Option<PathBuf>,
 }
 
+/// The machine of a `--machine` option: the file, or the built-in machine.
+pub(crate) fn machine_or_builtin(path: &Option<PathBuf>) -> Result<Machine> {
+    Ok(match path {
+        Some(p) => Machine::load(p)?,
+        None => Machine::builtin(),
+    })
+}
+
+/// The plan of a `--plan` option: the file, or the built-in plan.
+pub(crate) fn plan_or_builtin(path: &Option<PathBuf>) -> Result<TestPlan> {
+    Ok(match path {
+        Some(p) => TestPlan::load(p)?,
+        None => TestPlan::builtin(),
+    })
+}
+
 impl StudyFiles {
     /// The files given, for outputs that must not replace them.
     fn given(&self) -> Vec<&Path> {
@@ -139,16 +156,10 @@ impl StudyFiles {
     }
 
     fn machine(&self) -> Result<Machine> {
-        Ok(match &self.machine {
-            Some(p) => Machine::load(p)?,
-            None => Machine::builtin(),
-        })
+        machine_or_builtin(&self.machine)
     }
     fn plan(&self) -> Result<TestPlan> {
-        Ok(match &self.plan {
-            Some(p) => TestPlan::load(p)?,
-            None => TestPlan::builtin(),
-        })
+        plan_or_builtin(&self.plan)
     }
     fn scenario(&self) -> Result<Scenario> {
         Ok(match &self.scenario {
@@ -184,19 +195,6 @@ impl SamplingArgs {
             s.samples_per_circle = n;
         }
         Ok(s)
-    }
-}
-
-/// A finite length in mm (a NaN or infinite tool would give lengths of no meaning).
-fn finite_mm(text: &str) -> Result<f64, String> {
-    let v: f64 = text
-        .trim()
-        .parse()
-        .map_err(|_| format!("expected a length in mm, found `{text}`"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("expected a finite length in mm, found `{text}`"))
     }
 }
 
@@ -315,41 +313,6 @@ struct ReproduceArgs {
     json: bool,
 }
 
-#[derive(Args)]
-struct InverseArgs {
-    /// Pose `X,Y,Z,A,B,C` (mm, degrees; R = Rz(C)·Ry(B)·Rx(A)).
-    #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
-    pose: String,
-    /// Tool length below the spindle nose, mm (default: the machine's reference tool).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true, value_parser = finite_mm)]
-    tool: Option<f64>,
-    /// Machine file (default: built-in).
-    #[arg(long, value_name = "FILE")]
-    machine: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
-
-#[derive(Args)]
-struct ForwardArgs {
-    /// Six strut lengths `L1,…,L6`, mm.
-    #[arg(long, value_name = "L1,...,L6")]
-    lengths: String,
-    /// Starting pose `X,Y,Z,A,B,C` (default: the machine's home pose).
-    #[arg(long, value_name = "X,Y,Z,A,B,C", allow_hyphen_values = true)]
-    start: Option<String>,
-    /// Tool length below the spindle nose, mm (default: the machine's reference tool).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true, value_parser = finite_mm)]
-    tool: Option<f64>,
-    /// Machine file (default: built-in).
-    #[arg(long, value_name = "FILE")]
-    machine: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
-}
-
 /// Runs the command line; errors are printed once, with their causes.
 pub fn main() -> ExitCode {
     let filter = tracing_subscriber::EnvFilter::try_from_env("HEXACAL_LOG")
@@ -377,8 +340,8 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Calibrate(a)) => calibrate_cmd(a),
         Some(Command::Evaluate(a)) => evaluate_cmd(a),
         Some(Command::Reproduce(a)) => reproduce(a),
-        Some(Command::Inverse(a)) => inverse_cmd(a),
-        Some(Command::Forward(a)) => forward_cmd(a),
+        Some(Command::Inverse(a)) => kinematics::inverse_cmd(a),
+        Some(Command::Forward(a)) => kinematics::forward_cmd(a),
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
@@ -472,10 +435,7 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     {
         bail!("{}: file exists; choose another --save name", p.display());
     }
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
+    let machine = machine_or_builtin(&a.machine)?;
     let truth = a.truth.as_deref().map(Scenario::load).transpose()?;
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let set = capture::load_traces(&a.traces, &machine, a.machine.is_some(), plan.as_ref())?;
@@ -583,7 +543,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     report::reproduced(&study, a.json)
 }
 
-fn parse_numbers<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
+pub(crate) fn parse_numbers<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != N {
         bail!(
@@ -602,56 +562,4 @@ fn parse_numbers<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
         out[i] = v;
     }
     Ok(out)
-}
-
-fn inverse_cmd(a: InverseArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
-    let t = parse_numbers::<6>("--pose", &a.pose)?;
-    let tool = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
-    let pose = Pose::from_array(t);
-    let g = machine.geometry(tool);
-    let lengths = inverse(&g, &pose);
-    let reach = machine
-        .check_reachable(&g, &pose)
-        .err()
-        .map(|e| e.to_string());
-    report::inverse(&machine, &t, &lengths, reach.as_deref(), a.json)
-}
-
-fn forward_cmd(a: ForwardArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
-    let lengths = parse_numbers::<6>("--lengths", &a.lengths)?;
-    // Lengths the struts cannot take have a pose only on paper.
-    if let Some((i, l)) = lengths
-        .iter()
-        .enumerate()
-        .find(|(_, l)| **l < machine.stroke.min_mm || **l > machine.stroke.max_mm)
-    {
-        bail!(
-            "--lengths: L{} = {l} mm is outside the stroke {}–{} mm of machine {}",
-            i + 1,
-            machine.stroke.min_mm,
-            machine.stroke.max_mm,
-            machine.name
-        );
-    }
-    let tool = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
-    let start = match &a.start {
-        Some(s) => Pose::from_array(parse_numbers::<6>("--start", s)?),
-        None => machine.home,
-    };
-    let sol = forward(
-        &machine.geometry(tool),
-        &lengths,
-        &start,
-        &ForwardOptions::default(),
-    )
-    .context("forward kinematics")?;
-    report::forward(&sol, a.json)
 }

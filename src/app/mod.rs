@@ -7,6 +7,7 @@ mod curves;
 mod dialogs;
 mod focus;
 mod frames;
+mod navigation;
 mod panel;
 mod screenshot;
 mod studies;
@@ -18,8 +19,6 @@ mod worker;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-use egui::Key;
 
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;
@@ -349,147 +348,6 @@ impl HexacalApp {
     pub fn open_measurement(&mut self, folder: PathBuf) {
         self.paths[3] = folder.display().to_string();
         self.load_files();
-    }
-
-    /// Iterations available for the current scheme.
-    fn iterations(&self) -> usize {
-        self.study
-            .results
-            .iter()
-            .find(|r| r.scheme == self.view.scheme)
-            .and_then(|r| r.identification.as_ref())
-            .map_or(0, |id| id.iterations())
-    }
-
-    /// The iteration shown, as a number.
-    pub fn iteration(&self) -> usize {
-        match self.view.iteration {
-            IterationSel::Last => self.iterations(),
-            IterationSel::Index(i) => i.min(self.iterations()),
-        }
-    }
-
-    fn step_iteration(&mut self, delta: i64) {
-        let n = self.iterations() as i64;
-        let i = (self.iteration() as i64 + delta).clamp(0, n) as usize;
-        self.view.iteration = if i as i64 == n {
-            IterationSel::Last
-        } else {
-            IterationSel::Index(i)
-        };
-    }
-
-    fn step_test(&mut self, delta: i64) {
-        let tests = self.study.plan.test_names();
-        let i = tests.iter().position(|t| *t == self.view.test).unwrap_or(0) as i64;
-        let n = tests.len() as i64;
-        if n == 0 {
-            return;
-        }
-        let j = (i + delta).rem_euclid(n) as usize;
-        self.select_test(&tests[j].clone());
-    }
-
-    /// Selects a test and frames it.
-    pub fn select_test(&mut self, name: &str) {
-        if self.study.plan.resolve(name).is_some() {
-            self.view.test = name.to_string();
-            self.camera
-                .set_target(viewport::focus_of(&self.study, name));
-        }
-    }
-
-    /// Selects a scheme.
-    pub fn select_scheme(&mut self, scheme: Scheme) {
-        self.view.scheme = scheme;
-    }
-
-    fn keyboard(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        // Every press counts: three quick presses within one frame are three steps.
-        let pressed = |k: Key| ctx.input(|i| i.num_presses(k));
-        let keys = [
-            (Key::ArrowLeft, Command::StepIteration(-1)),
-            (Key::ArrowRight, Command::StepIteration(1)),
-            (Key::ArrowUp, Command::StepTest(-1)),
-            (Key::ArrowDown, Command::StepTest(1)),
-            (Key::Space, Command::TogglePlay),
-            (Key::Num1, Command::SelectScheme(Scheme::Default)),
-            (Key::Num2, Command::SelectScheme(Scheme::ConvA)),
-            (Key::Num3, Command::SelectScheme(Scheme::ConvB)),
-            (Key::Num4, Command::SelectScheme(Scheme::Proposed)),
-            (Key::F, Command::Frame),
-            (Key::S, Command::SaveSnapshot),
-        ];
-        for (k, command) in keys {
-            for _ in 0..pressed(k) {
-                self.push(command.clone());
-            }
-        }
-    }
-
-    fn save_viewport_snapshot(&mut self) {
-        let name = format!(
-            "hexacal-{}-{}-it{}.png",
-            self.view.test,
-            self.view.scheme.key(),
-            self.iteration()
-        );
-        let path = self.snapshot_dir.join(name);
-        match self
-            .viewport
-            .save_png(&self.study, &self.view, &self.camera.camera(), &path)
-        {
-            Ok(()) => self.status = format!("saved {}", path.display()),
-            Err(e) => self.error = Some(format!("snapshot: {e}")),
-        }
-    }
-
-    fn animate(&mut self, ctx: &egui::Context) {
-        let now = Instant::now();
-        if self.play.playing && now - self.play.last_step > Duration::from_millis(700) {
-            self.play.last_step = now;
-            if self.iteration() >= self.iterations() {
-                self.play.playing = false;
-            } else {
-                self.step_iteration(1);
-            }
-        }
-        if self.play.playing_motion {
-            let dt = ctx.input(|i| i.stable_dt).min(0.1);
-            self.view.angle_deg = (self.view.angle_deg + 60.0 * dt) % 360.0;
-        }
-        if self.play.demo {
-            // A slow orbit; a new test and the iterations from the prior every few seconds.
-            let t = self.play.demo_started.elapsed().as_secs_f32();
-            self.camera.yaw_deg += 6.0 * ctx.input(|i| i.stable_dt).min(0.1);
-            let phase = (t / 2.0) as usize;
-            let tests = self.study.plan.test_names();
-            let per_test = self.iterations() + 2;
-            if !tests.is_empty() {
-                let test = &tests[(phase / per_test) % tests.len()];
-                if *test != self.view.test {
-                    self.view.test = test.clone();
-                    self.camera
-                        .set_target(viewport::focus_of(&self.study, test));
-                }
-                let i = phase % per_test;
-                self.view.iteration = IterationSel::Index(i.min(self.iterations()));
-                self.view.scheme = Scheme::Proposed;
-            }
-            self.view.angle_deg = (t * 30.0) % 360.0;
-        }
-        if self.play.turntable {
-            self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
-        }
-        // Nothing repaints while a study is computed: a frame on a software rasteriser takes
-        // both cores for tens of milliseconds, which the study needs (the worker wakes the
-        // window when its answer is ready).
-        if self.play.playing || self.play.playing_motion || self.play.demo || self.play.turntable {
-            ctx.request_repaint();
-        }
     }
 }
 

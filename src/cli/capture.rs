@@ -152,10 +152,7 @@ pub fn report_findings(findings: &[CaptureFindings]) {
 }
 
 pub fn import(a: ImportArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
+    let machine = super::machine_or_builtin(&a.machine)?;
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let (set, findings) = hexacal::measurement::folder::read_measurement(
         &a.captures,

@@ -7,7 +7,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use hexacal::export::{ExportInput, Format, export};
-use hexacal::model::{KinematicParams, Machine};
+use hexacal::model::KinematicParams;
 
 /// `hexacal export`.
 #[derive(Args)]
@@ -43,10 +43,7 @@ fn parse_format(s: &str) -> Result<Format, String> {
 }
 
 pub fn run(a: ExportArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
+    let machine = super::machine_or_builtin(&a.machine)?;
     let (params, provenance) = KinematicParams::load_with_provenance(&a.params)?;
     let tool_length_mm = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
     let text = export(

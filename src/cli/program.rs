@@ -5,10 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexacal::measurement::TestPlan;
 use hexacal::measurement::ballbar::check_test_reachable;
 use hexacal::measurement::gcode::capture_program;
-use hexacal::model::Machine;
 
 #[derive(Args)]
 pub struct ProgramArgs {
@@ -27,14 +25,8 @@ pub struct ProgramArgs {
 }
 
 pub fn run(a: ProgramArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
-    let plan = match &a.plan {
-        Some(p) => TestPlan::load(p)?,
-        None => TestPlan::builtin(),
-    };
+    let machine = super::machine_or_builtin(&a.machine)?;
+    let plan = super::plan_or_builtin(&a.plan)?;
     let tests = match &a.test {
         Some(name) => vec![plan.resolve(name).with_context(|| {
             format!(

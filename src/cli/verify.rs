@@ -10,7 +10,7 @@ use clap::Args;
 use hexacal::calibration::residual::residual_traces;
 use hexacal::calibration::{Problem, SolverOptions, identify};
 use hexacal::measurement::{Scheme, TestPlan};
-use hexacal::model::{KinematicParams, Machine};
+use hexacal::model::KinematicParams;
 use hexacal::report::{Figures, VerifyReport, fmt_1, verify};
 
 /// `hexacal verify`.
@@ -38,10 +38,7 @@ pub struct VerifyArgs {
 }
 
 pub fn run(a: VerifyArgs) -> Result<()> {
-    let machine = match &a.machine {
-        Some(p) => Machine::load(p)?,
-        None => Machine::builtin(),
-    };
+    let machine = super::machine_or_builtin(&a.machine)?;
     let plan_given = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let plan = plan_given.clone().unwrap_or_else(TestPlan::builtin);
     let load = |p: &PathBuf| {

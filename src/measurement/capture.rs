@@ -14,10 +14,10 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::input::{InputError, MAX_DATA_BYTES, check_finite, load_toml, open_regular};
+use crate::input::{InputError, check_finite, load_toml};
 use crate::measurement::scheme::Scheme;
 use crate::measurement::trace_checks::entry_path;
-use crate::measurement::trace_csv::csv_error;
+use crate::measurement::trace_csv::{csv_error, open_csv, two_fields};
 use crate::measurement::traces::ControllerEntry;
 use crate::model::KinematicParams;
 
@@ -201,18 +201,7 @@ pub fn read_capture_set(path: &Path) -> Result<CaptureSet, InputError> {
 
 /// Reads one capture CSV at `rate_hz`.
 pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, InputError> {
-    let file = open_regular(path, MAX_DATA_BYTES)?;
-    let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
-    let headers: Vec<String> = reader
-        .headers()
-        .map_err(|e| csv_error(path, &e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let (mut reader, headers) = open_csv(path)?;
     let axis = match headers.iter().map(String::as_str).collect::<Vec<_>>()[..] {
         ["sample", "deviation_um"] => TimeAxis::Sample,
         ["time_s", "deviation_um"] => TimeAxis::Seconds,
@@ -243,14 +232,7 @@ pub fn read_capture_csv(path: &Path, rate_hz: f64) -> Result<CaptureSamples, Inp
             Err(e) => return Err(csv_error(path, &e)),
         }
         let line = record.position().map_or(0, |p| p.line() as usize);
-        if record.len() != 2 {
-            return Err(InputError::at(
-                path,
-                line,
-                None,
-                format!("expected 2 fields, found {}", record.len()),
-            ));
-        }
+        two_fields(path, line, record.len())?;
         if out.time_s.len() >= MAX_CAPTURE_SAMPLES {
             return Err(InputError::at(
                 path,

@@ -19,18 +19,7 @@ pub struct TraceSamples {
 /// Reads one trace CSV: a header `angle_deg,deviation_um`, then one sample a line; `#` starts
 /// a comment line.
 pub fn read_trace_csv(path: &Path) -> Result<TraceSamples, InputError> {
-    let file = crate::input::open_regular(path, crate::input::MAX_DATA_BYTES)?;
-    let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
-    let headers = reader
-        .headers()
-        .map_err(|e| csv_error(path, &e))?
-        .iter()
-        .map(str::to_string)
-        .collect::<Vec<_>>();
+    let (mut reader, headers) = open_csv(path)?;
     if headers != ["angle_deg", "deviation_um"] {
         return Err(InputError::at(
             path,
@@ -48,14 +37,7 @@ pub fn read_trace_csv(path: &Path) -> Result<TraceSamples, InputError> {
     for record in reader.records() {
         let record = record.map_err(|e| csv_error(path, &e))?;
         let line = record.position().map_or(0, |p| p.line() as usize);
-        if record.len() != 2 {
-            return Err(InputError::at(
-                path,
-                line,
-                None,
-                format!("expected 2 fields, found {}", record.len()),
-            ));
-        }
+        two_fields(path, line, record.len())?;
         let mut values = [0.0; 2];
         for (col, name) in ["angle_deg", "deviation_um"].iter().enumerate() {
             let field = &record[col];
@@ -92,6 +74,40 @@ pub fn read_trace_csv(path: &Path) -> Result<TraceSamples, InputError> {
         deviation_um: devs,
         lines,
     })
+}
+
+/// A data CSV of a measurement (a regular file under the data cap; `#` comment lines, fields
+/// trimmed), opened with its header read.
+pub(crate) fn open_csv(
+    path: &Path,
+) -> Result<(csv::Reader<std::io::BufReader<std::fs::File>>, Vec<String>), InputError> {
+    let file = crate::input::open_regular(path, crate::input::MAX_DATA_BYTES)?;
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(file));
+    let headers = reader
+        .headers()
+        .map_err(|e| csv_error(path, &e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    Ok((reader, headers))
+}
+
+/// Refuses a data line of other than two fields.
+pub(crate) fn two_fields(path: &Path, line: usize, fields: usize) -> Result<(), InputError> {
+    if fields == 2 {
+        Ok(())
+    } else {
+        Err(InputError::at(
+            path,
+            line,
+            None,
+            format!("expected 2 fields, found {fields}"),
+        ))
+    }
 }
 
 /// A CSV reader's error with its line.

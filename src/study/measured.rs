@@ -39,7 +39,8 @@ pub struct Measured {
 
 /// Table III positions of a jig trace set, centre deviation zeroed at the first position.
 fn positions(set: &TraceSet, plan: &TestPlan) -> Vec<PositionResult> {
-    let mut out: Vec<PositionResult> = plan
+    // Per position: both directions' circle together (its centre), and each alone.
+    let fitted: Vec<(PositionResult, [f64; 2])> = plan
         .evaluation
         .positions
         .iter()
@@ -59,7 +60,7 @@ fn positions(set: &TraceSet, plan: &TestPlan) -> Vec<PositionResult> {
                 .iter()
                 .map(|(_, m)| m.circularity_um)
                 .fold(0.0, f64::max);
-            Some(PositionResult {
+            let position = PositionResult {
                 test: name.clone(),
                 center_deviation_um: all.center_deviation_um,
                 center_deviation_raw_um: all.center_deviation_um,
@@ -69,24 +70,26 @@ fn positions(set: &TraceSet, plan: &TestPlan) -> Vec<PositionResult> {
                 f_max_um: all.f_max_um,
                 f_min_um: all.f_min_um,
                 directions: dirs,
-            })
+            };
+            Some((position, all.center_offset_um))
         })
         .collect();
     // Table III's rule: the work offset zeroes the first position's centre.
-    let zero = plan.evaluation.positions.first().and_then(|first| {
-        let traces: Vec<_> = set.traces.iter().filter(|t| &t.test == first).collect();
-        circle_metrics(&traces, set.radius_mm).map(|m| m.center_offset_um)
-    });
-    if let Some(z) = zero {
-        for p in &mut out {
-            let traces: Vec<_> = set.traces.iter().filter(|t| t.test == p.test).collect();
-            if let Some(m) = circle_metrics(&traces, set.radius_mm) {
-                p.center_deviation_um =
-                    (m.center_offset_um[0] - z[0]).hypot(m.center_offset_um[1] - z[1]);
+    let zero = plan
+        .evaluation
+        .positions
+        .first()
+        .and_then(|first| fitted.iter().find(|(p, _)| &p.test == first))
+        .map(|(_, c)| *c);
+    fitted
+        .into_iter()
+        .map(|(mut p, c)| {
+            if let Some(z) = zero {
+                p.center_deviation_um = (c[0] - z[0]).hypot(c[1] - z[1]);
             }
-        }
-    }
-    out
+            p
+        })
+        .collect()
 }
 
 impl Study {
