@@ -303,6 +303,18 @@ fn degenerate_machines_out_of_stroke_lengths_and_outputs_onto_inputs_are_refused
         code == Some(1) && err.contains("outside the stroke"),
         "{err}"
     );
+    for (flag, value) in [
+        ("--drop-burst", "5000"),
+        ("--feed-error-pct", "nan"),
+        ("--start-delay-s", "1e9"),
+    ] {
+        let (code, err) = run_limited(&["simulate", "--raw-capture", flag, value, "--out", "c"], d);
+        assert!(
+            code == Some(1) && err.contains(flag),
+            "{flag} {value}: {err}"
+        );
+        assert!(!d.join("c").exists());
+    }
     std::fs::write(d.join("m.toml"), &src).expect("w");
     for args in [
         vec!["snapshot", "--machine", "m.toml", "--out", "m.toml"],

@@ -63,10 +63,16 @@ pub fn simulate_raw(
             args.start_delay_s
         );
     }
+    if args.drop_burst > 1000 {
+        bail!(
+            "--drop-burst: expected at most 1000 dropped samples (a second at 1 kHz), found {}",
+            args.drop_burst
+        );
+    }
     let options = CaptureOptions {
         feed_error_pct: args.feed_error_pct,
         max_start_delay_s: args.start_delay_s,
-        dropped_burst: args.drop_burst.min(1000),
+        dropped_burst: args.drop_burst,
         ..Default::default()
     };
     let tests = plan.resolved_tests();
