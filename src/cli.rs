@@ -4,6 +4,7 @@
 mod capture;
 mod export;
 mod kinematics;
+mod plot;
 mod program;
 mod report;
 mod snapshot;
@@ -59,6 +60,8 @@ enum Command {
     Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
+    /// Render one of the app's plots (or all of them) to PNG with no window.
+    Plot(Box<plot::PlotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
     App(AppArgs),
     /// Open the app in demo mode: it walks through the tests and iterations with a slow orbit.
@@ -343,6 +346,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Inverse(a)) => kinematics::inverse_cmd(a),
         Some(Command::Forward(a)) => kinematics::forward_cmd(a),
         Some(Command::Snapshot(a)) => snapshot::run(*a),
+        Some(Command::Plot(a)) => plot::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
         Some(Command::Export(a)) => export::run(a),

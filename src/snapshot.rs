@@ -126,7 +126,9 @@ impl Snapshotter {
                     let mut v = view.clone();
                     v.iteration = IterationSel::Index(i);
                     let image = self.render(study, &v, camera, size)?;
-                    for _ in 0..3 {
+                    // The result is held before the loop starts over: it is what is read.
+                    let hold = if i == iterations { LAST_FRAME_HOLD } else { 3 };
+                    for _ in 0..hold {
                         out.push(image.clone());
                     }
                 }
@@ -135,6 +137,9 @@ impl Snapshotter {
         Ok(out)
     }
 }
+
+/// Frames the last iteration of an iterations animation is held for (three times the others).
+pub const LAST_FRAME_HOLD: usize = 9;
 
 /// What an animation shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

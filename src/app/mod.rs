@@ -9,6 +9,7 @@ mod focus;
 mod frames;
 mod navigation;
 mod panel;
+pub mod plot_image;
 mod screenshot;
 mod studies;
 mod style;
@@ -27,6 +28,7 @@ use crate::study::Study;
 
 use crate::study::StudyInputs;
 pub use command::Command;
+pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use viewport::OrbitCamera;
 
 /// How the app is started.
@@ -69,6 +71,8 @@ pub enum PlotTab {
     Measured,
     /// Flatness and parallelity.
     Flatness,
+    /// ISO 230-4 figures and the ranked diagnostics of the selected test.
+    Iso,
 }
 
 /// A test's name, circularity and centre deviation (µm) for the test list.
@@ -114,7 +118,17 @@ struct Caches {
     /// The largest |deviation| of a (study, test)'s uncalibrated jig test, µm: the polar
     /// plot's one scale for every iteration and scheme.
     polar_peak: Option<(usize, String, f64)>,
+    /// Every scheme's CCW jig test of a (study, test) at its last iteration (Fig. 6).
+    scheme_traces: Option<(usize, String, Arc<SchemeTraces>)>,
+    /// The ranked diagnostics of a (study, test, scheme).
+    diagnostics: Option<(usize, String, Scheme, DiagnosticsResult)>,
 }
+
+/// Each scheme's jig test of one test.
+type SchemeTraces = Vec<(Scheme, scene::TraceView)>;
+
+/// Ranked diagnostics, or why there are none.
+type DiagnosticsResult = Result<Arc<crate::report::Diagnostics>, String>;
 
 /// The application.
 pub struct HexacalApp {
@@ -153,6 +167,12 @@ pub struct HexacalApp {
     polar_calibration: bool,
     /// Whether the polar plot keeps one scale for every iteration and scheme of the test.
     polar_one_scale: bool,
+    /// Whether the tabs show their controls (not in a headless plot).
+    interactive: bool,
+    /// Whether the polar plot overlays the four schemes' jig tests (the paper's Fig. 6).
+    polar_schemes: bool,
+    /// The polar plot's µm per division, set by hand (automatic when `None`).
+    polar_division_um: Option<f64>,
     /// What is derived from the study and kept until it or the view changes.
     cache: Caches,
     /// Whether the window has been given the keyboard focus, or need not be (see `focus`).
@@ -162,15 +182,32 @@ pub struct HexacalApp {
 impl HexacalApp {
     /// Builds the app around an already computed study.
     pub fn new(cc: &eframe::CreationContext<'_>, study: Study, options: AppOptions) -> Self {
-        let render_state = cc.wgpu_render_state.clone();
-        style::install_fonts(&cc.egui_ctx);
-        style::square_widgets(&cc.egui_ctx);
+        let remembered = cc
+            .storage
+            .and_then(|s| eframe::get_value::<Remembered>(s, eframe::APP_KEY));
+        Self::with_parts(
+            &cc.egui_ctx,
+            cc.wgpu_render_state.clone(),
+            remembered,
+            Arc::new(study),
+            options,
+        )
+    }
+
+    /// Builds the app on `egui_ctx`, its 3D view drawn on `render_state` (none: no 3D view, as
+    /// for headless plots), starting from the `remembered` settings.
+    fn with_parts(
+        egui_ctx: &egui::Context,
+        render_state: Option<eframe::egui_wgpu::RenderState>,
+        remembered: Option<Remembered>,
+        study: Arc<Study>,
+        options: AppOptions,
+    ) -> Self {
+        style::install_fonts(egui_ctx);
+        style::square_widgets(egui_ctx);
         let mut view = ViewState::default();
         let mut tab = PlotTab::Polar;
-        if let Some(r) = cc
-            .storage
-            .and_then(|s| eframe::get_value::<Remembered>(s, eframe::APP_KEY))
-        {
+        if let Some(r) = remembered {
             if study.plan.resolve(&r.test).is_some() {
                 view.test = r.test;
             }
@@ -190,12 +227,12 @@ impl HexacalApp {
             path_text(&options.inputs.traces),
         ];
         Self {
-            study: Arc::new(study),
+            study,
             inputs: options.inputs.clone(),
             view,
             camera: OrbitCamera::framing(focus),
             viewport: viewport::Viewport::new(render_state),
-            worker: worker::Worker::new(cc.egui_ctx.clone()),
+            worker: worker::Worker::new(egui_ctx.clone()),
             tab,
             play: Playback {
                 playing: false,
@@ -221,6 +258,9 @@ impl HexacalApp {
             // Off at start: at its scale the jig test under inspection would read as a circle.
             polar_calibration: false,
             polar_one_scale: true,
+            interactive: true,
+            polar_schemes: false,
+            polar_division_um: None,
             cache: Caches::default(),
             focus_settled: false,
         }
@@ -297,6 +337,48 @@ impl HexacalApp {
             .unwrap_or(0.0);
         self.cache.polar_peak = Some((key, self.view.test.clone(), peak));
         peak
+    }
+
+    /// Every scheme's CCW jig test of the selected test at its last iteration (cached): the
+    /// paper's Fig. 6.
+    pub fn scheme_traces(&mut self) -> Arc<SchemeTraces> {
+        let key = self.study_key();
+        if let Some((k, test, t)) = &self.cache.scheme_traces
+            && *k == key
+            && *test == self.view.test
+        {
+            return t.clone();
+        }
+        let t: SchemeTraces = Scheme::ALL
+            .into_iter()
+            .filter_map(|s| {
+                let v = self
+                    .study
+                    .trace_view(s, &self.view.test, Direction::Ccw, IterationSel::Last)
+                    .ok()?;
+                Some((s, v))
+            })
+            .collect();
+        let t = Arc::new(t);
+        self.cache.scheme_traces = Some((key, self.view.test.clone(), t.clone()));
+        t
+    }
+
+    /// The ranked diagnostics of the selected test from `scheme`'s identification (cached).
+    pub fn diagnostics(&mut self, scheme: Scheme) -> DiagnosticsResult {
+        let key = self.study_key();
+        if let Some((k, test, s, d)) = &self.cache.diagnostics
+            && *k == key
+            && *test == self.view.test
+            && *s == scheme
+        {
+            return d.clone();
+        }
+        let d = crate::report::diagnostics(&self.study, scheme, &self.view.test, Direction::Ccw)
+            .map(Arc::new)
+            .map_err(|e| e.to_string());
+        self.cache.diagnostics = Some((key, self.view.test.clone(), scheme, d.clone()));
+        d
     }
 
     /// The study shown.

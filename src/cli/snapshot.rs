@@ -34,9 +34,10 @@ pub struct SnapshotArgs {
     /// Error magnification ×M (10 to 10,000).
     #[arg(long, default_value_t = hexacal::scene::DEFAULT_MAGNIFICATION)]
     magnification: f32,
-    /// Camera preset: iso, top, front or jig (close on the test circle).
-    #[arg(long, default_value = "iso")]
-    camera: String,
+    /// Camera preset: iso, top, front or jig (close on the test circle). Default: iso, and jig
+    /// with --all (where each test's trajectory is read).
+    #[arg(long)]
+    camera: Option<String>,
     /// Explicit eye position `X,Y,Z`, mm (with --target; overrides --camera).
     #[arg(
         long,
@@ -89,7 +90,7 @@ pub struct SnapshotArgs {
     cpu: bool,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32)> {
+pub(super) fn parse_size(s: &str) -> Result<(u32, u32)> {
     let Some((w, h)) = s.split_once(['x', 'X']) else {
         bail!("--size: expected WIDTHxHEIGHT such as 1280x800, found `{s}`");
     };
@@ -103,6 +104,40 @@ fn parse_size(s: &str) -> Result<(u32, u32)> {
         bail!("--size: {w}x{h} is outside 16–8192 pixels per side");
     }
     Ok((w, h))
+}
+
+/// An `--iteration`: a number or `last`.
+pub(super) fn parse_iteration(s: &str) -> Result<IterationSel> {
+    Ok(match s {
+        "last" => IterationSel::Last,
+        n => {
+            IterationSel::Index(n.parse().with_context(|| {
+                format!("--iteration: expected a number or `last`, found `{n}`")
+            })?)
+        }
+    })
+}
+
+/// Refuses an `--iteration` beyond the scheme's last (which would silently show the last).
+pub(super) fn check_iteration(
+    study: &Study,
+    scheme: Scheme,
+    iteration: IterationSel,
+) -> Result<()> {
+    let IterationSel::Index(i) = iteration else {
+        return Ok(());
+    };
+    let last = study
+        .result(scheme)
+        .and_then(|r| r.identification.as_ref())
+        .map_or(0, |id| id.iterations());
+    if i > last {
+        bail!(
+            "--iteration {i}: {} has iterations 0 to {last} (0 is before calibrating)",
+            scheme.label()
+        );
+    }
+    Ok(())
 }
 
 fn parse_layers(hide: &str, show: &str) -> Result<Layers> {
@@ -137,13 +172,7 @@ fn parse_view(a: &SnapshotArgs) -> Result<ViewState> {
         .scheme
         .parse()
         .map_err(|e| anyhow::anyhow!("--scheme: {e}"))?;
-    let iteration =
-        match a.iteration.as_str() {
-            "last" => IterationSel::Last,
-            n => IterationSel::Index(n.parse().with_context(|| {
-                format!("--iteration: expected a number or `last`, found `{n}`")
-            })?),
-        };
+    let iteration = parse_iteration(&a.iteration)?;
     let (lo, hi) = MAGNIFICATION_RANGE;
     if !(lo..=hi).contains(&a.magnification) {
         bail!(
@@ -188,11 +217,12 @@ fn parse_camera(a: &SnapshotArgs, focus: glam::Vec3) -> Result<Camera> {
             Ok(Camera::look_at(to(e), to(t)))
         }
         _ => {
-            let preset = CameraPreset::parse(&a.camera).with_context(|| {
-                format!(
-                    "--camera: expected iso, top, front or jig, found `{}`",
-                    a.camera
-                )
+            let name = a
+                .camera
+                .as_deref()
+                .unwrap_or(if a.all { "jig" } else { "iso" });
+            let preset = CameraPreset::parse(name).with_context(|| {
+                format!("--camera: expected iso, top, front or jig, found `{name}`")
             })?;
             Ok(Camera::preset(preset, focus))
         }
@@ -209,6 +239,22 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
         Some("iterations") => Some(Animation::Iterations),
         Some(k) => bail!("--animate: expected motion or iterations, found `{k}`"),
     };
+    let extension = a
+        .out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match (animation, extension.as_deref()) {
+        (Some(_), Some("gif")) | (None, Some("png")) => {}
+        _ if a.all => {}
+        (Some(_), _) => bail!(
+            "--out {}: an animation is written as GIF; name the file .gif",
+            a.out.display()
+        ),
+        (None, _) => bail!(
+            "--out {}: a snapshot is written as PNG; name the file .png (or add --animate for a GIF)",
+            a.out.display()
+        ),
+    }
     if a.frames < 2 || a.frames > 720 {
         bail!("--frames: expected 2 to 720, found {}", a.frames);
     }
@@ -228,6 +274,7 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     let options = StudyOptions::standard(&plan);
     let study =
         Study::run(machine, plan, scenario, &options, &|_| {}).context("running the study")?;
+    check_iteration(&study, view.scheme, view.iteration)?;
     let mut shots = Snapshotter::new(if a.cpu {
         AdapterChoice::Cpu
     } else {

@@ -42,6 +42,14 @@ impl Direction {
             Direction::Cw => "cw",
         }
     }
+
+    /// `CCW` or `CW`, as tables head them.
+    pub fn label(self) -> &'static str {
+        match self {
+            Direction::Ccw => "CCW",
+            Direction::Cw => "CW",
+        }
+    }
 }
 
 /// One taper bore of the jig plate.

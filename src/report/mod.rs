@@ -7,13 +7,17 @@
 //! A new section is one new file here with a builder from the study, and a formatter where it
 //! is shown.
 
+pub mod diagnostics;
 pub mod fig7;
+pub mod iso;
 pub mod parameters;
 pub mod scale;
 pub mod table3;
 pub mod verify;
 
+pub use diagnostics::{Contribution, Diagnostics, DiagnosticsError, diagnostics};
 pub use fig7::{Fig7, fig7};
+pub use iso::{IsoDirection, IsoFigures, iso_230_4};
 pub use parameters::{ParameterRow, ParameterTable, parameter_table};
 pub use scale::{round_1_2_5, round_up_1_2_5};
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};

@@ -1,32 +1,57 @@
-//! Fig. 7: the parallelity profile of every scheme and the flatness and parallelity figures
+//! Fig. 7: the flatness heights and the parallelity profile of every scheme and the flatness and parallelity figures
 //! beside the paper's, from [`crate::report::fig7`].
 
-use egui_plot::Line;
+use egui_plot::{Line, Points};
 
-use super::{legend, plot, scheme_colour};
+use super::{legend, plot, scheme_colour, scheme_width};
 use crate::app::HexacalApp;
 use crate::report::fmt_1;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let fig = crate::report::fig7(&app.study);
+    // Both plots share what is left above the table.
+    let height = ((ui.available_height() - 110.0) / 2.0).clamp(120.0, 300.0);
     ui.label(
-        "Fig. 7: parallelity along +X (µm against X, mm) and flatness (max − min of 8 points)",
+        "Fig. 7(a): flatness — the height of each point of the plane (µm) against the point, \
+         relative to the reference point",
     );
+    plot("flatness")
+        .legend(legend())
+        .x_axis_label("flatness point")
+        .y_axis_label("height, µm")
+        .height(height)
+        .show(ui, |plot| {
+            for s in &fig.schemes {
+                let points: Vec<[f64; 2]> = s
+                    .heights_um
+                    .iter()
+                    .enumerate()
+                    .map(|(k, h)| [(k + 1) as f64, h[2]])
+                    .collect();
+                plot.line(
+                    Line::new(s.scheme.label(), points.clone())
+                        .color(scheme_colour(s.scheme))
+                        .width(scheme_width(s.scheme, app.view.scheme)),
+                );
+                plot.points(
+                    Points::new(s.scheme.label(), points)
+                        .color(scheme_colour(s.scheme))
+                        .radius(3.5),
+                );
+            }
+        });
+    ui.label("Fig. 7(b): parallelity — the Y deviation (µm) along the +X move (mm)");
     plot("parallelity")
         .legend(legend())
         .x_axis_label("X, mm")
         .y_axis_label("Y deviation, µm")
-        .height(ui.available_height().min(300.0))
+        .height(height)
         .show(ui, |plot| {
             for s in &fig.schemes {
                 plot.line(
                     Line::new(s.scheme.label(), s.profile_um.clone())
                         .color(scheme_colour(s.scheme))
-                        .width(if s.scheme == app.view.scheme {
-                            3.0
-                        } else {
-                            1.5
-                        }),
+                        .width(scheme_width(s.scheme, app.view.scheme)),
                 );
             }
         });

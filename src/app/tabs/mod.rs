@@ -5,6 +5,7 @@
 
 mod convergence;
 mod fig7;
+mod iso;
 mod measured;
 mod parameters;
 mod polar;
@@ -26,6 +27,14 @@ pub(super) fn scheme_colour(s: Scheme) -> Color32 {
     }
 }
 
+/// The width of a scheme's line where every scheme is drawn (in `Scheme::ALL` order): Conv-A
+/// and Conv-B often coincide, so Conv-A is drawn wide under Conv-B and shows as its border; the
+/// selected scheme is bolder.
+pub(super) fn scheme_width(s: Scheme, selected: Scheme) -> f32 {
+    let base = if s == Scheme::ConvA { 4.5 } else { 1.5 };
+    if s == selected { base + 1.0 } else { base }
+}
+
 /// A plot without its own background (the window behind is already that colour) and with
 /// grid lines no closer than 40 px: on a software rasteriser every blended layer and every
 /// long faint line is paid for pixel by pixel, each frame.
@@ -35,10 +44,10 @@ pub(super) fn plot(id: &str) -> Plot<'static> {
         .grid_spacing(egui::Rangef::new(40.0, 300.0))
 }
 
-/// A legend without a filled box: the box is a large blended area, paid for pixel by pixel on
-/// a software rasteriser, and the text reads well over the thin lines behind it.
+/// A legend on a background, so that the lines behind it do not run through its text (a box of
+/// a few thousand pixels: little for a software rasteriser).
 pub(super) fn legend() -> Legend {
-    Legend::default().background_alpha(0.0)
+    Legend::default().background_alpha(0.85)
 }
 
 /// The right panel.
@@ -56,6 +65,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Singular, "Singular values"),
             (PlotTab::Table, "Table III"),
             (PlotTab::Flatness, "Flatness · parallelity"),
+            (PlotTab::Iso, "ISO 230-4 · diagnostics"),
             (PlotTab::Measured, "Measured fit"),
         ] {
             if tab == PlotTab::Measured && !measured {
@@ -65,7 +75,13 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         }
     });
     super::panel::section_gap(ui);
-    match app.tab {
+    let tab = app.tab;
+    show_tab(app, ui, tab);
+}
+
+/// One tab's contents.
+pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
+    match tab {
         PlotTab::Polar => polar::show(app, ui),
         PlotTab::Convergence => convergence::show(app, ui),
         PlotTab::Parameters => parameters::show(app, ui),
@@ -73,6 +89,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         PlotTab::Table => table3::show(app, ui),
         PlotTab::Flatness => fig7::show(app, ui),
         PlotTab::Measured => measured::show(app, ui),
+        PlotTab::Iso => iso::show(app, ui),
     }
 }
 

@@ -10,44 +10,63 @@ use crate::app::curves::Curve;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let traces = app.traces();
-    ui.horizontal_wrapped(|ui| {
-        ui.checkbox(
-            &mut app.polar_calibration,
-            "calibration trace and the model's prediction of it",
-        );
-        ui.checkbox(
-            &mut app.polar_one_scale,
-            "one scale for every iteration and scheme",
-        );
-    });
-    let with_calibration = app.polar_calibration;
+    let schemes = app.polar_schemes.then(|| app.scheme_traces());
+    if app.interactive {
+        controls(app, ui);
+    }
+    let with_calibration = app.polar_calibration && schemes.is_none();
     let one_scale = app.polar_one_scale.then(|| app.uncalibrated_peak_um());
-    let peak = traces
-        .iter()
-        .flat_map(|(_, v)| {
-            let predicted: &[f64] = if with_calibration {
-                &v.predicted_um
-            } else {
-                &[]
-            };
-            let calibration: &[f64] = if with_calibration {
-                &v.calibration_um
-            } else {
-                &[]
-            };
-            v.measured_um.iter().chain(predicted).chain(calibration)
-        })
-        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let peak = match &schemes {
+        Some(s) => s
+            .iter()
+            .flat_map(|(_, v)| &v.measured_um)
+            .fold(0.0f64, |a, x| a.max(x.abs())),
+        None => traces
+            .iter()
+            .flat_map(|(_, v)| {
+                let predicted: &[f64] = if with_calibration {
+                    &v.predicted_um
+                } else {
+                    &[]
+                };
+                let calibration: &[f64] = if with_calibration {
+                    &v.calibration_um
+                } else {
+                    &[]
+                };
+                v.measured_um.iter().chain(predicted).chain(calibration)
+            })
+            .fold(0.0f64, |a, x| a.max(x.abs())),
+    };
     // At one scale, stepping the iterations shows the error shrink instead of being rescaled.
-    let div = division_um(one_scale.map_or(peak, |p| p.max(peak)));
+    let div = app
+        .polar_division_um
+        .unwrap_or_else(|| division_um(one_scale.map_or(peak, |p| p.max(peak))));
     // The reference circle sits four divisions out, so that −4 div still plots inside.
     let r0 = 5.0 * div;
-    ui.label(format!(
-        "Test {} · {} · iteration {} — {div} µm per division, reference circle at the bold ring",
-        app.view.test,
-        app.view.scheme.label(),
-        app.iteration()
-    ));
+    ui.label(match &schemes {
+        Some(_) => format!(
+            "Test {} · the four schemes' jig tests (CCW, last iteration), as Fig. 6 — {div} µm \
+             per division, reference circle at the bold ring",
+            app.view.test
+        ),
+        None => format!(
+            "Test {} · {} · iteration {} — {div} µm per division, reference circle at the bold \
+             ring",
+            app.view.test,
+            app.view.scheme.label(),
+            app.iteration()
+        ),
+    });
+    if peak > 4.0 * div {
+        ui.colored_label(
+            ui.visuals().warn_fg_color,
+            format!(
+                "The trace reaches {:.1} µm: beyond the outer ring at this scale.",
+                peak
+            ),
+        );
+    }
     // 72 chords keep the outer ring within a fifth of a pixel of a circle on a plot of a few
     // hundred pixels; every vertex more is triangles a software rasteriser sets up each frame.
     let gpu = app.viewport.curve_gpu();
@@ -75,6 +94,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             .collect();
         simplify_polyline(&points, tolerance_um)
     };
+    let selected = app.view.scheme;
     plot("polar")
         .data_aspect(1.0)
         .show_axes(false)
@@ -133,6 +153,20 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     );
                 }
             }
+            if let Some(schemes) = &schemes {
+                for (scheme, v) in schemes.iter() {
+                    plot.add(
+                        Curve::new(
+                            scheme.label(),
+                            trace_points(&v.theta, &v.measured_um),
+                            gpu.clone(),
+                        )
+                        .width(super::scheme_width(*scheme, selected))
+                        .color(super::scheme_colour(*scheme)),
+                    );
+                }
+                return;
+            }
             for (d, v) in traces.iter() {
                 let (name, colour) = match d {
                     crate::measurement::plan::Direction::Ccw => (
@@ -172,6 +206,41 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         .color(Color32::from_rgb(130, 20, 150)),
                     );
                 }
+            }
+        });
+}
+
+/// What the polar plot shows and at which scale.
+fn controls(app: &mut HexacalApp, ui: &mut egui::Ui) {
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut app.polar_schemes, "the four schemes (Fig. 6)");
+        ui.add_enabled(
+            !app.polar_schemes,
+            egui::Checkbox::new(
+                &mut app.polar_calibration,
+                "calibration trace and the model's prediction of it",
+            ),
+        );
+        ui.checkbox(
+            &mut app.polar_one_scale,
+            "one scale for every iteration and scheme",
+        );
+        division_choice(ui, &mut app.polar_division_um);
+    });
+}
+
+/// The µm-per-division choice: automatic, or a round value by hand.
+fn division_choice(ui: &mut egui::Ui, division: &mut Option<f64>) {
+    const CHOICES: [f64; 11] = [
+        0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0,
+    ];
+    let text = division.map_or("auto".to_string(), |d| format!("{d} µm"));
+    egui::ComboBox::from_label("per division")
+        .selected_text(text)
+        .show_ui(ui, |ui| {
+            ui.selectable_value(division, None, "auto");
+            for c in CHOICES {
+                ui.selectable_value(division, Some(c), format!("{c} µm"));
             }
         });
 }
