@@ -3,6 +3,7 @@
 
 mod capture;
 mod export;
+mod html;
 mod kinematics;
 mod plot;
 mod program;
@@ -60,6 +61,8 @@ enum Command {
     Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
+    /// Write the calibration report: one self-contained, printable HTML file.
+    Report(Box<html::ReportArgs>),
     /// Render one of the app's plots (or all of them) to PNG with no window.
     Plot(Box<plot::PlotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
@@ -347,6 +350,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Forward(a)) => kinematics::forward_cmd(a),
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Plot(a)) => plot::run(*a),
+        Some(Command::Report(a)) => html::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
         Some(Command::Export(a)) => export::run(a),

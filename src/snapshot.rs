@@ -40,13 +40,17 @@ pub struct Snapshotter {
 impl Snapshotter {
     /// Sets up rendering on an adapter of `choice`.
     pub fn new(choice: AdapterChoice) -> Result<Self, RenderError> {
-        let ctx = RenderContext::headless(choice)?;
+        Ok(Self::on(RenderContext::headless(choice)?))
+    }
+
+    /// Sets up rendering on the device of `ctx`.
+    pub fn on(ctx: RenderContext) -> Self {
         let renderer = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
-        Ok(Self {
+        Self {
             ctx,
             renderer,
             target: None,
-        })
+        }
     }
 
     /// The adapter in use.

@@ -10,6 +10,7 @@ mod frames;
 mod navigation;
 mod panel;
 pub mod plot_image;
+mod report_export;
 mod screenshot;
 mod studies;
 mod style;
@@ -29,6 +30,7 @@ use crate::study::Study;
 use crate::study::StudyInputs;
 pub use command::Command;
 pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
+pub use report_export::{ReportOptions, report_html};
 pub use viewport::OrbitCamera;
 
 /// How the app is started.

@@ -7,24 +7,16 @@ use anyhow::Result;
 use serde_json::{Value, json};
 
 use hexacal::calibration::{Identification, Validation};
-use hexacal::evaluation::{PaperTable3, SchemeEvaluation};
+use hexacal::evaluation::SchemeEvaluation;
 use hexacal::measurement::{Scheme, TraceSet};
-use hexacal::model::params::{PARAM_COUNT, param_name};
 use hexacal::model::{ForwardSolution, KinematicParams, Machine, STRUTS};
 use hexacal::report::fmt_1;
+use hexacal::report::json::{evaluation_json, identification_json};
 use hexacal::study::Study;
 
 fn print_json(v: &Value) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
-}
-
-fn params_um(p: &KinematicParams) -> Value {
-    let v = p.to_vector();
-    let map: serde_json::Map<String, Value> = (0..PARAM_COUNT)
-        .map(|i| (param_name(i), json!(v[i] * 1e3)))
-        .collect();
-    Value::Object(map)
 }
 
 pub fn simulated(set: &TraceSet, out: &Path, as_json: bool) -> Result<()> {
@@ -64,46 +56,6 @@ pub fn simulated(set: &TraceSet, out: &Path, as_json: bool) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn identification_json(
-    scheme: Scheme,
-    id: &Identification,
-    truth: Option<&KinematicParams>,
-) -> Value {
-    let obs = &id.observability;
-    let mut v = json!({
-        "scheme": scheme.key(),
-        "rank": obs.rank,
-        "free_parameters": obs.free,
-        "blind_directions": obs.blind_directions.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
-        "blind_direction_vectors": obs.blind_directions.iter().map(|b| json!({
-            "name": b.name, "singular_value": b.singular_value,
-            "components": b.components.iter().map(|(n, c)| json!([n, c])).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-        "singular_values": obs.singular_values,
-        "rank_threshold": obs.relative_threshold,
-        "condition_number": obs.condition_number,
-        "min_singular_value": obs.min_singular_value,
-        "noise_amplification": obs.noise_amplification,
-        "iterations": id.iterations(),
-        "converged": id.converged,
-        "samples": id.samples,
-        "rms_um": id.history.iter().map(|h| h.rms_um).collect::<Vec<_>>(),
-        "step_um": id.history.iter().map(|h| h.step_um).collect::<Vec<_>>(),
-        "residual_sigma_um": id.uncertainty.residual_sigma_um,
-        "identified_um": params_um(&id.params),
-        "std_um": Value::Object((0..PARAM_COUNT).map(|i| (param_name(i), json!(id.uncertainty.std_um[i]))).collect()),
-        "correlation": id.uncertainty.correlation,
-    });
-    if let (Some(t), Some(map)) = (truth, v.as_object_mut()) {
-        map.insert("true_um".into(), params_um(t));
-        map.insert(
-            "observable_error_um".into(),
-            json!(id.observable_error_mm(t) * 1e3),
-        );
-    }
-    v
 }
 
 fn identification_text(
@@ -225,30 +177,6 @@ fn validation_text(out: &mut String, v: &Validation) {
     let _ = writeln!(out, "  held-out RMS over all tests: {:.3} µm", v.rms_um);
 }
 
-fn evaluation_json(e: &SchemeEvaluation) -> Value {
-    json!({
-        "work_offset_um": e.work_offset_um,
-        "positions": e.positions.iter().map(|p| json!({
-            "test": p.test,
-            "center_deviation_um": p.center_deviation_um,
-            "center_deviation_raw_um": p.center_deviation_raw_um,
-            "mean_radial_um": p.mean_radial_um,
-            "circularity_um": p.circularity_um,
-            "bidirectional_g_um": p.bidirectional_g_um,
-            "f_max_um": p.f_max_um,
-            "f_min_um": p.f_min_um,
-        })).collect::<Vec<_>>(),
-        "mean_center_deviation_um": e.mean_center_deviation_um(),
-        "max_center_deviation_um": e.positions.iter().map(|p| p.center_deviation_um).fold(0.0, f64::max),
-        "mean_radial_um": e.mean_radial_um(),
-        "mean_circularity_um": e.mean_circularity_um(),
-        "flatness_um": e.flatness.flatness_um,
-        "flatness_points_um": e.flatness.heights_um,
-        "parallelity_um": e.parallelity.parallelity_um,
-        "parallelity_profile_um": e.parallelity.deviations_um,
-    })
-}
-
 pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()> {
     if as_json {
         let mut v = evaluation_json(e);
@@ -287,30 +215,7 @@ pub fn evaluated(e: &SchemeEvaluation, model: &Path, as_json: bool) -> Result<()
 
 pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
     if as_json {
-        let paper = PaperTable3::published();
-        let schemes: Vec<Value> = study
-            .results
-            .iter()
-            .map(|r| {
-                let mut v = match &r.identification {
-                    Some(id) => identification_json(r.scheme, id, Some(&study.scenario.truth)),
-                    None => json!({"scheme": r.scheme.key(), "rank": 0, "blind_directions": []}),
-                };
-                if let (Some(m), Value::Object(e)) =
-                    (v.as_object_mut(), evaluation_json(&r.evaluation))
-                {
-                    m.extend(e);
-                }
-                v
-            })
-            .collect();
-        return print_json(&json!({
-            "machine": study.machine.name,
-            "plan": study.plan.name,
-            "scenario": study.scenario.name,
-            "schemes": schemes,
-            "paper": paper,
-        }));
+        return print_json(&hexacal::report::json::study_json(study));
     }
     let mut out = String::new();
     let _ = writeln!(

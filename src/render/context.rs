@@ -41,7 +41,8 @@ pub enum RenderError {
     Readback(String),
 }
 
-/// A device and its queue.
+/// A device and its queue (a clone shares them).
+#[derive(Clone)]
 pub struct RenderContext {
     /// The device.
     pub device: wgpu::Device,

@@ -24,7 +24,7 @@ pub use meshes::Detail;
 pub use overlay::{FONT, OverlayRaster};
 pub use scene_renderer::{FrameTarget, SceneRenderer};
 pub use strokes::{Segment2d, StrokeBatch, Strokes};
-pub use target::{OffscreenTarget, encode_png, unpad_rows};
+pub use target::{OffscreenTarget, encode_png, encode_png_compact, unpad_rows};
 
 use crate::scene::{Camera, Scene};
 

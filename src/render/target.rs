@@ -241,6 +241,30 @@ pub fn encode_png(image: &image::RgbaImage) -> Result<Vec<u8>, image::ImageError
     Ok(out)
 }
 
+/// `image` as a compact PNG for embedding in a document: opaque RGB, best compression (slower
+/// to write, a third smaller).
+pub fn encode_png_compact(image: &image::RgbaImage) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    let rgb: Vec<u8> = image
+        .as_raw()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Best,
+        image::codecs::png::FilterType::Adaptive,
+    )
+    .write_image(
+        &rgb,
+        image.width(),
+        image.height(),
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

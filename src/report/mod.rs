@@ -9,7 +9,10 @@
 
 pub mod diagnostics;
 pub mod fig7;
+pub mod html;
+mod html_parts;
 pub mod iso;
+pub mod json;
 pub mod parameters;
 pub mod scale;
 pub mod table3;
@@ -17,6 +20,8 @@ pub mod verify;
 
 pub use diagnostics::{Contribution, Diagnostics, DiagnosticsError, diagnostics};
 pub use fig7::{Fig7, fig7};
+pub use html::{ReportImage, ReportInputs, TestImages, document, report_scheme};
+pub use html_parts::blind_sentence;
 pub use iso::{IsoDirection, IsoFigures, iso_230_4};
 pub use parameters::{ParameterRow, ParameterTable, parameter_table};
 pub use scale::{round_1_2_5, round_up_1_2_5};

@@ -1,0 +1,214 @@
+//! The HTML report of a study: the app's plots and the renderer's 3D views rendered headless on
+//! one device, handed to [`crate::report::document`] with the study's JSON and the
+//! compensation. What `hexacal report` and the app's *Export report…* run.
+
+use std::sync::Arc;
+
+use super::plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
+use crate::evaluation::IterationSel;
+use crate::export::{ExportInput, Format};
+use crate::input::InputFile;
+use crate::measurement::Scheme;
+use crate::model::params::Provenance;
+use crate::render::{AdapterChoice, RenderContext, encode_png_compact};
+use crate::report::{ReportImage, ReportInputs, TestImages, VerifyReport};
+use crate::scene::{Camera, CameraPreset, ViewState, test_focus};
+use crate::snapshot::Snapshotter;
+use crate::study::Study;
+
+/// What the report is made from besides the study.
+#[derive(Clone, Debug, Default)]
+pub struct ReportOptions {
+    /// The scheme the report follows (the measured one, else Proposed, when `None`).
+    pub scheme: Option<Scheme>,
+    /// The command line or action that asked for it.
+    pub command: String,
+    /// The files the study was made from: (role, file with its SHA-256).
+    pub sources: Vec<(String, InputFile)>,
+    /// The measurement after the compensation against the one before.
+    pub after: Option<VerifyReport>,
+    /// Which adapter renders.
+    pub adapter: AdapterChoice,
+}
+
+/// Plot sizes, pixels: two polar plots side by side on an A4 page, the others a page wide.
+const HALF: (u32, u32) = (560, 500);
+const WIDE: (u32, u32) = (900, 620);
+const VIEW: (u32, u32) = (960, 600);
+
+/// The report of `study` as one HTML document.
+pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String, PlotError> {
+    let gpu = RenderContext::headless(options.adapter)?;
+    let mut painter = PlotPainter::on(gpu.clone(), study.clone());
+    let scheme = crate::report::report_scheme(&study, options.scheme);
+    let request = |kind, test: Option<String>, size, one_scale| PlotRequest {
+        kind,
+        test,
+        scheme,
+        iteration: IterationSel::Last,
+        size,
+        dark: false,
+        division_um: None,
+        one_scale,
+    };
+    let mut plot = |kind, test: Option<&str>, size, one_scale, caption: String| {
+        let image = painter.render(&request(kind, test.map(str::to_string), size, one_scale))?;
+        encoded(&image, caption)
+    };
+    let mut tests = Vec::new();
+    for test in study.plan.test_names() {
+        tests.push(TestImages {
+            schemes: plot(
+                PlotKind::Schemes,
+                Some(&test),
+                HALF,
+                true,
+                format!("Test {test}: the four schemes' jig tests (CCW) at one scale"),
+            )?,
+            polar: plot(
+                PlotKind::Polar,
+                Some(&test),
+                HALF,
+                false,
+                format!(
+                    "Test {test}: {} at its last iteration, CCW and CW, scaled to what it shows",
+                    scheme.label()
+                ),
+            )?,
+            test,
+        });
+    }
+    let identified = study
+        .result(scheme)
+        .is_some_and(|r| r.identification.is_some());
+    let convergence = plot(
+        PlotKind::Convergence,
+        None,
+        HALF,
+        true,
+        "RMS residual per iteration, every scheme".into(),
+    )?;
+    let parameters = identified
+        .then(|| {
+            plot(
+                PlotKind::Parameters,
+                None,
+                WIDE,
+                true,
+                format!("{}'s identified parameters ± 1σ", scheme.label()),
+            )
+        })
+        .transpose()?;
+    let singular = identified
+        .then(|| {
+            plot(
+                PlotKind::Singular,
+                None,
+                HALF,
+                true,
+                format!(
+                    "{}'s singular values against the rank threshold",
+                    scheme.label()
+                ),
+            )
+        })
+        .transpose()?;
+    let flatness = plot(
+        PlotKind::Flatness,
+        None,
+        WIDE,
+        true,
+        "Fig. 7: flatness (a) and parallelity (b), every scheme".into(),
+    )?;
+    let views = views(gpu, &study, scheme)?;
+    let inputs = ReportInputs {
+        sources: options.sources.clone(),
+        command: options.command.clone(),
+        date: crate::input::utc_date_today(),
+        scheme: Some(scheme),
+        tests,
+        views,
+        convergence: Some(convergence),
+        parameters,
+        singular,
+        flatness: Some(flatness),
+        after: options.after.clone(),
+        compensation: compensation(&study, scheme, options),
+        json: serde_json::to_string(&crate::report::json::study_json(&study))
+            .unwrap_or_else(|_| "{}".into()),
+    };
+    Ok(crate::report::document(&study, &inputs))
+}
+
+fn encoded(image: &image::RgbaImage, caption: String) -> Result<ReportImage, PlotError> {
+    let png = encode_png_compact(image).map_err(|e| PlotError::Request(format!("PNG: {e}")))?;
+    Ok(ReportImage {
+        png,
+        size: image.dimensions(),
+        caption,
+    })
+}
+
+/// The machine with the first test's trajectory before calibrating and with the report's
+/// scheme, close on the jig.
+fn views(gpu: RenderContext, study: &Study, scheme: Scheme) -> Result<Vec<ReportImage>, PlotError> {
+    let Some(test) = study.plan.test_names().into_iter().next() else {
+        return Ok(Vec::new());
+    };
+    let mut shots = Snapshotter::on(gpu);
+    let camera = Camera::preset(CameraPreset::Jig, test_focus(&study.plan, &test));
+    let mut out = Vec::new();
+    for (s, words) in [
+        (Scheme::Default, "before calibrating".to_string()),
+        (scheme, format!("with {}'s model", scheme.label())),
+    ] {
+        let view = ViewState {
+            test: test.clone(),
+            scheme: s,
+            iteration: IterationSel::Last,
+            ..ViewState::default()
+        };
+        let image = shots
+            .render(study, &view, &camera, VIEW)
+            .map_err(|e| PlotError::Request(e.to_string()))?;
+        out.push(encoded(
+            &image,
+            format!(
+                "Test {test} on the jig {words}: the error trajectory magnified ×{}",
+                view.magnification
+            ),
+        )?);
+    }
+    Ok(out)
+}
+
+/// The report scheme's model as LinuxCNC's genhexkins takes it.
+fn compensation(
+    study: &Study,
+    scheme: Scheme,
+    options: &ReportOptions,
+) -> Option<(String, String)> {
+    let params = study.result(scheme)?.identification.as_ref()?.params;
+    let provenance = Provenance {
+        source: format!("{} identification in this report", scheme.label()),
+        machine: study.machine.name.clone(),
+        created: crate::input::utc_date_today(),
+        hexacal: env!("CARGO_PKG_VERSION").into(),
+        inputs: options.sources.iter().map(|(_, f)| f.clone()).collect(),
+    };
+    let input = ExportInput {
+        machine: &study.machine,
+        params: &params,
+        provenance: &provenance,
+        tool_length_mm: study.machine.workspace.reference_tool_mm,
+    };
+    let text = crate::export::export(&input, Format::LinuxCnc).ok()?;
+    Some((
+        format!(
+            "{}'s identified model for LinuxCNC (genhexkins; `hexacal export --format linuxcnc` \
+             writes the same from the saved parameters).",
+            scheme.label()
+        ),
+        text,
+    ))
+}

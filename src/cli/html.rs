@@ -1,0 +1,158 @@
+//! `hexacal report`: the study's calibration report as one self-contained HTML file
+//! ([`hexacal::app::report_html`]).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use hexacal::app::{ReportOptions, report_html};
+use hexacal::input::{InputFile, folder_inputs, sha256_hex};
+use hexacal::measurement::Scheme;
+use hexacal::render::AdapterChoice;
+use hexacal::study::{StudyInputs, compute_study};
+
+use super::StudyFiles;
+
+#[derive(Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    files: StudyFiles,
+    /// A measurement folder (traces or raw captures): report on measured data.
+    #[arg(long, value_name = "DIR")]
+    traces: Option<PathBuf>,
+    /// The measurement after the compensation (with --traces, the one before it): the report
+    /// adds the before/after comparison and its verdict.
+    #[arg(long, value_name = "DIR", requires = "traces")]
+    after: Option<PathBuf>,
+    /// The scheme the report follows (default: the measured one, else proposed).
+    #[arg(long)]
+    scheme: Option<String>,
+    /// Output file (.html).
+    #[arg(long, short, default_value = "report.html")]
+    out: PathBuf,
+    /// Use only a CPU (software) adapter.
+    #[arg(long)]
+    cpu: bool,
+}
+
+pub fn run(a: ReportArgs) -> Result<()> {
+    let scheme: Option<Scheme> = a
+        .scheme
+        .as_deref()
+        .map(|s| s.parse().map_err(|e| anyhow::anyhow!("--scheme: {e}")))
+        .transpose()?;
+    if scheme == Some(Scheme::Default) {
+        bail!("--scheme default identifies nothing: choose conv-a, conv-b or proposed");
+    }
+    if a.out
+        .extension()
+        .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
+    {
+        bail!(
+            "--out {}: the report is HTML; name the file .html",
+            a.out.display()
+        );
+    }
+    let mut given = a.files.given();
+    given.extend(a.traces.as_deref());
+    given.extend(a.after.as_deref());
+    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
+    let started = Instant::now();
+    let inputs = StudyInputs {
+        machine: a.files.machine.clone(),
+        plan: a.files.plan.clone(),
+        scenario: a.files.scenario.clone(),
+        traces: a.traces.clone(),
+        ..Default::default()
+    };
+    let study = Arc::new(compute_study(&inputs)?);
+    let mut sources: Vec<(String, InputFile)> = Vec::new();
+    for (role, path) in [
+        ("machine", &a.files.machine),
+        ("plan", &a.files.plan),
+        ("scenario", &a.files.scenario),
+    ] {
+        if let Some(p) = path {
+            sources.push((
+                role.into(),
+                InputFile {
+                    file: p.display().to_string(),
+                    sha256: sha256_hex(p)?,
+                },
+            ));
+        }
+    }
+    for (role, dir) in [("measurement", &a.traces), ("after", &a.after)] {
+        if let Some(d) = dir {
+            for f in folder_inputs(d)? {
+                sources.push((role.into(), f));
+            }
+        }
+    }
+    let after = match (&a.after, &study.measured) {
+        (Some(dir), Some(m)) => {
+            let before = study
+                .result(m.scheme)
+                .and_then(|r| r.traces.as_ref())
+                .context("the measured study has no traces")?;
+            let after = super::capture::load_traces(
+                dir,
+                &study.machine,
+                a.files.machine.is_some(),
+                a.files.plan.is_some().then_some(&study.plan),
+            )?;
+            if after.radius_mm != before.radius_mm {
+                bail!(
+                    "{}: measured at radius {} mm, the measurement before at {} mm; the report compares the same circles",
+                    dir.display(),
+                    after.radius_mm,
+                    before.radius_mm
+                );
+            }
+            Some(hexacal::report::verify(
+                &study.plan,
+                before,
+                &after,
+                Some(&m.residual),
+            ))
+        }
+        _ => None,
+    };
+    let command = std::env::args()
+        .map(|s| {
+            if s.contains(char::is_whitespace) {
+                format!("'{s}'")
+            } else {
+                s
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
+    let options = ReportOptions {
+        scheme,
+        command,
+        sources,
+        after,
+        adapter: if a.cpu {
+            AdapterChoice::Cpu
+        } else {
+            AdapterChoice::Any
+        },
+    };
+    let html = report_html(study, &options)?;
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    }
+    std::fs::write(&a.out, &html).with_context(|| format!("{}: cannot write", a.out.display()))?;
+    println!(
+        "{} ({:.1} MB, {:.1} s)",
+        a.out.display(),
+        html.len() as f64 / 1e6,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

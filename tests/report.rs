@@ -1,0 +1,330 @@
+//! The HTML report in a real browser: `hexacal report` on the built-in study, opened in headless
+//! Chromium over the DevTools protocol. No console error, every image decoded, a screenshot, a
+//! print to PDF with A4 pages, the embedded figures equal to `reproduce --json`, and the file
+//! within 5 MB. Without Chromium the test fails: `.ci/run` installs it.
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use base64::Engine as _;
+use serde_json::{Value, json};
+use tungstenite::stream::MaybeTlsStream;
+use tungstenite::{Message, WebSocket};
+
+/// A headless Chromium, ended (by its own handle) when dropped.
+struct Browser {
+    child: Child,
+    ws: WebSocket<MaybeTlsStream<TcpStream>>,
+    next_id: u64,
+    session: Option<String>,
+    /// Every event received so far.
+    events: Vec<Value>,
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Browser {
+    fn start(profile: &Path) -> Self {
+        let mut child = Command::new("chromium")
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--no-first-run",
+                "--remote-debugging-port=0",
+                "--remote-allow-origins=*",
+            ])
+            .arg(format!("--user-data-dir={}", profile.display()))
+            .arg("about:blank")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("chromium must be installed (Debian's `chromium`; .ci/run installs it)");
+        let stderr = child.stderr.take().expect("stderr");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if let Some(url) = line.split("DevTools listening on ").nth(1) {
+                    let _ = tx.send(url.trim().to_string());
+                }
+            }
+        });
+        let url = rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("chromium printed no DevTools address within 60 s");
+        let (ws, _) = tungstenite::connect(url.as_str()).expect("connecting to DevTools");
+        if let MaybeTlsStream::Plain(s) = ws.get_ref() {
+            s.set_read_timeout(Some(Duration::from_secs(60)))
+                .expect("read timeout");
+        }
+        Self {
+            child,
+            ws,
+            next_id: 1,
+            session: None,
+            events: Vec::new(),
+        }
+    }
+
+    /// Sends a command (to the attached page, once there is one) and waits for its answer,
+    /// keeping the events that arrive meanwhile.
+    fn call(&mut self, method: &str, params: Value) -> Value {
+        let id = self.next_id;
+        self.next_id += 1;
+        let mut msg = json!({"id": id, "method": method, "params": params});
+        if let Some(s) = &self.session {
+            msg["sessionId"] = json!(s);
+        }
+        self.ws
+            .send(Message::text(msg.to_string()))
+            .expect("sending to DevTools");
+        loop {
+            let reply: Value = self.read();
+            if reply["id"] == json!(id) {
+                assert!(
+                    reply.get("error").is_none(),
+                    "{method} failed: {}",
+                    reply["error"]
+                );
+                return reply["result"].clone();
+            }
+            self.events.push(reply);
+        }
+    }
+
+    fn read(&mut self) -> Value {
+        loop {
+            match self.ws.read().expect("reading from DevTools") {
+                Message::Text(t) => return serde_json::from_str(t.as_str()).expect("JSON"),
+                Message::Close(_) => panic!("DevTools closed the connection"),
+                _ => continue,
+            }
+        }
+    }
+
+    /// Waits for an event named `method`.
+    fn wait_for(&mut self, method: &str, timeout: Duration) {
+        let started = Instant::now();
+        if self.events.iter().any(|e| e["method"] == json!(method)) {
+            return;
+        }
+        while started.elapsed() < timeout {
+            let e = self.read();
+            let found = e["method"] == json!(method);
+            self.events.push(e);
+            if found {
+                return;
+            }
+        }
+        panic!("no {method} within {timeout:?}");
+    }
+
+    fn evaluate(&mut self, expression: &str) -> Value {
+        let r = self.call(
+            "Runtime.evaluate",
+            json!({"expression": expression, "returnByValue": true, "awaitPromise": true}),
+        );
+        assert!(
+            r.get("exceptionDetails").is_none(),
+            "{expression}: {}",
+            r["exceptionDetails"]
+        );
+        r["result"]["value"].clone()
+    }
+}
+
+/// Where two JSON documents first differ (numbers compared as the doubles a browser reads; a
+/// whole number is the same whether written `-260` or `-260.0`).
+fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            (x.as_f64() != y.as_f64()).then(|| format!("{at}: {x} against {y}"))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Some(format!("{at}: {} items against {}", x.len(), y.len()));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (x, y))| first_difference(x, y, &format!("{at}[{i}]")))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            if x.len() != y.len() {
+                return Some(format!("{at}: {} keys against {}", x.len(), y.len()));
+            }
+            x.iter().find_map(|(k, v)| match y.get(k) {
+                Some(w) => first_difference(v, w, &format!("{at}.{k}")),
+                None => Some(format!("{at}.{k}: missing")),
+            })
+        }
+        _ => (a != b).then(|| format!("{at}: {a} against {b}")),
+    }
+}
+
+fn hexacal(args: &[&str]) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .output()
+        .expect("running hexacal");
+    assert!(
+        out.status.success(),
+        "hexacal {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let report = dir.path().join("report.html");
+    let report_s = report.to_str().expect("path");
+    hexacal(&["report", "--cpu", "--out", report_s]);
+    let html = std::fs::read_to_string(&report).expect("the report");
+    assert!(html.len() <= 5_000_000, "{} bytes", html.len());
+    // Self-contained: nothing is fetched.
+    for outside in [
+        "src=\"http",
+        "href=\"http",
+        "src=\"//",
+        "@import",
+        "url(http",
+    ] {
+        assert!(
+            !html.contains(outside),
+            "the report refers outside: {outside}"
+        );
+    }
+    let reproduced: Value =
+        serde_json::from_slice(&hexacal(&["reproduce", "--json"]).stdout).expect("reproduce JSON");
+
+    let mut b = Browser::start(&dir.path().join("profile"));
+    let target = b.call("Target.createTarget", json!({"url": "about:blank"}));
+    let attached = b.call(
+        "Target.attachToTarget",
+        json!({"targetId": target["targetId"], "flatten": true}),
+    );
+    b.session = attached["sessionId"].as_str().map(str::to_string);
+    b.call("Page.enable", json!({}));
+    b.call("Runtime.enable", json!({}));
+    b.call("Log.enable", json!({}));
+    b.call(
+        "Page.navigate",
+        json!({"url": format!("file://{report_s}")}),
+    );
+    b.wait_for("Page.loadEventFired", Duration::from_secs(60));
+
+    // Every image decoded.
+    let images = b.evaluate(
+        "Promise.all(Array.from(document.images).map(i => i.decode().then(() => \
+         [i.naturalWidth, i.naturalHeight], () => [0, 0])))",
+    );
+    let images = images.as_array().expect("image list");
+    let in_file = html.matches("<img ").count();
+    assert_eq!(images.len(), in_file);
+    // Two polar plots per test, the 3D views and the study's plots.
+    assert!(images.len() >= 2 * 15 + 2, "{} images", images.len());
+    for (k, wh) in images.iter().enumerate() {
+        assert!(
+            wh[0].as_u64().unwrap_or(0) > 0 && wh[1].as_u64().unwrap_or(0) > 0,
+            "image {k} not decoded: {wh}"
+        );
+    }
+
+    // The embedded figures are reproduce's, and the page shows them.
+    let embedded = b.evaluate("JSON.parse(document.getElementById('hexacal-data').textContent)");
+    if let Some(at) = first_difference(&embedded, &reproduced, "") {
+        panic!("the report's figures differ from reproduce --json at {at}");
+    }
+    let proposed = reproduced["schemes"]
+        .as_array()
+        .and_then(|s| s.iter().find(|x| x["scheme"] == json!("proposed")))
+        .expect("proposed");
+    let mean = proposed["mean_center_deviation_um"].as_f64().expect("mean");
+    let text = b.evaluate("document.body.innerText");
+    let text = text.as_str().expect("text");
+    assert!(
+        text.contains(&format!("to {} µm", hexacal::report::fmt_1(mean))),
+        "the verdict does not give Proposed's mean centre deviation {mean:.1}"
+    );
+    for heading in [
+        "Table III",
+        "Fig. 7",
+        "ISO 230-4",
+        "Parameters ± σ",
+        "Correlations",
+        "blind directions",
+        "The compensation",
+        "Data sources",
+    ] {
+        assert!(text.contains(heading), "no `{heading}` in the report");
+    }
+
+    // A screenshot of the page as shown, and the print.
+    let shot = b.call("Page.captureScreenshot", json!({"format": "png"}));
+    let shot = base64::engine::general_purpose::STANDARD
+        .decode(shot["data"].as_str().expect("data"))
+        .expect("base64");
+    let shot = image::load_from_memory(&shot).expect("a PNG").to_rgb8();
+    let first = shot.get_pixel(0, 0);
+    assert!(
+        shot.pixels().filter(|p| *p != first).count() > 1000,
+        "the screenshot is blank"
+    );
+    let pdf = b.call(
+        "Page.printToPDF",
+        json!({"preferCSSPageSize": true, "printBackground": true}),
+    );
+    let pdf = base64::engine::general_purpose::STANDARD
+        .decode(pdf["data"].as_str().expect("data"))
+        .expect("base64");
+    std::fs::write(dir.path().join("report.pdf"), &pdf).expect("writing the PDF");
+    let pdf_text = String::from_utf8_lossy(&pdf);
+    let pages = pdf_text
+        .match_indices("/Type /Page")
+        .filter(|(i, _)| !pdf_text[i + 11..].starts_with('s'))
+        .count();
+    // Each of the seven parts starts a page; the fifteen tests take at least a page for two.
+    assert!((7 + 15 / 2..=60).contains(&pages), "{pages} pages");
+    // A4: 595 × 842 points.
+    let boxes: Vec<Vec<f64>> = pdf_text
+        .match_indices("/MediaBox [")
+        .map(|(i, _)| {
+            let rest = &pdf_text[i + 11..];
+            let end = rest.find(']').unwrap_or(0);
+            rest[..end]
+                .split_whitespace()
+                .filter_map(|v| v.parse().ok())
+                .collect()
+        })
+        .collect();
+    assert!(boxes.len() >= pages, "{} page boxes", boxes.len());
+    for b in &boxes {
+        assert!(
+            b.len() == 4 && (b[2] - 595.3).abs() < 1.5 && (b[3] - 841.9).abs() < 1.5,
+            "not A4: {b:?}"
+        );
+    }
+
+    // No console message, error or exception from the page.
+    let problems: Vec<&Value> = b
+        .events
+        .iter()
+        .filter(|e| {
+            let m = e["method"].as_str().unwrap_or("");
+            m == "Runtime.exceptionThrown"
+                || (m == "Runtime.consoleAPICalled" && e["params"]["type"] == json!("error"))
+                || (m == "Log.entryAdded" && e["params"]["entry"]["level"] == json!("error"))
+        })
+        .collect();
+    assert!(problems.is_empty(), "console errors: {problems:?}");
+}
