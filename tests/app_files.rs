@@ -63,3 +63,59 @@ fn a_good_scenario_file_replaces_the_study_off_the_ui_thread() {
         .mean_circularity_um();
     assert!(after > before, "more noise should show: {before} → {after}");
 }
+
+#[test]
+fn export_report_writes_the_html_report_through_the_save_dialog() {
+    use egui_kittest::kittest::Queryable;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
+    let mut h: Harness<'static, HexacalApp> = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
+    h.run_steps(2);
+    h.get_by_label("Files").click();
+    h.run_steps(2);
+    // The save dialog starts beside the measurement field's folder.
+    h.state_mut()
+        .set_path_field(3, &dir.path().join("x").display().to_string());
+    h.run_steps(1);
+    h.get_by_label("Export report…").click();
+    h.run_steps(3);
+    h.get_by_label_contains("Export the calibration report");
+    h.get_by_label("Save here").click();
+    let path = dir.path().join("hexacal-report-pm600-like.html");
+    for _ in 0..1500 {
+        h.run_steps(1);
+        if h.state().status().starts_with("report written") {
+            break;
+        }
+        assert!(h.state().error().is_none(), "{:?}", h.state().error());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        h.state()
+            .status()
+            .contains("hexacal-report-pm600-like.html"),
+        "{}",
+        h.state().status()
+    );
+    let html = std::fs::read_to_string(&path).expect("the report");
+    assert!(html.contains("hexacal calibration report"));
+    assert!(html.matches("<img ").count() >= 32);
+    assert!(html.contains("hexacal app: Export report"));
+    // A second export never writes over the first.
+    let before = std::fs::read(&path).expect("the report");
+    h.get_by_label("Export report…").click();
+    h.run_steps(3);
+    h.get_by_label("Save here").click();
+    h.run_steps(3);
+    assert!(
+        h.state()
+            .error()
+            .is_some_and(|e| e.contains("not overwritten")),
+        "{:?}",
+        h.state().error()
+    );
+    assert_eq!(std::fs::read(&path).expect("the report"), before);
+}

@@ -38,6 +38,10 @@ pub enum Command {
     SaveScenario,
     /// Save the study's scenario to this file.
     SaveScenarioTo(std::path::PathBuf),
+    /// Choose where to write the HTML report.
+    ExportReport,
+    /// Write the HTML report of the study shown to this file.
+    ExportReportTo(std::path::PathBuf),
     /// Open a file dialog.
     OpenDialog(super::dialogs::DialogPurpose),
     /// Recompute with an edited scenario.
@@ -91,6 +95,8 @@ impl HexacalApp {
             }
             Command::SaveScenario => self.open_dialog(super::dialogs::DialogPurpose::SaveScenario),
             Command::SaveScenarioTo(path) => super::panel::save_scenario(self, &path),
+            Command::ExportReport => self.open_dialog(super::dialogs::DialogPurpose::ExportReport),
+            Command::ExportReportTo(path) => self.export_report(path),
             Command::OpenDialog(purpose) => self.open_dialog(purpose),
             Command::WhatIf(scenario) => {
                 let inputs = StudyInputs {

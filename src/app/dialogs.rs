@@ -16,6 +16,8 @@ pub enum DialogPurpose {
     Open(usize),
     /// Where to save the scenario.
     SaveScenario,
+    /// Where to write the HTML report.
+    ExportReport,
 }
 
 /// The open dialog and what it is for.
@@ -49,6 +51,11 @@ impl HexacalApp {
                     self.study.scenario.seed
                 ))
                 .initial_path(PathBuf::from(".")),
+            DialogPurpose::ExportReport => FileDialog::save_file()
+                .title("Export the calibration report (HTML)")
+                .default_filename(format!("hexacal-report-{}.html", self.study.machine.name))
+                // Beside the measurement, where there is one.
+                .initial_path(start_folder(&self.paths[3])),
         }
         // Not "Open": the Files section has a button of that name.
         .open_button_text("Choose".into())
@@ -75,6 +82,7 @@ impl HexacalApp {
                         self.push(Command::OpenFiles);
                     }
                     DialogPurpose::SaveScenario => self.push(Command::SaveScenarioTo(path)),
+                    DialogPurpose::ExportReport => self.push(Command::ExportReportTo(path)),
                 }
             }
         } else if !open.dialog.visible() {

@@ -169,6 +169,8 @@ pub struct HexacalApp {
     polar_calibration: bool,
     /// Whether the polar plot keeps one scale for every iteration and scheme of the test.
     polar_one_scale: bool,
+    /// The report being written, while it is.
+    report_job: Option<report_export::ReportJob>,
     /// Whether the tabs show their controls (not in a headless plot).
     interactive: bool,
     /// Whether the polar plot overlays the four schemes' jig tests (the paper's Fig. 6).
@@ -260,6 +262,7 @@ impl HexacalApp {
             // Off at start: at its scale the jig test under inspection would read as a circle.
             polar_calibration: false,
             polar_one_scale: true,
+            report_job: None,
             interactive: true,
             polar_schemes: false,
             polar_division_um: None,
@@ -398,6 +401,11 @@ impl HexacalApp {
         self.tab
     }
 
+    /// The status line.
+    pub fn status(&self) -> &str {
+        &self.status
+    }
+
     /// The error shown in the UI, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
@@ -474,6 +482,7 @@ impl eframe::App for HexacalApp {
         }
         let generation = self.worker.generation();
         self.take_worker_result(&ctx);
+        self.take_report_result();
         self.handle_dropped_files(&ctx);
         self.keyboard(&ctx);
         if first_pass {

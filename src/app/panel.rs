@@ -126,6 +126,13 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     app.push(Command::SaveScenario);
                 }
             });
+            if ui
+                .add_enabled(app.report_job.is_none(), egui::Button::new("Export report…"))
+                .on_hover_text("the calibration report: one printable HTML file with every plot and table")
+                .clicked()
+            {
+                app.push(Command::ExportReport);
+            }
             ui.label("Or drop machine, plan or scenario files, or a measurement folder, on the window.");
         });
         section_gap(ui);

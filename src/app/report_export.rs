@@ -212,3 +212,105 @@ fn compensation(
         text,
     ))
 }
+
+/// The files a study was made from, each with its SHA-256 (a measurement folder by its files).
+pub fn sources_of(
+    inputs: &crate::study::StudyInputs,
+) -> Result<Vec<(String, InputFile)>, crate::input::InputError> {
+    let mut out = Vec::new();
+    for (role, path) in [
+        ("machine", &inputs.machine),
+        ("plan", &inputs.plan),
+        ("scenario", &inputs.scenario),
+    ] {
+        if let Some(p) = path {
+            out.push((
+                role.to_string(),
+                InputFile {
+                    file: p.display().to_string(),
+                    sha256: crate::input::sha256_hex(p)?,
+                },
+            ));
+        }
+    }
+    if let Some(dir) = &inputs.traces {
+        for f in crate::input::folder_inputs(dir)? {
+            out.push(("measurement".to_string(), f));
+        }
+    }
+    Ok(out)
+}
+
+/// A report being written off the UI thread: the file, or why not.
+pub(super) type ReportJob = std::sync::mpsc::Receiver<Result<std::path::PathBuf, String>>;
+
+impl super::HexacalApp {
+    /// Writes the report of the study shown to `path` off the UI thread (it renders some forty
+    /// images); the status line says when it is done. An existing file is not overwritten.
+    pub(super) fn export_report(&mut self, path: std::path::PathBuf) {
+        if path.exists() {
+            self.error = Some(format!("{}: file exists; not overwritten", path.display()));
+            return;
+        }
+        if path
+            .extension()
+            .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
+        {
+            self.error = Some(format!(
+                "{}: the report is HTML; name the file .html",
+                path.display()
+            ));
+            return;
+        }
+        let study = self.study.clone();
+        let inputs = self.inputs.clone();
+        let scheme = (self.view.scheme != Scheme::Default).then_some(self.view.scheme);
+        let ctx = self.worker.context();
+        let (sender, receiver) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let result = sources_of(&inputs)
+                .map_err(|e| e.to_string())
+                .and_then(|sources| {
+                    let options = ReportOptions {
+                        scheme,
+                        command: "hexacal app: Export report".into(),
+                        sources,
+                        after: None,
+                        adapter: AdapterChoice::Any,
+                    };
+                    report_html(study, &options).map_err(|e| e.to_string())
+                })
+                .and_then(|html| {
+                    std::fs::write(&path, html)
+                        .map(|()| path.clone())
+                        .map_err(|e| format!("{}: {e}", path.display()))
+                });
+            let _ = sender.send(result);
+            ctx.request_repaint();
+        });
+        self.status = "writing the report…".into();
+        self.report_job = Some(receiver);
+    }
+
+    /// Takes the written report's outcome, once there is one.
+    pub(super) fn take_report_result(&mut self) {
+        let Some(job) = &self.report_job else {
+            return;
+        };
+        match job.try_recv() {
+            Ok(Ok(path)) => {
+                self.status = format!("report written to {}", path.display());
+                self.report_job = None;
+            }
+            Ok(Err(e)) => {
+                self.error = Some(format!("report: {e}"));
+                self.report_job = None;
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.error = Some("report: the writer stopped".into());
+                self.report_job = None;
+            }
+        }
+    }
+}

@@ -42,6 +42,11 @@ impl Worker {
         }
     }
 
+    /// The context it wakes.
+    pub fn context(&self) -> egui::Context {
+        self.ctx.clone()
+    }
+
     /// Asks for a study of `inputs`: started now, or as soon as the running one ends.
     pub fn submit(&mut self, inputs: StudyInputs) {
         self.generation += 1;
