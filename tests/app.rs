@@ -203,3 +203,95 @@ fn three_presses_in_one_frame_are_three_steps() {
     h.run_steps(2);
     assert_eq!(h.state().view().test, "g");
 }
+
+#[test]
+fn at_one_scale_the_last_iteration_polar_plot_differs_visibly_from_iteration_0() {
+    let mut h = harness();
+    let last = h.state().iteration();
+    // The one scale: the test's uncalibrated jig test sets it, for every iteration.
+    let test = h.state().view().test.clone();
+    let peak = h
+        .state()
+        .study()
+        .trace_views(
+            hexacal::measurement::Scheme::Default,
+            &test,
+            &[
+                hexacal::measurement::Direction::Ccw,
+                hexacal::measurement::Direction::Cw,
+            ],
+            hexacal::scene::IterationSel::Last,
+        )
+        .expect("views")
+        .iter()
+        .flat_map(|v| v.measured_um.iter())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let scale = format!("— {} µm per division", hexacal::app::division_um(peak));
+    assert!(
+        h.query_all_by_label_contains(&scale).count() > 0,
+        "the last iteration is not at {scale}"
+    );
+    let at_last = render(&mut h);
+    for _ in 0..last {
+        h.key_press(egui::Key::ArrowLeft);
+    }
+    h.run_steps(3);
+    assert_eq!(h.state().iteration(), 0);
+    assert!(
+        h.query_all_by_label_contains(&scale).count() > 0,
+        "iteration 0 is not at {scale}"
+    );
+    let at_prior = render(&mut h);
+    let crop =
+        |img: &image::RgbaImage| image::imageops::crop_imm(img, 830, 120, 440, 500).to_image();
+    let changed = golden::differing_fraction(&crop(&at_prior), &crop(&at_last));
+    assert!(
+        changed > 0.01,
+        "at one scale the polar plot changed on only {:.3} % of its pixels",
+        100.0 * changed
+    );
+}
+
+#[test]
+fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopped() {
+    let mut h = harness();
+    // The user's own view: another test, the prior, a turned camera.
+    h.key_press(egui::Key::ArrowDown);
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    h.state_mut().orbit_camera_mut().yaw_deg += 25.0;
+    h.run_steps(2);
+    let view = h.state().view().clone();
+    let camera = h.state().orbit_camera();
+    h.get_by_label("Demo").click();
+    let (mut moved_coarse, mut still_full, mut changed) = (false, false, false);
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(6)
+        && !(moved_coarse && still_full && changed)
+    {
+        h.run_steps(1);
+        let (on, moving) = h.state().demo_state();
+        assert!(on, "the demo stopped by itself");
+        match (moving, h.state().picture_in_full()) {
+            (true, Some(false)) => moved_coarse = true,
+            (false, Some(true)) => still_full = true,
+            _ => {}
+        }
+        changed |=
+            h.state().view().test != view.test || h.state().view().iteration != view.iteration;
+        std::thread::sleep(std::time::Duration::from_millis(40));
+    }
+    assert!(moved_coarse, "the demo never moved");
+    assert!(
+        still_full,
+        "the demo never held a still picture in full quality"
+    );
+    assert!(changed, "the demo showed nothing else");
+    h.get_by_label("Stop demo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().demo_state().0, false);
+    assert_eq!(h.state().view().test, view.test);
+    assert_eq!(h.state().view().iteration, view.iteration);
+    assert_eq!(h.state().view().scheme, view.scheme);
+    assert_eq!(h.state().orbit_camera(), camera);
+}

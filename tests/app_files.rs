@@ -119,3 +119,43 @@ fn export_report_writes_the_html_report_through_the_save_dialog() {
     );
     assert_eq!(std::fs::read(&path).expect("the report"), before);
 }
+
+#[test]
+fn an_error_line_does_not_move_the_layout() {
+    use egui_kittest::kittest::Queryable;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let bad = dir.path().join("broken.toml");
+    std::fs::write(&bad, "seed = \"not a number\"\n").expect("write");
+    let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
+    let mut h: Harness<'static, HexacalApp> = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
+    h.run_steps(3);
+    let where_ = |h: &Harness<'static, HexacalApp>| {
+        [
+            h.get_by_label("Polar").rect(),
+            h.get_by_label("Measured fit").rect(),
+            h.get_by_label_contains("µm per division, reference circle")
+                .rect(),
+            h.get_by_label("test a").rect(),
+        ]
+    };
+    let before = where_(&h);
+    h.state_mut().open_files(None, None, Some(bad.clone()));
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state().error().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run_steps(2);
+    assert!(h.state().error().is_some());
+    h.get_by_label_contains("Error: ");
+    assert_eq!(
+        where_(&h),
+        before,
+        "the layout moved when the error appeared"
+    );
+}

@@ -80,8 +80,11 @@ impl HexacalApp {
                 self.play.last_step = Instant::now();
             }
             Command::ToggleDemo => {
-                self.play.demo = !self.play.demo;
-                self.play.demo_started = Instant::now();
+                if self.play.demo {
+                    self.stop_demo();
+                } else {
+                    self.start_demo();
+                }
             }
             Command::Frame => {
                 self.camera =

@@ -31,6 +31,7 @@ use crate::study::StudyInputs;
 pub use command::Command;
 pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html};
+pub use tabs::division_um;
 pub use viewport::OrbitCamera;
 
 /// How the app is started.
@@ -104,6 +105,11 @@ struct Playback {
     demo: bool,
     /// When it started.
     demo_started: Instant,
+    /// Whether the demo's picture moves in this frame (it holds still between its moves, and
+    /// is then drawn at full quality).
+    demo_moving: bool,
+    /// The user's view and camera from before the demo, given back when it stops.
+    demo_saved: Option<(ViewState, OrbitCamera)>,
     /// Whether the camera turns slowly round the machine.
     turntable: bool,
 }
@@ -244,6 +250,8 @@ impl HexacalApp {
                 last_step: Instant::now(),
                 demo: options.demo,
                 demo_started: Instant::now(),
+                demo_moving: false,
+                demo_saved: None,
                 turntable,
             },
             commands: Vec::new(),
@@ -399,6 +407,27 @@ impl HexacalApp {
     /// The selected plot tab.
     pub fn tab(&self) -> PlotTab {
         self.tab
+    }
+
+    /// The orbiting camera of the 3D view.
+    pub fn orbit_camera(&self) -> OrbitCamera {
+        self.camera
+    }
+
+    /// The orbiting camera, to move it (as dragging does).
+    pub fn orbit_camera_mut(&mut self) -> &mut OrbitCamera {
+        &mut self.camera
+    }
+
+    /// Whether the demo runs, and whether its picture moves in this frame.
+    pub fn demo_state(&self) -> (bool, bool) {
+        (self.play.demo, self.play.demo_moving)
+    }
+
+    /// Whether the 3D picture shown was drawn in full (not at the moving view's reduced
+    /// quality); `None` before the first.
+    pub fn picture_in_full(&self) -> Option<bool> {
+        self.viewport.shows_moving_quality().map(|m| !m)
     }
 
     /// The status line.

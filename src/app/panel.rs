@@ -31,13 +31,6 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     app.iterations()
                 ));
                 ui.separator();
-                if app.worker.busy() {
-                    // No spinner: it repaints the window as fast as it can, which on a
-                    // software rasteriser takes the cores from the study being computed.
-                    ui.label("recomputing…");
-                } else if !app.status.is_empty() {
-                    ui.label(&app.status);
-                }
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                     if let Some(ms) = app.frame_times.quantile(0.5) {
                         ui.label(format!(
@@ -53,16 +46,31 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     if ui.button(demo).clicked() {
                         app.push(Command::ToggleDemo);
                     }
+                    // The status and the error share this line, so that neither moves the
+                    // window's layout when it appears: a long error is cut, whole on hover.
+                    ui.with_layout(egui::Layout::left_to_right(egui::Align::Center), |ui| {
+                        if let Some(e) = app.error.clone() {
+                            if ui.small_button("dismiss").clicked() {
+                                app.push(Command::DismissError);
+                            }
+                            ui.add(
+                                egui::Label::new(
+                                    egui::RichText::new(format!("Error: {e}"))
+                                        .color(egui::Color32::from_rgb(190, 30, 30)),
+                                )
+                                .truncate(),
+                            )
+                            .on_hover_text(e);
+                        } else if app.worker.busy() {
+                            // No spinner: it repaints the window as fast as it can, which on a
+                            // software rasteriser takes the cores from the study being computed.
+                            ui.label("recomputing…");
+                        } else if !app.status.is_empty() {
+                            ui.add(egui::Label::new(&app.status).truncate());
+                        }
+                    });
                 });
             });
-            if let Some(e) = app.error.clone() {
-                ui.horizontal(|ui| {
-                    ui.colored_label(egui::Color32::from_rgb(190, 30, 30), format!("Error: {e}"));
-                    if ui.small_button("dismiss").clicked() {
-                        app.push(Command::DismissError);
-                    }
-                });
-            }
         });
 }
 

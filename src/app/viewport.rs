@@ -152,6 +152,11 @@ impl Viewport {
         }
     }
 
+    /// Whether the picture shown was drawn at the moving view's quality (`None` before the first).
+    pub fn shows_moving_quality(&self) -> Option<bool> {
+        self.shown.map(|s| s.3)
+    }
+
     /// What draws the plot curves (none without a wgpu device: egui draws them then).
     pub fn curve_gpu(&self) -> Option<std::sync::Arc<super::curves::CurveGpu>> {
         self.gpu.as_ref().map(|g| g.curves.clone())
@@ -295,8 +300,11 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     if response.dragged_by(egui::PointerButton::Primary) {
         let d = response.drag_delta();
         app.camera.yaw_deg -= d.x * 0.3;
+        if app.play.demo {
+            // The user takes over from where they were before the demo.
+            app.stop_demo();
+        }
         app.camera.pitch_deg = (app.camera.pitch_deg + d.y * 0.3).clamp(-5.0, 89.5);
-        app.play.demo = false;
     }
     if response.dragged_by(egui::PointerButton::Secondary)
         || response.dragged_by(egui::PointerButton::Middle)
@@ -320,7 +328,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // MSAA (a small part of the software rasteriser's work); full resolution with MSAA as soon
     // as it is still.
     let moving = response.dragged()
-        || app.play.demo
+        || (app.play.demo && app.play.demo_moving)
         || app.play.playing_motion
         || app.play.turntable
         || app.preview;
@@ -483,6 +491,25 @@ fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, ca
     let painter = ui.painter_at(rect);
     let size = Vec2::new(rect.width(), rect.height());
     let colour = |c: [u8; 4]| egui::Color32::from_rgba_unmultiplied(c[0], c[1], c[2], c[3]);
+    let font_of = |size_px: f32| egui::FontId::proportional(size_px * 0.85);
+    // The legends on a light panel, measured in the window's own font.
+    let measure = |text: &str, size_px: f32| {
+        ui.fonts_mut(|f| {
+            f.layout_no_wrap(text.to_string(), font_of(size_px), egui::Color32::WHITE)
+                .size()
+                .x
+        })
+    };
+    for (lo, hi) in crate::scene::legend_panels(scene, size, &measure) {
+        painter.rect_filled(
+            egui::Rect::from_min_max(
+                rect.min + egui::vec2(lo.x, lo.y),
+                rect.min + egui::vec2(hi.x, hi.y),
+            ),
+            0.0,
+            egui::Color32::from_rgba_unmultiplied(255, 255, 255, 190),
+        );
+    }
     for r in &scene.rects {
         let y = if r.from_bottom {
             rect.max.y - r.min.y - r.size.y
@@ -499,7 +526,13 @@ fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, ca
         );
     }
     for label in &scene.labels {
-        let font = egui::FontId::proportional(label.size_px * 0.85);
+        let font = font_of(label.size_px);
+        // A label on the machine is hidden where the machine stands in front of it.
+        if let (Anchor::World(p), Some(margin)) = (label.anchor, label.occlusion_margin_mm)
+            && !crate::scene::visible_from(scene, camera.eye, p, margin)
+        {
+            continue;
+        }
         let (pos, align) = match label.anchor {
             Anchor::World(p) => match camera.project(p, size) {
                 Some(q) => (rect.min + egui::vec2(q.x, q.y), egui::Align2::CENTER_CENTER),
@@ -531,6 +564,26 @@ fn paint_labels(ui: &egui::Ui, rect: egui::Rect, scene: &crate::scene::Scene, ca
             }
         }
         painter.text(pos, align, &label.text, font, colour(label.color));
+    }
+    if scene.triad {
+        let (origin, half) = crate::scene::triad_origin(size);
+        let o = rect.min + egui::vec2(origin.x, origin.y);
+        painter.rect_filled(
+            egui::Rect::from_center_size(o, egui::vec2(2.0 * half, 2.0 * half)),
+            0.0,
+            egui::Color32::from_rgba_unmultiplied(255, 255, 255, 150),
+        );
+        for axis in crate::scene::triad_axes(camera) {
+            let tip = o + egui::vec2(axis.tip.x, axis.tip.y);
+            painter.line_segment([o, tip], egui::Stroke::new(3.0, colour(axis.color)));
+            painter.text(
+                o + egui::vec2(axis.tip.x, axis.tip.y) * 1.3,
+                egui::Align2::CENTER_CENTER,
+                axis.name,
+                egui::FontId::proportional(13.0),
+                colour(axis.color),
+            );
+        }
     }
 }
 

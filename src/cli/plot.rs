@@ -39,7 +39,7 @@ pub struct PlotArgs {
     #[arg(long, default_value = "900x700")]
     size: String,
     /// The polar plot's µm per division (automatic when not given).
-    #[arg(long, value_name = "UM")]
+    #[arg(long, value_name = "UM", allow_hyphen_values = true)]
     division: Option<f64>,
     /// Scale the polar plot to what it shows (by default it keeps the test's one scale for
     /// every iteration and scheme: its uncalibrated jig test's).

@@ -1,7 +1,7 @@
 //! The full-screen passes: the background gradient under the scene, and the text overlay
 //! (labels, legend, title) rasterised on the CPU at the target's size and blended over it.
 
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 use wgpu::util::DeviceExt;
 
 use super::SHADERS;
@@ -86,12 +86,11 @@ impl FullscreenRenderer {
         camera: &Camera,
         size: (u32, u32),
     ) -> Option<wgpu::BindGroup> {
-        if scene.labels.is_empty() && scene.rects.is_empty() {
+        if scene.labels.is_empty() && scene.rects.is_empty() && !scene.triad {
             return None;
         }
         let px = Vec2::new(size.0 as f32, size.1 as f32);
-        let project = |p: Vec3| camera.project(p, px);
-        let image = self.raster.rasterise(scene, px, &project);
+        let image = self.raster.rasterise(scene, px, camera);
         let texture = device.create_texture_with_data(
             queue,
             &wgpu::TextureDescriptor {

@@ -1,10 +1,11 @@
 //! Text and legend rectangles rasterised on the CPU into an RGBA image of the target's size,
-//! which the renderer blends over the scene.
+//! which the renderer blends over the scene: the legends on a light background, world labels
+//! only where no shape hides their anchor, and the axis triad in the bottom-right corner.
 
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use glam::{Vec2, Vec3};
 
-use crate::scene::{Anchor, Scene};
+use crate::scene::{Anchor, Camera, Scene, legend_panels, triad_axes, triad_origin, visible_from};
 
 /// The font shipped in `assets/fonts` (DejaVu Sans, Bitstream Vera licence).
 pub const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -46,14 +47,11 @@ impl OverlayRaster {
     }
 
     /// Straight-alpha sRGB RGBA bytes of the overlay.
-    pub fn rasterise(
-        &mut self,
-        scene: &Scene,
-        size: Vec2,
-        project: &dyn Fn(Vec3) -> Option<Vec2>,
-    ) -> Vec<u8> {
+    pub fn rasterise(&mut self, scene: &Scene, size: Vec2, camera: &Camera) -> Vec<u8> {
+        let project = |p: Vec3| camera.project(p, size);
         let (w, h) = (size.x as usize, size.y as usize);
         let mut img = vec![0u8; w * h * 4];
+        self.legend_backgrounds(&mut img, scene, size);
         for r in &scene.rects {
             let y0 = if r.from_bottom {
                 size.y - r.min.y - r.size.y
@@ -76,6 +74,11 @@ impl OverlayRaster {
                 }
             };
             let Some(origin) = origin else { continue };
+            if let (Anchor::World(p), Some(margin)) = (label.anchor, label.occlusion_margin_mm)
+                && !visible_from(scene, camera.eye, p, margin)
+            {
+                continue;
+            }
             // A soft light halo under dark text (dark under light) keeps it legible over
             // any part of the machine.
             let lum =
@@ -116,7 +119,80 @@ impl OverlayRaster {
                 }
             }
         }
+        if scene.triad {
+            self.triad(&mut img, size, camera);
+        }
         img
+    }
+
+    /// A light panel under each screen legend (the title lines at the top left, the legend at
+    /// the bottom left), so that the picture behind does not run through the text.
+    fn legend_backgrounds(&self, img: &mut [u8], scene: &Scene, size: Vec2) {
+        let (w, h) = (size.x as usize, size.y as usize);
+        for (lo, hi) in legend_panels(scene, size, &|t, s| self.text_width(t, s)) {
+            fill_rect(
+                img,
+                w,
+                h,
+                lo.x,
+                lo.y,
+                hi.x - lo.x,
+                hi.y - lo.y,
+                [255, 255, 255, 190],
+            );
+        }
+    }
+
+    /// The axis triad in the bottom-right corner, turned with the camera.
+    fn triad(&self, img: &mut [u8], size: Vec2, camera: &Camera) {
+        let (w, h) = (size.x as usize, size.y as usize);
+        let (origin, half) = triad_origin(size);
+        fill_rect(
+            img,
+            w,
+            h,
+            origin.x - half,
+            origin.y - half,
+            2.0 * half,
+            2.0 * half,
+            [255, 255, 255, 150],
+        );
+        for axis in triad_axes(camera) {
+            draw_line(img, w, h, origin, origin + axis.tip, 3.0, axis.color);
+            let Some(font) = &self.font else { continue };
+            let at = origin + axis.tip * 1.3 - Vec2::new(5.0, 7.0);
+            let scaled = font.as_scaled(PxScale::from(14.0));
+            let glyph = scaled
+                .glyph_id(axis.name.chars().next().unwrap_or('?'))
+                .with_scale_and_position(PxScale::from(14.0), point(at.x, at.y + scaled.ascent()));
+            if let Some(outline) = font.outline_glyph(glyph) {
+                let b = outline.px_bounds();
+                outline.draw(|gx, gy, coverage| {
+                    let px = b.min.x as i64 + i64::from(gx);
+                    let py = b.min.y as i64 + i64::from(gy);
+                    blend(img, w, h, px, py, axis.color, coverage);
+                });
+            }
+        }
+    }
+}
+
+/// A line `width` px wide from `a` to `b`, its edges anti-aliased by distance.
+fn draw_line(img: &mut [u8], w: usize, h: usize, a: Vec2, b: Vec2, width: f32, c: [u8; 4]) {
+    let lo = a.min(b) - Vec2::splat(width);
+    let hi = a.max(b) + Vec2::splat(width);
+    let ab = b - a;
+    let len2 = ab.length_squared().max(1e-6);
+    for y in lo.y.floor() as i64..=hi.y.ceil() as i64 {
+        for x in lo.x.floor() as i64..=hi.x.ceil() as i64 {
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
+            let dist = (p - (a + ab * t)).length();
+            let coverage = (width / 2.0 + 0.5 - dist).clamp(0.0, 1.0);
+            if coverage > 0.0 {
+                blend(img, w, h, x, y, c, coverage);
+            }
+        }
     }
 }
 

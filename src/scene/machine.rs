@@ -167,6 +167,7 @@ pub(super) fn add_machine(
                     anchor: Anchor::World(c + Vec3::new(32.0, -32.0, 2.0)),
                     size_px: 15.0,
                     color: [30, 30, 30, 255],
+                    occlusion_margin_mm: Some(5.0),
                 });
             }
         }
@@ -307,6 +308,8 @@ pub(super) fn add_machine(
                     anchor: Anchor::World(a + dir * (OUTER_TUBE_MM * 0.55) + Vec3::Z * 5.0),
                     size_px: 14.0,
                     color: [255, 255, 255, 255],
+                    // Inside its own outer tube (radius 26 mm).
+                    occlusion_margin_mm: Some(35.0),
                 });
             }
             scene.facts.strut_ends.push((a, b));

@@ -7,11 +7,15 @@
 
 mod camera;
 mod machine;
+mod occlusion;
 mod overlays;
+mod screen;
 
 pub use crate::evaluation::jig::{IterationSel, TraceView};
 pub use camera::{Camera, CameraPreset};
+pub use occlusion::visible_from;
 pub use overlays::{nice_scale_um, trajectory_points};
+pub use screen::{TriadAxis, legend_panels, triad_axes, triad_origin};
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 
@@ -112,6 +116,9 @@ pub struct Label {
     pub size_px: f32,
     /// sRGB colour, 0–255.
     pub color: [u8; 4],
+    /// For a label anchored in the world: it is not drawn when a shape lies between the eye
+    /// and the anchor more than this far before it (mm). `None`: always drawn.
+    pub occlusion_margin_mm: Option<f32>,
 }
 
 /// A flat rectangle in screen space (legend swatches, panel backgrounds).
@@ -138,6 +145,9 @@ pub struct Scene {
     pub labels: Vec<Label>,
     /// Flat screen rectangles, drawn under the text.
     pub rects: Vec<ScreenRect>,
+    /// Whether the axis triad is drawn in the picture's bottom-right corner, turned with the
+    /// camera.
+    pub triad: bool,
     /// World-space bounds of the machine, for framing, mm.
     pub bounds: (Vec3, Vec3),
     /// Facts about what was drawn, for tests and the app.

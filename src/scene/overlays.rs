@@ -183,30 +183,8 @@ pub(super) fn add_overlays(
             ));
         }
     }
-    if layers.triad {
-        let o = Vec3::new(560.0, -420.0, 0.0);
-        for (axis, colour, name) in [
-            (Vec3::X, [0.85, 0.1, 0.1, 1.0], "X"),
-            (Vec3::Y, [0.1, 0.6, 0.1, 1.0], "Y"),
-            (Vec3::Z, [0.1, 0.2, 0.9, 1.0], "Z"),
-        ] {
-            scene.lines.push(LineStrip {
-                points: vec![o, o + axis * 160.0],
-                color: colour,
-                width_px: 3.0,
-                on_top: true,
-                kind: StripKind::Axis,
-            });
-            if layers.labels {
-                scene.labels.push(Label {
-                    text: name.into(),
-                    anchor: Anchor::World(o + axis * 190.0),
-                    size_px: 16.0,
-                    color: srgb_u8([colour[0], colour[1], colour[2]], 255),
-                });
-            }
-        }
-    }
+    // Drawn in the picture's corner by the renderer, turned with the camera.
+    scene.triad = layers.triad;
     let scale_um = nice_scale_um(m, 50.0);
     if layers.scale_bar {
         let len = m * scale_um * 1e-3;
@@ -302,6 +280,7 @@ fn add_text(
             anchor: Anchor::Screen(Vec2::new(16.0, y)),
             size_px: size,
             color,
+            occlusion_margin_mm: None,
         });
         y += size + 8.0;
     }
@@ -342,6 +321,7 @@ fn add_text(
             anchor: Anchor::ScreenBottom(Vec2::new(16.0, yb)),
             size_px: 14.0,
             color: dark,
+            occlusion_margin_mm: None,
         });
         yb += 22.0;
     }
@@ -369,6 +349,7 @@ fn add_text(
             anchor: Anchor::ScreenBottom(Vec2::new(16.0, yb + 16.0)),
             size_px: 13.0,
             color: dark,
+            occlusion_margin_mm: None,
         });
         yb += 40.0;
     }
@@ -384,6 +365,7 @@ fn add_text(
             anchor: Anchor::ScreenBottom(Vec2::new(46.0, yb)),
             size_px: 14.0,
             color: dark,
+            occlusion_margin_mm: None,
         });
         yb += 20.0;
     }

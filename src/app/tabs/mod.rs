@@ -68,10 +68,15 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Iso, "ISO 230-4 · diagnostics"),
             (PlotTab::Measured, "Measured fit"),
         ] {
-            if tab == PlotTab::Measured && !measured {
-                continue;
+            // Every tab is always listed (greyed where it has nothing to show), so that the
+            // row never rewraps and moves the plots when a measurement is opened.
+            let enabled = tab != PlotTab::Measured || measured;
+            let r = ui
+                .add_enabled(enabled, egui::Button::selectable(app.tab == tab, label))
+                .on_disabled_hover_text("open a measurement folder to see its fit");
+            if r.clicked() {
+                app.tab = tab;
             }
-            ui.selectable_value(&mut app.tab, tab, label);
         }
     });
     super::panel::section_gap(ui);

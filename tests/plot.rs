@@ -1,0 +1,205 @@
+//! Headless plots (`hexacal plot`), the snapshot command's refusals and its iterations GIF, and
+//! the report command's refusals, end to end through the binary.
+
+use std::path::Path;
+use std::process::Command;
+
+fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn fails_with(args: &[&str], dir: &Path, fragments: &[&str]) {
+    let (code, _, err) = hexacal(args, dir);
+    assert_ne!(code, 0, "{args:?} should fail");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    for f in fragments {
+        assert!(err.contains(f), "{args:?}: expected `{f}` in: {err}");
+    }
+}
+
+fn colours(img: &image::RgbaImage) -> usize {
+    let mut seen = std::collections::HashSet::new();
+    for p in img.pixels() {
+        seen.insert(p.0);
+    }
+    seen.len()
+}
+
+#[test]
+fn plot_renders_the_apps_plot_at_the_size_asked_and_iteration_0_differs_from_the_last() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    for (iteration, file) in [("0", "p0.png"), ("last", "p3.png")] {
+        let (code, out, err) = hexacal(
+            &[
+                "plot",
+                "polar",
+                "--cpu",
+                "--test",
+                "d",
+                "--iteration",
+                iteration,
+                "--size",
+                "640x560",
+                "--out",
+                file,
+            ],
+            d,
+        );
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains(file), "{out}");
+    }
+    let p0 = image::open(d.join("p0.png")).expect("png").to_rgba8();
+    let p3 = image::open(d.join("p3.png")).expect("png").to_rgba8();
+    assert_eq!(p0.dimensions(), (640, 560));
+    // Text, rings and two traces: many colours, not a blank frame.
+    assert!(colours(&p0) > 50, "{} colours", colours(&p0));
+    // At the test's one scale, the calibrated trace is visibly smaller than the prior's.
+    let differing = p0.pixels().zip(p3.pixels()).filter(|(a, b)| a != b).count();
+    assert!(
+        differing as f64 > 0.01 * f64::from(640 * 560),
+        "{differing} pixels differ"
+    );
+}
+
+#[test]
+fn plot_all_writes_every_plot_and_each_tests_plots() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, out, err) = hexacal(
+        &[
+            "plot", "--all", "--cpu", "--size", "480x400", "--out", "all",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    // 15 tests × (polar, schemes, iso) + convergence, parameters, singular, table3, flatness.
+    assert!(out.starts_with("50 plots"), "{out}");
+    for f in [
+        "polar-a.png",
+        "schemes-o.png",
+        "iso-k.png",
+        "convergence.png",
+        "parameters.png",
+        "singular.png",
+        "table3.png",
+        "flatness.png",
+    ] {
+        let img = image::open(d.join("all").join(f)).expect(f).to_rgba8();
+        assert_eq!(img.dimensions(), (480, 400), "{f}");
+        assert!(colours(&img) > 20, "{f} is blank");
+    }
+    assert!(!d.join("all/measured.png").exists());
+}
+
+#[test]
+fn plot_refuses_what_it_cannot_draw_before_writing_anything() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    fails_with(
+        &["plot", "pie", "--out", "x.png"],
+        d,
+        &["unknown plot `pie`", "polar"],
+    );
+    fails_with(&["plot", "polar", "--out", "x.svg"], d, &["PNG", ".png"]);
+    fails_with(
+        &["plot", "polar", "--test", "z", "--out", "x.png"],
+        d,
+        &["unknown test `z`"],
+    );
+    fails_with(
+        &["plot", "polar", "--iteration", "9", "--out", "x.png"],
+        d,
+        &["--iteration 9", "0 to 3"],
+    );
+    fails_with(
+        &["plot", "polar", "--division", "-1", "--out", "x.png"],
+        d,
+        &["--division"],
+    );
+    fails_with(
+        &["plot", "measured", "--cpu", "--out", "x.png"],
+        d,
+        &["measured data", "--traces"],
+    );
+    fails_with(&["plot", "polar", "--all", "--out", "x"], d, &["--all"]);
+    assert!(!d.join("x.png").exists() && !d.join("x").exists());
+}
+
+#[test]
+fn snapshot_refuses_an_iteration_past_the_last_and_a_gif_named_png() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    fails_with(
+        &["snapshot", "--iteration", "4", "--out", "x.png"],
+        d,
+        &["--iteration 4", "0 to 3"],
+    );
+    fails_with(
+        &["snapshot", "--animate", "iterations", "--out", "x.png"],
+        d,
+        &["GIF", ".gif"],
+    );
+    fails_with(&["snapshot", "--out", "x.gif"], d, &["PNG", "--animate"]);
+    assert!(!d.join("x.png").exists() && !d.join("x.gif").exists());
+}
+
+#[test]
+fn the_iterations_gif_holds_its_last_frame() {
+    use image::AnimationDecoder;
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, _, err) = hexacal(
+        &[
+            "snapshot",
+            "--cpu",
+            "--animate",
+            "iterations",
+            "--size",
+            "320x200",
+            "--out",
+            "it.gif",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let file = std::io::BufReader::new(std::fs::File::open(d.join("it.gif")).expect("gif"));
+    let frames: Vec<image::RgbaImage> = image::codecs::gif::GifDecoder::new(file)
+        .expect("decoder")
+        .into_frames()
+        .map(|f| f.expect("frame").into_buffer())
+        .collect();
+    // Iterations 0 to 3, three frames each, the last held for nine.
+    let hold = hexacal::snapshot::LAST_FRAME_HOLD;
+    assert_eq!(frames.len(), 3 * 3 + hold, "{} frames", frames.len());
+    let last = frames.last().expect("a frame");
+    assert!(frames[frames.len() - hold..].iter().all(|f| f == last));
+    assert!(frames[0] != *last, "the prior looks like the result");
+}
+
+#[test]
+fn report_refuses_a_wrong_name_and_a_scheme_without_identification() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    fails_with(&["report", "--out", "r.pdf"], d, &["HTML", ".html"]);
+    fails_with(
+        &["report", "--scheme", "default", "--out", "r.html"],
+        d,
+        &["identifies nothing"],
+    );
+    fails_with(
+        &["report", "--after", "x", "--out", "r.html"],
+        d,
+        &["--traces"],
+    );
+    assert!(!d.join("r.pdf").exists() && !d.join("r.html").exists());
+}
