@@ -319,6 +319,8 @@ fn degenerate_machines_out_of_stroke_lengths_and_outputs_onto_inputs_are_refused
     for args in [
         vec!["snapshot", "--machine", "m.toml", "--out", "m.toml"],
         vec!["app", "--machine", "m.toml", "--screenshot", "m.toml"],
+        vec!["plot", "polar", "--machine", "m.toml", "--out", "m.toml"],
+        vec!["report", "--machine", "m.toml", "--out", "m.toml"],
     ] {
         let (code, err) = run_limited(&args, d);
         assert!(

@@ -47,6 +47,10 @@ pub fn run(a: ReportArgs) -> Result<()> {
     if scheme == Some(Scheme::Default) {
         bail!("--scheme default identifies nothing: choose conv-a, conv-b or proposed");
     }
+    let mut given = a.files.given();
+    given.extend(a.traces.as_deref());
+    given.extend(a.after.as_deref());
+    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     if a.out
         .extension()
         .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
@@ -56,10 +60,6 @@ pub fn run(a: ReportArgs) -> Result<()> {
             a.out.display()
         );
     }
-    let mut given = a.files.given();
-    given.extend(a.traces.as_deref());
-    given.extend(a.after.as_deref());
-    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     let started = Instant::now();
     let inputs = StudyInputs {
         machine: a.files.machine.clone(),

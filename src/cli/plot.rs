@@ -83,6 +83,11 @@ pub fn run(a: PlotArgs) -> Result<()> {
     {
         bail!("--division: expected µm per division above 0 and up to 10000, found {d}");
     }
+    let mut given = a.files.given();
+    if let Some(t) = &a.traces {
+        given.push(t);
+    }
+    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     if !a.all
         && a.out
             .extension()
@@ -93,11 +98,6 @@ pub fn run(a: PlotArgs) -> Result<()> {
             a.out.display()
         );
     }
-    let mut given = a.files.given();
-    if let Some(t) = &a.traces {
-        given.push(t);
-    }
-    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     let inputs = StudyInputs {
         machine: a.files.machine.clone(),
         plan: a.files.plan.clone(),

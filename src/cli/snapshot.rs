@@ -239,6 +239,10 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
         Some("iterations") => Some(Animation::Iterations),
         Some(k) => bail!("--animate: expected motion or iterations, found `{k}`"),
     };
+    if a.frames < 2 || a.frames > 720 {
+        bail!("--frames: expected 2 to 720, found {}", a.frames);
+    }
+    hexacal::input::refuse_overwriting_inputs(&a.out, &a.files.given())?;
     let extension = a
         .out
         .extension()
@@ -255,10 +259,6 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
             a.out.display()
         ),
     }
-    if a.frames < 2 || a.frames > 720 {
-        bail!("--frames: expected 2 to 720, found {}", a.frames);
-    }
-    hexacal::input::refuse_overwriting_inputs(&a.out, &a.files.given())?;
     let machine = a.files.machine()?;
     let plan = a.files.plan()?;
     let scenario = a.files.scenario()?;

@@ -84,7 +84,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // the fewest of its points that keep it within a quarter of a pixel of every sample: a
     // software rasteriser pays for each short segment it sets up.
     let height = ui.available_height().min(520.0);
-    let px_per_um = ui.available_width().min(height) / (18.0 * 1.1 * div as f32);
+    let px_per_um = ui.available_width().min(height) / (20.0 * 1.1 * div as f32);
     let tolerance_um = 0.25 / f64::from(px_per_um.max(1e-6));
     let trace_points = |theta: &[f64], d: &[f64]| -> Vec<[f64; 2]> {
         let points: Vec<[f64; 2]> = theta
@@ -153,6 +153,20 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     );
                 }
             }
+            // The angle round the circle, from +X counter-clockwise, outside the outer ring.
+            for deg in (0..360).step_by(45) {
+                let a = f64::from(deg).to_radians();
+                let r = 10.0 * div;
+                plot.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(r * a.cos(), r * a.sin()),
+                        egui::RichText::new(format!("{deg}°")).size(10.0),
+                    )
+                    .color(Color32::from_gray(150))
+                    .allow_hover(false),
+                );
+            }
             if let Some(schemes) = &schemes {
                 for (scheme, v) in schemes.iter() {
                     plot.add(
@@ -180,7 +194,12 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 };
                 plot.add(
                     Curve::new(name, trace_points(&v.theta, &v.measured_um), gpu.clone())
-                        .width(2.0)
+                        // CCW is drawn first and wider: where the directions coincide it shows
+                        // as CW's border instead of vanishing under it.
+                        .width(match d {
+                            crate::measurement::plan::Direction::Ccw => 4.0,
+                            crate::measurement::plan::Direction::Cw => 1.8,
+                        })
                         .color(colour),
                 );
                 // One legend entry for both directions of the same colour.

@@ -64,5 +64,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     }
     for b in &o.blind_directions {
         ui.label(format!("• {}", b.name));
+        ui.indent(&b.name, |ui| {
+            ui.weak(crate::report::blind_sentence(app.view.scheme, &b.name));
+        });
     }
 }
