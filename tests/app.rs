@@ -289,7 +289,7 @@ fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopp
     assert!(changed, "the demo showed nothing else");
     h.get_by_label("Stop demo").click();
     h.run_steps(2);
-    assert_eq!(h.state().demo_state().0, false);
+    assert!(!h.state().demo_state().0, "the demo still runs");
     assert_eq!(h.state().view().test, view.test);
     assert_eq!(h.state().view().iteration, view.iteration);
     assert_eq!(h.state().view().scheme, view.scheme);

@@ -4,6 +4,7 @@
 
 mod command;
 mod curves;
+mod derived;
 mod dialogs;
 mod focus;
 mod frames;
@@ -24,11 +25,12 @@ use std::time::{Duration, Instant};
 
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;
-use crate::scene::{self, IterationSel, ViewState};
+use crate::scene::{self, ViewState};
 use crate::study::Study;
 
 use crate::study::StudyInputs;
 pub use command::Command;
+use derived::Caches;
 pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html};
 pub use tabs::division_um;
@@ -113,30 +115,6 @@ struct Playback {
     /// Whether the camera turns slowly round the machine.
     turntable: bool,
 }
-
-/// What is derived from the study, kept until the study or the view it depends on changes.
-#[derive(Default)]
-struct Caches {
-    /// Per-test summary for one (study, scheme).
-    summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
-    /// The scene of the last (study, view).
-    scene: Option<(usize, ViewState, Arc<scene::Scene>)>,
-    /// Both directions' trajectories of the last (study, test, scheme, iteration).
-    traces: Option<(usize, ViewState, Arc<DirectionTraces>)>,
-    /// The largest |deviation| of a (study, test)'s uncalibrated jig test, µm: the polar
-    /// plot's one scale for every iteration and scheme.
-    polar_peak: Option<(usize, String, f64)>,
-    /// Every scheme's CCW jig test of a (study, test) at its last iteration (Fig. 6).
-    scheme_traces: Option<(usize, String, Arc<SchemeTraces>)>,
-    /// The ranked diagnostics of a (study, test, scheme).
-    diagnostics: Option<(usize, String, Scheme, DiagnosticsResult)>,
-}
-
-/// Each scheme's jig test of one test.
-type SchemeTraces = Vec<(Scheme, scene::TraceView)>;
-
-/// Ranked diagnostics, or why there are none.
-type DiagnosticsResult = Result<Arc<crate::report::Diagnostics>, String>;
 
 /// The application.
 pub struct HexacalApp {
@@ -277,121 +255,6 @@ impl HexacalApp {
             cache: Caches::default(),
             focus_settled: false,
         }
-    }
-
-    fn study_key(&self) -> usize {
-        Arc::as_ptr(&self.study) as usize
-    }
-
-    /// The scene of the current state (cached).
-    pub fn scene(&mut self) -> Result<Arc<scene::Scene>, String> {
-        let key = self.study_key();
-        if let Some((k, v, s)) = &self.cache.scene
-            && *k == key
-            && *v == self.view
-        {
-            return Ok(s.clone());
-        }
-        let s = Arc::new(scene::build(&self.study, &self.view).map_err(|e| e.to_string())?);
-        self.cache.scene = Some((key, self.view.clone(), s.clone()));
-        Ok(s)
-    }
-
-    /// CCW and CW trajectories of the selected test at the selected iteration (cached).
-    pub fn traces(&mut self) -> Arc<DirectionTraces> {
-        let key = self.study_key();
-        // Only what the trajectories depend on.
-        let mut v = self.view.clone();
-        v.angle_deg = 0.0;
-        v.magnification = 1.0;
-        v.layers = Default::default();
-        v.direction = Direction::Ccw;
-        v.colouring = Default::default();
-        if let Some((k, cached, t)) = &self.cache.traces
-            && *k == key
-            && *cached == v
-        {
-            return t.clone();
-        }
-        let t: DirectionTraces = self
-            .study
-            .trace_views(v.scheme, &v.test, &DIRECTIONS, v.iteration)
-            .map(|views| DIRECTIONS.into_iter().zip(views).collect())
-            .unwrap_or_default();
-        let t = Arc::new(t);
-        self.cache.traces = Some((key, v, t.clone()));
-        t
-    }
-
-    /// The largest |deviation| of the selected test's jig test on the uncalibrated machine
-    /// (cached), µm: what every iteration and scheme of it is drawn against.
-    pub fn uncalibrated_peak_um(&mut self) -> f64 {
-        let key = self.study_key();
-        if let Some((k, test, peak)) = &self.cache.polar_peak
-            && *k == key
-            && *test == self.view.test
-        {
-            return *peak;
-        }
-        let peak = self
-            .study
-            .trace_views(
-                Scheme::Default,
-                &self.view.test,
-                &DIRECTIONS,
-                IterationSel::Last,
-            )
-            .map(|views| {
-                views
-                    .iter()
-                    .flat_map(|v| v.measured_um.iter())
-                    .fold(0.0f64, |a, x| a.max(x.abs()))
-            })
-            .unwrap_or(0.0);
-        self.cache.polar_peak = Some((key, self.view.test.clone(), peak));
-        peak
-    }
-
-    /// Every scheme's CCW jig test of the selected test at its last iteration (cached): the
-    /// paper's Fig. 6.
-    pub fn scheme_traces(&mut self) -> Arc<SchemeTraces> {
-        let key = self.study_key();
-        if let Some((k, test, t)) = &self.cache.scheme_traces
-            && *k == key
-            && *test == self.view.test
-        {
-            return t.clone();
-        }
-        let t: SchemeTraces = Scheme::ALL
-            .into_iter()
-            .filter_map(|s| {
-                let v = self
-                    .study
-                    .trace_view(s, &self.view.test, Direction::Ccw, IterationSel::Last)
-                    .ok()?;
-                Some((s, v))
-            })
-            .collect();
-        let t = Arc::new(t);
-        self.cache.scheme_traces = Some((key, self.view.test.clone(), t.clone()));
-        t
-    }
-
-    /// The ranked diagnostics of the selected test from `scheme`'s identification (cached).
-    pub fn diagnostics(&mut self, scheme: Scheme) -> DiagnosticsResult {
-        let key = self.study_key();
-        if let Some((k, test, s, d)) = &self.cache.diagnostics
-            && *k == key
-            && *test == self.view.test
-            && *s == scheme
-        {
-            return d.clone();
-        }
-        let d = crate::report::diagnostics(&self.study, scheme, &self.view.test, Direction::Ccw)
-            .map(Arc::new)
-            .map_err(|e| e.to_string());
-        self.cache.diagnostics = Some((key, self.view.test.clone(), scheme, d.clone()));
-        d
     }
 
     /// The study shown.

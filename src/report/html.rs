@@ -109,10 +109,10 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
 
 fn image(h: &mut String, img: &ReportImage, class: &str) {
     let data = base64::engine::general_purpose::STANDARD.encode(&img.png);
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<figure class=\"{class}\"><img src=\"data:image/png;base64,{data}\" width=\"{}\" \
-         height=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
+         height=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
         img.size.0,
         img.size.1,
         esc(&img.caption),

@@ -30,7 +30,7 @@ pub(super) fn figures_table(h: &mut String, iso: &IsoFigures) {
         let _ = write!(h, "<th>{}</th>", d.direction.label());
     }
     h.push_str("</tr>\n");
-    let rows: [(&str, fn(&crate::report::IsoDirection) -> f64); 4] = [
+    let rows: [(&str, crate::report::IsoField<f64>); 4] = [
         ("circular deviation G", |d| d.g_um),
         ("radial deviation F max", |d| d.f_max_um),
         ("radial deviation F min", |d| d.f_min_um),

@@ -29,6 +29,9 @@ pub struct IsoDirection {
     pub mean_radial_um: f64,
 }
 
+/// A figure read from one direction's figures (a table row).
+pub type IsoField<T> = fn(&IsoDirection) -> T;
+
 /// One test's figures.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct IsoFigures {

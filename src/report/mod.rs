@@ -22,7 +22,7 @@ pub use diagnostics::{Contribution, Diagnostics, DiagnosticsError, diagnostics};
 pub use fig7::{Fig7, fig7};
 pub use html::{ReportImage, ReportInputs, TestImages, document, report_scheme};
 pub use html_parts::blind_sentence;
-pub use iso::{IsoDirection, IsoFigures, iso_230_4};
+pub use iso::{IsoDirection, IsoField, IsoFigures, iso_230_4};
 pub use parameters::{ParameterRow, ParameterTable, parameter_table};
 pub use scale::{round_1_2_5, round_up_1_2_5};
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};

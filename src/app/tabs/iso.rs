@@ -34,7 +34,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ui.strong(d.direction.label());
             }
             ui.end_row();
-            let rows: [(&str, fn(&crate::report::IsoDirection) -> String); 5] = [
+            let rows: [(&str, crate::report::IsoField<String>); 5] = [
                 ("circular deviation G", |d| fmt_1(d.g_um)),
                 ("radial deviation F max", |d| fmt_1(d.f_max_um)),
                 ("radial deviation F min", |d| fmt_1(d.f_min_um)),
