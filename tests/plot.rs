@@ -203,3 +203,49 @@ fn report_refuses_a_wrong_name_and_a_scheme_without_identification() {
     );
     assert!(!d.join("r.pdf").exists() && !d.join("r.html").exists());
 }
+
+#[test]
+fn a_report_on_measured_data_with_an_after_measurement_compares_them_and_names_its_sources() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    for args in [
+        vec!["simulate", "--scheme", "proposed", "--out", "before"],
+        vec![
+            "calibrate",
+            "before",
+            "--no-validation",
+            "--save",
+            "id.toml",
+        ],
+        vec![
+            "simulate",
+            "--scheme",
+            "proposed",
+            "--controller",
+            "id.toml",
+            "--out",
+            "after",
+        ],
+        vec![
+            "report", "--cpu", "--traces", "before", "--after", "after", "--out", "r.html",
+        ],
+    ] {
+        let (code, _, err) = hexacal(&args, d);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+    let html = std::fs::read_to_string(d.join("r.html")).expect("report");
+    assert!(html.contains("measured: Proposed traces in before"));
+    assert!(html.contains("Measured again after the compensation"));
+    assert!(
+        html.contains("fold"),
+        "no improvement factor in the verdict"
+    );
+    assert!(html.contains("<h3>Before and after the compensation</h3>"));
+    // Every input file with its SHA-256, before and after.
+    for file in ["before/d-ccw.csv", "after/manifest.toml"] {
+        let sha = hexacal::input::sha256_hex(&d.join(file)).expect("sha");
+        assert!(html.contains(file) && html.contains(&sha), "{file} {sha}");
+    }
+    // A measured study has no truth to show.
+    assert!(!html.contains("truth µm"));
+}

@@ -142,24 +142,7 @@ fn summary(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme,
     for (k, v) in rows {
         let _ = writeln!(h, "<tr><th>{k}</th><td>{}</td></tr>", esc(&v));
     }
-    h.push_str("</table>\n<h2>Data sources</h2>\n");
-    if inputs.sources.is_empty() {
-        h.push_str("<p>Built-in machine, plan and scenario: no file was read.</p>\n");
-    } else {
-        h.push_str(
-            "<table class=\"sources\"><tr><th>role</th><th>file</th><th>SHA-256</th></tr>\n",
-        );
-        for (role, f) in &inputs.sources {
-            let _ = writeln!(
-                h,
-                "<tr><td>{}</td><td>{}</td><td class=\"hash\">{}</td></tr>",
-                esc(role),
-                esc(&f.file),
-                esc(&f.sha256)
-            );
-        }
-        h.push_str("</table>\n");
-    }
+    h.push_str("</table>\n");
     h.push_str("<h2>Verdict</h2>\n");
     for line in verdict(study, scheme, inputs.after.as_ref()) {
         let _ = writeln!(h, "<p class=\"verdict\">{}</p>", esc(&line));
@@ -184,6 +167,24 @@ fn summary(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme,
                 fmt_1(r.before.circularity_um),
                 fmt_1(r.after.circularity_um),
                 p(|x| x.circularity_um),
+            );
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Data sources</h2>\n");
+    if inputs.sources.is_empty() {
+        h.push_str("<p>Built-in machine, plan and scenario: no file was read.</p>\n");
+    } else {
+        h.push_str(
+            "<table class=\"sources\"><tr><th>role</th><th>file</th><th>SHA-256</th></tr>\n",
+        );
+        for (role, f) in &inputs.sources {
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td class=\"hash\">{}</td></tr>",
+                esc(role),
+                esc(&f.file),
+                esc(&f.sha256)
             );
         }
         h.push_str("</table>\n");

@@ -97,7 +97,8 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             ))
         })
         .collect();
-    if !others.is_empty() {
+    // A measured study measured one scheme: the others are only predictions.
+    if !others.is_empty() && study.measured.is_none() {
         out.push(format!(
             "The other schemes reach a mean centre deviation of {}.",
             others.join(", ")
@@ -133,15 +134,19 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             fmt_1(ca),
             predicted(cp)
         ));
-        out.push(
-            if a < b {
-                "The compensation improved the machine."
-            } else {
-                "The compensation did not reduce the centre deviation: check that the controller \
-                 runs the exported model."
-            }
-            .to_string(),
-        );
+        out.push(if a < b {
+            let off = p.map_or(String::new(), |p| {
+                format!(", within {} µm of the prediction", fmt_1((a - p).abs()))
+            });
+            format!(
+                "The compensation reduced the mean centre deviation {:.0}-fold{off}.",
+                b / a.max(1e-9)
+            )
+        } else {
+            "The compensation did not reduce the centre deviation: check that the controller \
+             runs the exported model."
+                .to_string()
+        });
     }
     out
 }
