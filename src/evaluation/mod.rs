@@ -5,6 +5,7 @@ pub mod jig;
 pub mod metrics;
 pub mod paper;
 pub mod section4;
+pub mod workspace;
 
 pub use jig::{Experiment, IterationSel, JigError, TraceView};
 pub use metrics::{TraceMetrics, circle_metrics};

@@ -4,6 +4,7 @@
 use serde_json::{Value, json};
 
 use crate::calibration::Identification;
+use crate::evaluation::workspace::{Truth, WorkspaceMap, workspace_map};
 use crate::evaluation::{PaperTable3, SchemeEvaluation};
 use crate::measurement::Scheme;
 use crate::model::KinematicParams;
@@ -86,6 +87,22 @@ pub fn evaluation_json(e: &SchemeEvaluation) -> Value {
     })
 }
 
+/// The workspace accuracy map of `scheme`'s final model: against the truth for a simulated
+/// study, with the ±1σ of its identification.
+pub fn workspace_of(study: &Study, scheme: Scheme) -> Option<WorkspaceMap> {
+    let r = study.result(scheme)?;
+    let truth = study.measured.is_none().then_some(Truth {
+        params: &study.scenario.truth,
+        platform: &study.scenario.platform_errors,
+    });
+    Some(workspace_map(
+        &study.machine,
+        &r.model,
+        truth.as_ref(),
+        r.identification.as_ref().map(|id| &id.uncertainty),
+    ))
+}
+
 /// The whole study: every scheme's identification and evaluation, with the paper's values.
 pub fn study_json(study: &Study) -> Value {
     let paper = PaperTable3::published();
@@ -102,6 +119,12 @@ pub fn study_json(study: &Study) -> Value {
             if let (Some(m), Value::Object(e)) = (v.as_object_mut(), evaluation_json(&r.evaluation))
             {
                 m.extend(e);
+            }
+            if let Some(m) = v.as_object_mut() {
+                m.insert(
+                    "workspace".into(),
+                    serde_json::to_value(workspace_of(study, r.scheme)).unwrap_or(Value::Null),
+                );
             }
             v
         })
