@@ -82,8 +82,9 @@ fn plot_all_writes_every_plot_and_each_tests_plots() {
         d,
     );
     assert_eq!(code, 0, "{err}");
-    // 15 tests × (polar, schemes, iso) + convergence, parameters, singular, table3, flatness.
-    assert!(out.starts_with("50 plots"), "{out}");
+    // 15 tests × (polar, schemes, iso) + convergence, parameters, singular, table3, flatness,
+    // workspace.
+    assert!(out.starts_with("51 plots"), "{out}");
     for f in [
         "polar-a.png",
         "schemes-o.png",
@@ -93,6 +94,7 @@ fn plot_all_writes_every_plot_and_each_tests_plots() {
         "singular.png",
         "table3.png",
         "flatness.png",
+        "workspace.png",
     ] {
         let img = image::open(d.join("all").join(f)).expect(f).to_rgba8();
         assert_eq!(img.dimensions(), (480, 400), "{f}");

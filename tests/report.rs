@@ -264,6 +264,7 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
         "Correlations",
         "blind directions",
         "The compensation",
+        "Workspace accuracy",
         "Data sources",
     ] {
         assert!(text.contains(heading), "no `{heading}` in the report");
@@ -293,8 +294,8 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
         .match_indices("/Type /Page")
         .filter(|(i, _)| !pdf_text[i + 11..].starts_with('s'))
         .count();
-    // Each of the seven parts starts a page; the fifteen tests take at least a page for two.
-    assert!((7 + 15 / 2..=60).contains(&pages), "{pages} pages");
+    // Each of the eight parts starts a page; the fifteen tests take at least a page for two.
+    assert!((8 + 15 / 2..=60).contains(&pages), "{pages} pages");
     // A4: 595 × 842 points.
     let boxes: Vec<Vec<f64>> = pdf_text
         .match_indices("/MediaBox [")

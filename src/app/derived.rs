@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use super::{DIRECTIONS, DirectionTraces, HexacalApp, TestSummary};
+use crate::evaluation::workspace::WorkspaceMap;
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;
 use crate::scene::{self, IterationSel, ViewState};
@@ -23,6 +24,8 @@ pub(super) struct Caches {
     pub(super) polar_peak: Option<(usize, String, f64)>,
     /// Every scheme's CCW jig test of a (study, test) at its last iteration (Fig. 6).
     pub(super) scheme_traces: Option<(usize, String, Arc<SchemeTraces>)>,
+    /// Each scheme's workspace accuracy map of a study.
+    pub(super) workspace: Option<(usize, Vec<(Scheme, Arc<WorkspaceMap>)>)>,
     /// The ranked diagnostics of a (study, test, scheme).
     pub(super) diagnostics: Option<(usize, String, Scheme, DiagnosticsResult)>,
 }
@@ -147,5 +150,24 @@ impl HexacalApp {
             .map_err(|e| e.to_string());
         self.cache.diagnostics = Some((key, self.view.test.clone(), scheme, d.clone()));
         d
+    }
+
+    /// `scheme`'s workspace accuracy map (every scheme's computed once per study).
+    pub fn workspace(&mut self, scheme: Scheme) -> Option<Arc<WorkspaceMap>> {
+        let key = self.study_key();
+        if self.cache.workspace.as_ref().is_none_or(|(k, _)| *k != key) {
+            let maps = Scheme::ALL
+                .into_iter()
+                .filter_map(|s| {
+                    let m = crate::report::json::workspace_of(&self.study, s)?;
+                    Some((s, Arc::new(m)))
+                })
+                .collect();
+            self.cache.workspace = Some((key, maps));
+        }
+        let (_, maps) = self.cache.workspace.as_ref()?;
+        maps.iter()
+            .find(|(s, _)| *s == scheme)
+            .map(|(_, m)| m.clone())
     }
 }

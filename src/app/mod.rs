@@ -78,6 +78,8 @@ pub enum PlotTab {
     Flatness,
     /// ISO 230-4 figures and the ranked diagnostics of the selected test.
     Iso,
+    /// The workspace accuracy map.
+    Workspace,
 }
 
 /// A test's name, circularity and centre deviation (µm) for the test list.

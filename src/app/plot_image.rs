@@ -35,11 +35,13 @@ pub enum PlotKind {
     Iso,
     /// A measured study's fit and leave-one-test-out.
     Measured,
+    /// The workspace accuracy map.
+    Workspace,
 }
 
 impl PlotKind {
     /// Every kind, with its command-line name.
-    pub const ALL: [(PlotKind, &'static str); 9] = [
+    pub const ALL: [(PlotKind, &'static str); 10] = [
         (PlotKind::Polar, "polar"),
         (PlotKind::Schemes, "schemes"),
         (PlotKind::Convergence, "convergence"),
@@ -49,6 +51,7 @@ impl PlotKind {
         (PlotKind::Flatness, "flatness"),
         (PlotKind::Iso, "iso"),
         (PlotKind::Measured, "measured"),
+        (PlotKind::Workspace, "workspace"),
     ];
 
     /// Its command-line name.
@@ -79,6 +82,7 @@ impl PlotKind {
             PlotKind::Flatness => PlotTab::Flatness,
             PlotKind::Iso => PlotTab::Iso,
             PlotKind::Measured => PlotTab::Measured,
+            PlotKind::Workspace => PlotTab::Workspace,
         }
     }
 }

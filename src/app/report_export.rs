@@ -120,6 +120,13 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         true,
         "Fig. 7: flatness (a) and parallelity (b), every scheme".into(),
     )?;
+    let workspace = plot(
+        PlotKind::Workspace,
+        None,
+        WIDE,
+        true,
+        format!("{}'s workspace accuracy map", scheme.label()),
+    )?;
     let views = views(gpu, &study, scheme)?;
     let inputs = ReportInputs {
         sources: options.sources.clone(),
@@ -132,6 +139,7 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         parameters,
         singular,
         flatness: Some(flatness),
+        workspace: Some(workspace),
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
         json: serde_json::to_string(&crate::report::json::study_json(&study))

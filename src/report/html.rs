@@ -63,6 +63,8 @@ pub struct ReportInputs {
     pub singular: Option<ReportImage>,
     /// Fig. 7.
     pub flatness: Option<ReportImage>,
+    /// The workspace accuracy map of the report's scheme.
+    pub workspace: Option<ReportImage>,
     /// The measurement after the compensation against the one before, when there is one.
     pub after: Option<VerifyReport>,
     /// The compensation as sent to the controller: (what it is, its text).
@@ -93,6 +95,7 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
     summary(&mut h, study, inputs, scheme, &title);
     table3_part(&mut h, study);
     flatness_part(&mut h, study, inputs);
+    workspace_part(&mut h, study, inputs);
     tests_part(&mut h, study, inputs, scheme);
     views_part(&mut h, inputs);
     identification_part(&mut h, study, inputs, scheme);
@@ -266,6 +269,38 @@ fn flatness_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n</section>\n");
+}
+
+fn workspace_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
+    h.push_str(
+        "<section id=\"workspace\">\n<h2>Workspace accuracy</h2>\n<p>The tool tip's position and \
+         orientation error over the workspace (reference tool, A = B = 0, a grid on three planes \
+         through the Z range) when the controller runs each scheme's model: Fig. 7 \
+         generalised. Against the truth for simulated data; ±1σ from the identification's \
+         covariance for any.</p>\n<table class=\"num\"><tr><th>scheme</th><th>worst µm</th>\
+         <th>RMS µm</th><th>worst µrad</th><th>RMS µrad</th><th>worst ±1σ µm</th></tr>\n",
+    );
+    for s in Scheme::ALL {
+        let Some(m) = crate::report::json::workspace_of(study, s) else {
+            continue;
+        };
+        let c = |v: Option<f64>| v.map_or("—".into(), fmt_1);
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            s.label(),
+            c(m.worst_um),
+            c(m.rms_um),
+            c(m.worst_orientation_urad),
+            c(m.rms_orientation_urad),
+            c(m.worst_sigma_um)
+        );
+    }
+    h.push_str("</table>\n");
+    if let Some(img) = &inputs.workspace {
+        image(h, img, "wide");
+    }
+    h.push_str("</section>\n");
 }
 
 fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme) {

@@ -11,6 +11,7 @@ mod parameters;
 mod polar;
 mod singular;
 mod table3;
+mod workspace;
 
 use egui::Color32;
 use egui_plot::{Legend, Plot};
@@ -66,6 +67,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Table, "Table III"),
             (PlotTab::Flatness, "Flatness · parallelity"),
             (PlotTab::Iso, "ISO 230-4 · diagnostics"),
+            (PlotTab::Workspace, "Workspace"),
             (PlotTab::Measured, "Measured fit"),
         ] {
             // Every tab is always listed (greyed where it has nothing to show), so that the
@@ -95,6 +97,7 @@ pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
         PlotTab::Flatness => fig7::show(app, ui),
         PlotTab::Measured => measured::show(app, ui),
         PlotTab::Iso => iso::show(app, ui),
+        PlotTab::Workspace => workspace::show(app, ui),
     }
 }
 
