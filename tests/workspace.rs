@@ -93,3 +93,20 @@ fn reproduce_json_gives_each_schemes_workspace_worst_and_rms() {
         assert!(rms_of["proposed"] < rms_of[other], "{rms_of:?}");
     }
 }
+
+#[test]
+fn the_workspace_layer_puts_a_tile_at_every_point_of_the_map() {
+    let study = common::builtin_study();
+    let mut view = hexacal::scene::ViewState::default();
+    let without = hexacal::scene::build(study, &view).expect("scene");
+    view.layers.workspace = true;
+    let with = hexacal::scene::build(study, &view).expect("scene");
+    let map = hexacal::report::json::workspace_of(study, view.scheme).expect("map");
+    assert_eq!(with.meshes.len() - without.meshes.len(), map.points.len());
+    assert!(
+        with.labels
+            .iter()
+            .any(|l| l.text.starts_with("workspace tip error")),
+        "no legend line for the map"
+    );
+}

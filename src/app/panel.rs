@@ -231,6 +231,7 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.checkbox(&mut l.measured, "calibration trace");
             ui.checkbox(&mut l.centre_arrow, "centre deviation arrow");
             ui.checkbox(&mut l.base_corrections, "base-joint corrections");
+            ui.checkbox(&mut l.workspace, "workspace accuracy map");
             ui.checkbox(&mut l.triad, "axis triad");
             ui.checkbox(&mut l.scale_bar, "scale bar");
             ui.checkbox(&mut l.labels, "labels");

@@ -70,7 +70,7 @@ pub struct SnapshotArgs {
     /// arrow, triad, scale, labels.
     #[arg(long, value_name = "LAYERS", default_value = "")]
     hide: String,
-    /// Layers to show that are off by default: measured, corrections.
+    /// Layers to show that are off by default: measured, corrections, workspace.
     #[arg(long, value_name = "LAYERS", default_value = "")]
     show: String,
     /// Output file (PNG; GIF with --animate).
@@ -154,11 +154,12 @@ fn parse_layers(hide: &str, show: &str) -> Result<Layers> {
                 "measured" => &mut layers.measured,
                 "arrow" => &mut layers.centre_arrow,
                 "corrections" => &mut layers.base_corrections,
+                "workspace" => &mut layers.workspace,
                 "triad" => &mut layers.triad,
                 "scale" => &mut layers.scale_bar,
                 "labels" => &mut layers.labels,
                 other => bail!(
-                    "unknown layer `{other}`: expected machine, jig, ballbar, circle, trajectory, predicted, measured, arrow, corrections, triad, scale or labels"
+                    "unknown layer `{other}`: expected machine, jig, ballbar, circle, trajectory, predicted, measured, arrow, corrections, workspace, triad, scale or labels"
                 ),
             };
             *slot = on;

@@ -10,6 +10,7 @@ mod machine;
 mod occlusion;
 mod overlays;
 mod screen;
+mod workspace;
 
 pub use crate::evaluation::jig::{IterationSel, TraceView};
 pub use camera::{Camera, CameraPreset};
@@ -214,6 +215,8 @@ pub struct Layers {
     pub scale_bar: bool,
     /// Text: title, legend, bore numbers.
     pub labels: bool,
+    /// The workspace accuracy map of the scheme's model, as tiles on planes.
+    pub workspace: bool,
 }
 
 impl Default for Layers {
@@ -231,6 +234,7 @@ impl Default for Layers {
             triad: true,
             scale_bar: true,
             labels: true,
+            workspace: false,
         }
     }
 }
@@ -341,6 +345,9 @@ pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
     let mut scene = Scene::default();
     machine::add_machine(&mut scene, study, &test, &traces.params, view)?;
     overlays::add_overlays(&mut scene, study, &test, &traces, view);
+    if view.layers.workspace {
+        workspace::add_workspace(&mut scene, study, view);
+    }
     Ok(scene)
 }
 
