@@ -28,6 +28,9 @@ pub enum SnapshotError {
         /// Why.
         reason: String,
     },
+    /// The animation has nothing to show for this state.
+    #[error("{0}")]
+    Nothing(String),
 }
 
 /// A device, the pipelines and a reusable target: render many images without setting up again.
@@ -121,6 +124,29 @@ impl Snapshotter {
                     out.push(self.render(study, &v, camera, size)?);
                 }
             }
+            Animation::Blind => {
+                let count = crate::scene::shown_directions(study, view.scheme).len();
+                if count == 0 {
+                    return Err(SnapshotError::Nothing(format!(
+                        "--animate blind: {} identifies nothing, so it has no direction to show; \
+                         choose conv-a, conv-b or proposed",
+                        view.scheme
+                    )));
+                }
+                let per = (frames / count).max(8);
+                for d in 0..count {
+                    for k in 0..per {
+                        let phase = std::f32::consts::TAU * k as f32 / per as f32;
+                        let mut v = view.clone();
+                        v.blind = Some(crate::scene::BlindView {
+                            direction: d,
+                            amount: phase.sin(),
+                        });
+                        v.angle_deg = view.angle_deg + 360.0 * k as f32 / per as f32;
+                        out.push(self.render(study, &v, camera, size)?);
+                    }
+                }
+            }
             Animation::Iterations => {
                 let iterations = study
                     .trace_view(view.scheme, &view.test, view.direction, IterationSel::Last)
@@ -152,6 +178,9 @@ pub enum Animation {
     Motion,
     /// The calibration iterations.
     Iterations,
+    /// The machine moved along each blind direction of the scheme, then along the weakest one
+    /// it sees, running round the circle.
+    Blind,
 }
 
 /// Writes `image` as PNG, creating the folder.

@@ -251,3 +251,43 @@ fn a_report_on_measured_data_with_an_after_measurement_compares_them_and_names_i
     // A measured study has no truth to show.
     assert!(!html.contains("truth µm"));
 }
+
+#[test]
+fn the_blind_animation_shows_each_blind_direction_then_the_weakest_seen() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, out, err) = hexacal(
+        &[
+            "snapshot",
+            "--cpu",
+            "--animate",
+            "blind",
+            "--scheme",
+            "conv-b",
+            "--frames",
+            "56",
+            "--size",
+            "240x160",
+            "--out",
+            "b.gif",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    // Conv-B: six blind directions and the weakest it sees, eight frames each.
+    assert!(out.starts_with("56 frames"), "{out}");
+    fails_with(
+        &[
+            "snapshot",
+            "--animate",
+            "blind",
+            "--scheme",
+            "default",
+            "--out",
+            "x.gif",
+        ],
+        d,
+        &["identifies nothing"],
+    );
+    assert!(!d.join("x.gif").exists());
+}

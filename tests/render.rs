@@ -249,6 +249,7 @@ fn the_centre_deviation_arrow_points_to_the_least_squares_centre() {
         triad: false,
         scale_bar: false,
         labels: false,
+        workspace: false,
     };
     v.magnification = 200.0;
     let c = focus("k");

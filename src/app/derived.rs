@@ -25,10 +25,13 @@ pub(super) struct Caches {
     /// Every scheme's CCW jig test of a (study, test) at its last iteration (Fig. 6).
     pub(super) scheme_traces: Option<(usize, String, Arc<SchemeTraces>)>,
     /// Each scheme's workspace accuracy map of a study.
-    pub(super) workspace: Option<(usize, Vec<(Scheme, Arc<WorkspaceMap>)>)>,
+    pub(super) workspace: Option<(usize, WorkspaceMaps)>,
     /// The ranked diagnostics of a (study, test, scheme).
     pub(super) diagnostics: Option<(usize, String, Scheme, DiagnosticsResult)>,
 }
+
+/// Each scheme's workspace accuracy map.
+type WorkspaceMaps = Vec<(Scheme, Arc<WorkspaceMap>)>;
 
 /// Each scheme's jig test of one test.
 type SchemeTraces = Vec<(Scheme, scene::TraceView)>;

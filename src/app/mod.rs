@@ -114,6 +114,8 @@ struct Playback {
     demo_moving: bool,
     /// The user's view and camera from before the demo, given back when it stops.
     demo_saved: Option<(ViewState, OrbitCamera)>,
+    /// The direction the machine is shown moving along (see `scene::BlindView`), and since when.
+    blind: Option<(usize, Instant)>,
     /// Whether the camera turns slowly round the machine.
     turntable: bool,
 }
@@ -232,6 +234,7 @@ impl HexacalApp {
                 demo_started: Instant::now(),
                 demo_moving: false,
                 demo_saved: None,
+                blind: None,
                 turntable,
             },
             commands: Vec::new(),

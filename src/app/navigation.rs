@@ -111,6 +111,15 @@ impl HexacalApp {
         }
     }
 
+    /// Shows the machine moving along direction `direction` of the scheme's
+    /// `scene::shown_directions` (`None`: stops).
+    pub(super) fn show_blind(&mut self, direction: Option<usize>) {
+        self.play.blind = direction.map(|d| (d, Instant::now()));
+        if direction.is_none() {
+            self.view.blind = None;
+        }
+    }
+
     /// Starts the demo, keeping the user's view and camera to give back.
     pub(super) fn start_demo(&mut self) {
         self.play.demo = true;
@@ -174,6 +183,16 @@ impl HexacalApp {
                 self.view.scheme = Scheme::Proposed;
             }
         }
+        if let Some((direction, since)) = self.play.blind {
+            // Back and forth along the direction once every four seconds, round the circle.
+            let t = since.elapsed().as_secs_f32();
+            self.view.blind = Some(crate::scene::BlindView {
+                direction,
+                amount: (t * std::f32::consts::FRAC_PI_2).sin(),
+            });
+            let dt = ctx.input(|i| i.stable_dt).min(0.1);
+            self.view.angle_deg = (self.view.angle_deg + 45.0 * dt) % 360.0;
+        }
         if self.play.turntable {
             self.camera.yaw_deg += 12.0 * ctx.input(|i| i.stable_dt).min(0.1);
         }
@@ -181,7 +200,12 @@ impl HexacalApp {
         // both cores for tens of milliseconds, which the study needs (the worker wakes the
         // window when its answer is ready).
         let demo_moves = self.play.demo && still_for.is_none();
-        if self.play.playing || self.play.playing_motion || demo_moves || self.play.turntable {
+        if self.play.playing
+            || self.play.playing_motion
+            || demo_moves
+            || self.play.turntable
+            || self.play.blind.is_some()
+        {
             ctx.request_repaint();
         } else if let Some(wait) = still_for {
             // Still: the full picture once, then nothing until the next move.

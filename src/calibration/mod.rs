@@ -1,7 +1,7 @@
 //! Calibration: exact sensitivities, rank analysis with named blind directions, and the
 //! Gauss–Newton / Levenberg–Marquardt identification with its iteration history.
 
-mod centre;
+pub mod centre;
 mod groups;
 pub mod normal;
 pub mod observability;

@@ -79,7 +79,9 @@ pub struct SnapshotArgs {
     /// Render every test × scheme into the folder given by --out.
     #[arg(long, conflicts_with = "animate")]
     all: bool,
-    /// Write an animated GIF: `motion` (the circular test) or `iterations` (the calibration).
+    /// Write an animated GIF: `motion` (the circular test), `iterations` (the calibration) or
+    /// `blind` (the machine moved along each blind direction of the scheme, then along the
+    /// weakest one it sees, with the ball-bar reading beside it).
     #[arg(long, value_name = "KIND")]
     animate: Option<String>,
     /// Frames of a motion animation.
@@ -203,6 +205,7 @@ fn parse_view(a: &SnapshotArgs) -> Result<ViewState> {
         angle_deg: a.angle,
         colouring,
         layers: parse_layers(&a.hide, &a.show)?,
+        blind: None,
     })
 }
 
@@ -238,7 +241,8 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
         None => None,
         Some("motion") => Some(Animation::Motion),
         Some("iterations") => Some(Animation::Iterations),
-        Some(k) => bail!("--animate: expected motion or iterations, found `{k}`"),
+        Some("blind") => Some(Animation::Blind),
+        Some(k) => bail!("--animate: expected motion, iterations or blind, found `{k}`"),
     };
     if a.frames < 2 || a.frames > 720 {
         bail!("--frames: expected 2 to 720, found {}", a.frames);
@@ -316,7 +320,7 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     if let Some(kind) = animation {
         let frames = shots.animation_frames(&study, &view, &camera, size, kind, a.frames)?;
         let delay = match kind {
-            Animation::Motion => 80,
+            Animation::Motion | Animation::Blind => 80,
             Animation::Iterations => 300,
         };
         let n = frames.len();

@@ -86,10 +86,15 @@ pub(super) fn add_machine(
     let theta = f64::from(view.angle_deg).to_radians();
     let commanded = test.pose_at(plan.radius_mm, theta);
     let controller = StrutModel::new(machine, test.tool_length_mm, params);
+    // Shown along a blind direction, the machine is the truth moved along it (magnified).
+    let truth = match super::blind::shown_shift(study, view) {
+        Some(shift) => KinematicParams::from_vector(&(study.scenario.truth.to_vector() + shift)),
+        None => study.scenario.truth,
+    };
     let real = StrutModel::real(
         machine,
         test.tool_length_mm,
-        &study.scenario.truth,
+        &truth,
         &study.scenario.platform_errors,
     );
     let lengths = controller.command(&commanded);
@@ -171,12 +176,14 @@ pub(super) fn add_machine(
                 });
             }
         }
-        // Holder in the test's bore, carrying the fixed ball.
-        let ball = Vec3::new(
-            test.center_mm[0] as f32,
-            test.center_mm[1] as f32,
-            test.center_mm[2] as f32,
-        );
+        // Holder in the test's bore, carrying the fixed ball (along a blind direction of a
+        // conventional scheme, the ball is set under the spindle: it moves with the machine).
+        let b = if view.blind.is_some() {
+            super::blind::fixed_ball(machine, test, view.scheme, &controller, &real)
+        } else {
+            test.center_mm
+        };
+        let ball = Vec3::new(b[0] as f32, b[1] as f32, b[2] as f32);
         push(
             scene,
             Shape::Cylinder,

@@ -5,6 +5,7 @@
 //! draws. The domain's f64 nalgebra values become f32 glam values in this module and nowhere
 //! else.
 
+mod blind;
 mod camera;
 mod machine;
 mod occlusion;
@@ -13,6 +14,7 @@ mod screen;
 mod workspace;
 
 pub use crate::evaluation::jig::{IterationSel, TraceView};
+pub use blind::{BLIND_STEP_UM, BlindView, ShownDirection, directions as shown_directions};
 pub use camera::{Camera, CameraPreset};
 pub use occlusion::visible_from;
 pub use overlays::{nice_scale_um, trajectory_points};
@@ -258,6 +260,8 @@ pub struct ViewState {
     pub colouring: StrutColouring,
     /// Layers.
     pub layers: Layers,
+    /// The machine moved along a blind (or the weakest observable) direction, when shown.
+    pub blind: Option<BlindView>,
 }
 
 /// Default magnification: 100 µm reads as 50 mm against the 150 mm circle.
@@ -276,6 +280,7 @@ impl Default for ViewState {
             angle_deg: 45.0,
             colouring: StrutColouring::StrokeUse,
             layers: Layers::default(),
+            blind: None,
         }
     }
 }
@@ -347,6 +352,9 @@ pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
     overlays::add_overlays(&mut scene, study, &test, &traces, view);
     if view.layers.workspace {
         workspace::add_workspace(&mut scene, study, view);
+    }
+    if view.layers.labels {
+        blind::add_text(&mut scene, study, &test, view);
     }
     Ok(scene)
 }

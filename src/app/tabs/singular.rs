@@ -68,4 +68,27 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.weak(crate::report::blind_sentence(app.view.scheme, &b.name));
         });
     }
+    // Each direction on the machine: it moves along it (×M) and its ball-bar reading stays.
+    let shown = crate::scene::shown_directions(&study, app.view.scheme);
+    if !shown.is_empty() {
+        ui.strong("On the machine (3D view)");
+        ui.horizontal_wrapped(|ui| {
+            let playing = app.play.blind.map(|(d, _)| d);
+            for (k, d) in shown.iter().enumerate() {
+                let label = d.name.trim_start_matches("blind: ");
+                if ui.selectable_label(playing == Some(k), label).clicked() {
+                    app.show_blind(if playing == Some(k) { None } else { Some(k) });
+                }
+            }
+            if playing.is_some() && ui.button("stop").clicked() {
+                app.show_blind(None);
+            }
+        });
+        if let Some(w) = shown.iter().find_map(|d| d.sigma_um) {
+            ui.weak(format!(
+                "The weakest direction it sees: σ {w:.1} µm along it (residual σ over the smallest \
+                 singular value above the threshold)."
+            ));
+        }
+    }
 }
