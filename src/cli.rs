@@ -5,6 +5,7 @@ mod capture;
 mod export;
 mod html;
 mod kinematics;
+mod montecarlo;
 mod plot;
 mod program;
 mod report;
@@ -61,6 +62,8 @@ enum Command {
     Import(capture::ImportArgs),
     /// Render a study state to PNG (or every test × scheme, or an animated GIF) with no window.
     Snapshot(Box<SnapshotArgs>),
+    /// Run the four schemes over many random truths: the distribution of every Table III figure.
+    Montecarlo(Box<montecarlo::MonteCarloArgs>),
     /// Write the calibration report: one self-contained, printable HTML file.
     Report(Box<html::ReportArgs>),
     /// Render one of the app's plots (or all of them) to PNG with no window.
@@ -351,6 +354,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Plot(a)) => plot::run(*a),
         Some(Command::Report(a)) => html::run(*a),
+        Some(Command::Montecarlo(a)) => montecarlo::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),
         Some(Command::Export(a)) => export::run(a),

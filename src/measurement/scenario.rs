@@ -70,6 +70,21 @@ pub struct Scenario {
     pub jig_repeatability_um: BTreeMap<String, f64>,
     /// Ball-bar errors.
     pub ballbar: BallBarErrors,
+    /// σ of the random truths a Monte Carlo draws (`[truth.random]`; explicit truths in the
+    /// file take precedence for the scenario's own truth), µm.
+    #[serde(default)]
+    pub random_sigma_um: RandomSigmas,
+}
+
+/// σ of random true errors, µm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RandomSigmas {
+    /// ΔL.
+    pub dl: f64,
+    /// ΔQ (each component).
+    pub dq: f64,
+    /// ΔP (each component).
+    pub dp: f64,
 }
 
 #[derive(Deserialize)]
@@ -177,6 +192,7 @@ impl Scenario {
                 measurement_uncertainty_um: 0.0,
             },
             jig_repeatability_um: BTreeMap::new(),
+            random_sigma_um: RandomSigmas::default(),
             ballbar: BallBarErrors {
                 noise_sigma_um: 0.0,
                 resolution_um: 0.0,
@@ -257,6 +273,11 @@ impl Scenario {
             truth,
             platform_errors,
             setup: f.setup,
+            random_sigma_um: RandomSigmas {
+                dl: r.dL_sigma_um,
+                dq: r.dQ_sigma_um,
+                dp: r.dP_sigma_um,
+            },
             jig_repeatability_um: f.jig.repeatability_um,
             ballbar: f.ballbar,
         })
@@ -292,6 +313,14 @@ impl Scenario {
         let _ = writeln!(t, "\n[truth]\ndL_um = [{}]", dl.join(", "));
         let _ = writeln!(t, "dQ_um = {}", um3(&self.truth.dq_mm));
         let _ = writeln!(t, "dP_um = {}", um3(&self.platform_errors.dp_mm));
+        let r = &self.random_sigma_um;
+        if *r != RandomSigmas::default() {
+            let _ = writeln!(
+                t,
+                "\n[truth.random]\ndL_sigma_um = {}\ndQ_sigma_um = {}\ndP_sigma_um = {}",
+                r.dl, r.dq, r.dp
+            );
+        }
         let s = &self.setup;
         let _ = writeln!(
             t,
@@ -326,6 +355,7 @@ impl Scenario {
             && back.seed == self.seed
             && back.setup == self.setup
             && back.ballbar == self.ballbar
+            && back.random_sigma_um == self.random_sigma_um
             && back.jig_repeatability_um == self.jig_repeatability_um;
         if close {
             Ok(t)

@@ -3,6 +3,7 @@
 
 mod inputs;
 mod measured;
+pub mod montecarlo;
 mod views;
 
 pub use inputs::{LoadError, StudyInputs, compute_study};

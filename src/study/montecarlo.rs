@@ -1,0 +1,275 @@
+//! Monte Carlo of the schemes: many random truths (the scenario's `[truth.random]` σ), each
+//! with its own set-up, jig and noise draws, every one run through all four schemes as the
+//! built-in study is; the distribution of each Table III figure and of Proposed against the
+//! conventional schemes. Each run depends on its own seed only, so the result is the same for a
+//! seed whatever the number of threads.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::{Study, StudyError, StudyOptions};
+use crate::measurement::rng::Rng;
+use crate::measurement::scenario::streams;
+use crate::measurement::{Scenario, Scheme, TestPlan};
+use crate::model::{KinematicParams, Machine, PlatformErrors, STRUTS};
+
+/// The most runs one Monte Carlo takes.
+pub const MAX_RUNS: usize = 100_000;
+
+/// One scheme's figures in one run, µm.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SchemeFigures {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Table III (a): mean centre deviation (first position left out).
+    pub mean_center_deviation_um: f64,
+    /// Table III (a): largest centre deviation.
+    pub max_center_deviation_um: f64,
+    /// Table III (b): mean radial error.
+    pub mean_radial_um: f64,
+    /// Table III (c): mean circularity.
+    pub mean_circularity_um: f64,
+    /// Fig. 7(a).
+    pub flatness_um: f64,
+    /// Fig. 7(b).
+    pub parallelity_um: f64,
+}
+
+/// One run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Run {
+    /// Its seed (truth, set-up, jig and noise draws).
+    pub seed: u64,
+    /// Per scheme, in `Scheme::ALL` order.
+    pub schemes: Vec<SchemeFigures>,
+}
+
+/// A figure's distribution over the runs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Distribution {
+    /// What it is: `proposed.mean_center_deviation_um`, `proposed/conv-a.mean_circularity`, …
+    pub figure: String,
+    /// Median.
+    pub median: f64,
+    /// 5th percentile.
+    pub p5: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// The result.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MonteCarlo {
+    /// Base seed.
+    pub seed: u64,
+    /// The σ the truths were drawn with, µm: ΔL, ΔQ, ΔP.
+    pub sigma_um: [f64; 3],
+    /// Every run.
+    pub runs: Vec<Run>,
+    /// Every figure's distribution.
+    pub distributions: Vec<Distribution>,
+}
+
+/// Why a Monte Carlo cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MonteCarloError {
+    /// No σ to draw truths from.
+    #[error(
+        "the scenario `{0}` has no [truth.random] σ to draw truths from: give dL_sigma_um, dQ_sigma_um (and dP_sigma_um) in µm"
+    )]
+    NoRandomSection(String),
+    /// The run count.
+    #[error("--runs: expected 1 to {MAX_RUNS}, found {0}")]
+    Runs(usize),
+    /// A run failed.
+    #[error("run {run} (seed {seed}): {reason}")]
+    Run {
+        /// Its index.
+        run: usize,
+        /// Its seed.
+        seed: u64,
+        /// Why.
+        reason: StudyError,
+    },
+}
+
+/// The scenario of run `k`: the base scenario with its seed and a truth drawn from its σ.
+pub fn run_scenario(base: &Scenario, seed: u64) -> Scenario {
+    let s = base.random_sigma_um;
+    let mut truth = KinematicParams::zero();
+    let mut rng = Rng::new(seed, streams::DL);
+    for l in &mut truth.dl_mm {
+        *l = rng.normal() * s.dl * 1e-3;
+    }
+    let mut rng = Rng::new(seed, streams::DQ);
+    for q in &mut truth.dq_mm {
+        *q = rng.normal3(s.dq * 1e-3);
+    }
+    let mut rng = Rng::new(seed, streams::DP);
+    let dp_mm: [[f64; 3]; STRUTS] = std::array::from_fn(|_| rng.normal3(s.dp * 1e-3));
+    Scenario {
+        name: format!("{} #{seed}", base.name),
+        seed,
+        truth,
+        platform_errors: PlatformErrors { dp_mm },
+        ..base.clone()
+    }
+}
+
+/// The seed of run `k` of a Monte Carlo seeded `seed`.
+pub fn run_seed(seed: u64, k: usize) -> u64 {
+    seed.wrapping_add(k as u64)
+}
+
+/// Runs `runs` random truths through every scheme, on all cores; `progress` is told each
+/// finished run.
+pub fn monte_carlo(
+    machine: &Machine,
+    plan: &TestPlan,
+    base: &Scenario,
+    runs: usize,
+    seed: u64,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<MonteCarlo, MonteCarloError> {
+    if !(1..=MAX_RUNS).contains(&runs) {
+        return Err(MonteCarloError::Runs(runs));
+    }
+    let s = base.random_sigma_um;
+    if s.dl <= 0.0 && s.dq <= 0.0 {
+        return Err(MonteCarloError::NoRandomSection(base.name.clone()));
+    }
+    let mut options = StudyOptions::standard(plan);
+    options.solver.record_traces = false;
+    let done = AtomicUsize::new(0);
+    let results: Result<Vec<Run>, MonteCarloError> = (0..runs)
+        .into_par_iter()
+        .map(|k| {
+            let seed = run_seed(seed, k);
+            let scenario = run_scenario(base, seed);
+            let study = Study::run(machine.clone(), plan.clone(), scenario, &options, &|_| {})
+                .map_err(|reason| MonteCarloError::Run {
+                    run: k,
+                    seed,
+                    reason,
+                })?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok(Run {
+                seed,
+                schemes: study.results.iter().map(figures_of).collect(),
+            })
+        })
+        .collect();
+    let runs = results?;
+    let distributions = distributions(&runs);
+    Ok(MonteCarlo {
+        seed,
+        sigma_um: [s.dl, s.dq, s.dp],
+        runs,
+        distributions,
+    })
+}
+
+fn figures_of(r: &super::SchemeResult) -> SchemeFigures {
+    let e = &r.evaluation;
+    SchemeFigures {
+        scheme: r.scheme,
+        mean_center_deviation_um: e.mean_center_deviation_um(),
+        max_center_deviation_um: e
+            .positions
+            .iter()
+            .map(|p| p.center_deviation_um)
+            .fold(0.0, f64::max),
+        mean_radial_um: e.mean_radial_um(),
+        mean_circularity_um: e.mean_circularity_um(),
+        flatness_um: e.flatness.flatness_um,
+        parallelity_um: e.parallelity.parallelity_um,
+    }
+}
+
+/// The figures of a scheme by name, for the tables.
+pub const FIGURES: [(&str, fn(&SchemeFigures) -> f64); 6] = [
+    ("mean_center_deviation_um", |f| f.mean_center_deviation_um),
+    ("max_center_deviation_um", |f| f.max_center_deviation_um),
+    ("mean_radial_um", |f| f.mean_radial_um),
+    ("mean_circularity_um", |f| f.mean_circularity_um),
+    ("flatness_um", |f| f.flatness_um),
+    ("parallelity_um", |f| f.parallelity_um),
+];
+
+fn distributions(runs: &[Run]) -> Vec<Distribution> {
+    let mut out = Vec::new();
+    let of = |scheme: Scheme, run: &Run| run.schemes.iter().find(|f| f.scheme == scheme).cloned();
+    for scheme in Scheme::ALL {
+        for (name, get) in FIGURES {
+            let v: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| of(scheme, r))
+                .map(|f| get(&f))
+                .collect();
+            out.extend(distribution(format!("{}.{name}", scheme.key()), v));
+        }
+    }
+    // Proposed against each conventional scheme, run by run (not the mean radial error, which
+    // is near zero for every identification: its ratio would be noise).
+    for other in [Scheme::ConvA, Scheme::ConvB] {
+        for (name, get) in FIGURES.into_iter().filter(|(n, _)| *n != "mean_radial_um") {
+            let v: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| {
+                    let p = get(&of(Scheme::Proposed, r)?);
+                    let o = get(&of(other, r)?);
+                    (o != 0.0).then(|| p / o)
+                })
+                .collect();
+            let name = name.trim_end_matches("_um");
+            out.extend(distribution(format!("proposed/{}.{name}", other.key()), v));
+        }
+    }
+    out
+}
+
+/// Median, 5–95 % and range of `v` (linear interpolation between order statistics).
+fn distribution(figure: String, mut v: Vec<f64>) -> Option<Distribution> {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let x = p * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x - x.floor());
+        let hi = v[(i + 1).min(v.len() - 1)];
+        v[i] + (hi - v[i]) * f
+    };
+    Some(Distribution {
+        figure,
+        median: q(0.5),
+        p5: q(0.05),
+        p95: q(0.95),
+        min: v[0],
+        max: v[v.len() - 1],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::distribution;
+
+    #[test]
+    fn percentiles_interpolate_between_order_statistics() {
+        let d = distribution("x".into(), (1..=101).map(f64::from).collect()).expect("values");
+        assert_eq!(
+            (d.median, d.p5, d.p95, d.min, d.max),
+            (51.0, 6.0, 96.0, 1.0, 101.0)
+        );
+        let d = distribution("y".into(), vec![2.0, 1.0]).expect("values");
+        assert_eq!(d.median, 1.5);
+        assert!(distribution("z".into(), vec![f64::NAN]).is_none());
+    }
+}

@@ -1,0 +1,131 @@
+//! The Monte Carlo of the schemes: deterministic for a seed, truths drawn from the scenario's
+//! σ, the paper's conclusion in the distributions, and the command's files and refusals.
+
+use std::path::Path;
+use std::process::Command;
+
+use hexacal::measurement::{Scenario, TestPlan};
+use hexacal::model::Machine;
+use hexacal::study::montecarlo::{MonteCarloError, monte_carlo, run_scenario};
+
+fn run(runs: usize, seed: u64) -> hexacal::study::montecarlo::MonteCarlo {
+    monte_carlo(
+        &Machine::builtin(),
+        &TestPlan::builtin(),
+        &Scenario::builtin(),
+        runs,
+        seed,
+        &|_| {},
+    )
+    .expect("monte carlo")
+}
+
+#[test]
+fn the_same_seed_gives_the_same_runs_and_another_seed_others() {
+    let a = run(4, 11);
+    let b = run(4, 11);
+    assert_eq!(a, b);
+    let c = run(4, 12);
+    // Runs 1–3 of seed 11 are runs 0–2 of seed 12: the same, run by run.
+    assert_eq!(a.runs[1..], c.runs[..3]);
+    assert_ne!(a.runs[0], c.runs[3]);
+}
+
+#[test]
+fn each_truth_is_drawn_from_the_scenarios_sigma() {
+    let base = Scenario::builtin();
+    let s = base.random_sigma_um;
+    assert_eq!((s.dl, s.dq, s.dp), (50.0, 100.0, 3.0));
+    let (mut sum2, mut n) = (0.0, 0.0);
+    for seed in 0..200 {
+        let t = run_scenario(&base, seed);
+        assert_eq!(t.seed, seed);
+        for q in t.truth.dq_mm {
+            for v in q {
+                sum2 += (v * 1e3).powi(2);
+                n += 1.0;
+            }
+        }
+    }
+    let sigma = (sum2 / n).sqrt();
+    assert!((sigma - 100.0).abs() < 5.0, "ΔQ drawn with σ {sigma} µm");
+}
+
+#[test]
+fn over_random_truths_proposed_beats_the_conventional_schemes_on_centre_deviation() {
+    let mc = run(8, 3);
+    let d = |name: &str| {
+        mc.distributions
+            .iter()
+            .find(|d| d.figure == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .clone()
+    };
+    for f in &mc.distributions {
+        assert!(f.p5 <= f.median && f.median <= f.p95, "{f:?}");
+    }
+    let ratio = d("proposed/conv-a.mean_center_deviation");
+    assert!(ratio.p95 < 1.0, "{ratio:?}");
+    assert!(
+        d("proposed.mean_center_deviation_um").median
+            < d("default.mean_center_deviation_um").median
+    );
+}
+
+#[test]
+fn a_scenario_without_random_sigma_or_a_zero_run_count_is_refused() {
+    let mut s = Scenario::builtin();
+    s.random_sigma_um = Default::default();
+    let e = monte_carlo(&Machine::builtin(), &TestPlan::builtin(), &s, 3, 1, &|_| {});
+    assert!(matches!(e, Err(MonteCarloError::NoRandomSection(_))));
+    assert!(
+        e.err()
+            .is_some_and(|e| e.to_string().contains("[truth.random]"))
+    );
+    let e = monte_carlo(
+        &Machine::builtin(),
+        &TestPlan::builtin(),
+        &Scenario::builtin(),
+        0,
+        1,
+        &|_| {},
+    );
+    assert!(matches!(e, Err(MonteCarloError::Runs(0))));
+}
+
+fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_command_writes_json_and_csv_and_never_over_a_file() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, out, err) = hexacal(
+        &["montecarlo", "--runs", "3", "--json", "--csv", "mc.csv"],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["runs"].as_array().map(Vec::len), Some(3));
+    assert!(v["distributions"].as_array().is_some_and(|d| d.len() > 30));
+    let csv = std::fs::read_to_string(d.join("mc.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 1 + 3 * 4);
+    assert!(csv.starts_with("run,seed,scheme,mean_center_deviation_um"));
+    let (code, _, err) = hexacal(&["montecarlo", "--runs", "3", "--csv", "mc.csv"], d);
+    assert_ne!(code, 0);
+    assert!(err.contains("not overwritten"), "{err}");
+    assert_eq!(std::fs::read_to_string(d.join("mc.csv")).expect("csv"), csv);
+    let (code, _, err) = hexacal(&["montecarlo", "--runs", "0"], d);
+    assert_ne!(code, 0);
+    assert!(err.contains("--runs"), "{err}");
+}
