@@ -129,3 +129,66 @@ fn the_command_writes_json_and_csv_and_never_over_a_file() {
     assert_ne!(code, 0);
     assert!(err.contains("--runs"), "{err}");
 }
+
+#[test]
+fn the_box_plots_come_as_a_plot_and_in_the_report() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, _, err) = hexacal(&["plot", "montecarlo", "--out", "mc.png"], d);
+    assert_ne!(code, 0);
+    assert!(err.contains("--runs"), "{err}");
+    let (code, _, err) = hexacal(
+        &[
+            "plot",
+            "montecarlo",
+            "--cpu",
+            "--runs",
+            "4",
+            "--size",
+            "480x360",
+            "--out",
+            "mc.png",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let img = image::open(d.join("mc.png")).expect("png").to_rgba8();
+    assert_eq!(img.dimensions(), (480, 360));
+    let (code, _, err) = hexacal(
+        &["report", "--cpu", "--montecarlo", "4", "--out", "r.html"],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(d.join("r.html")).expect("report");
+    assert!(html.contains("<h2>Monte Carlo of the schemes</h2>"));
+    assert!(html.contains("proposed/conv-a.mean_center_deviation"));
+}
+
+#[test]
+fn the_app_runs_a_monte_carlo_off_the_ui_thread_and_shows_its_box_plots() {
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    let study = hexacal::study::compute_study(&Default::default()).expect("study");
+    let mut h: Harness<'static, hexacal::app::HexacalApp> = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
+    h.run_steps(2);
+    h.get_by_label("Monte Carlo").click();
+    h.run_steps(2);
+    h.get_by_label_contains("No Monte Carlo yet");
+    h.get_by_label("20").click();
+    h.run_steps(1);
+    h.get_by_label("Run").click();
+    for _ in 0..1000 {
+        h.run_steps(1);
+        if h.state().montecarlo().is_some() {
+            break;
+        }
+        assert!(h.state().error().is_none(), "{:?}", h.state().error());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert_eq!(h.state().montecarlo().map(|m| m.runs.len()), Some(20));
+    h.run_steps(2);
+    h.get_by_label_contains("20 runs from seed 1");
+}

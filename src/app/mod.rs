@@ -8,6 +8,7 @@ mod derived;
 mod dialogs;
 mod focus;
 mod frames;
+mod montecarlo_job;
 mod navigation;
 mod panel;
 pub mod plot_image;
@@ -80,6 +81,8 @@ pub enum PlotTab {
     Iso,
     /// The workspace accuracy map.
     Workspace,
+    /// The Monte Carlo of the schemes as box plots.
+    MonteCarlo,
 }
 
 /// A test's name, circularity and centre deviation (µm) for the test list.
@@ -157,6 +160,12 @@ pub struct HexacalApp {
     polar_calibration: bool,
     /// Whether the polar plot keeps one scale for every iteration and scheme of the test.
     polar_one_scale: bool,
+    /// The Monte Carlo shown in its tab, the one being computed, how many runs to ask for and
+    /// which figure the box plots show (an index into `montecarlo::FIGURES`).
+    montecarlo: Option<Arc<crate::study::montecarlo::MonteCarlo>>,
+    montecarlo_job: Option<montecarlo_job::MonteCarloJob>,
+    montecarlo_runs: usize,
+    montecarlo_figure: usize,
     /// The report being written, while it is.
     report_job: Option<report_export::ReportJob>,
     /// Whether the tabs show their controls (not in a headless plot).
@@ -254,6 +263,10 @@ impl HexacalApp {
             polar_calibration: false,
             polar_one_scale: true,
             report_job: None,
+            montecarlo: None,
+            montecarlo_job: None,
+            montecarlo_runs: 100,
+            montecarlo_figure: 0,
             interactive: true,
             polar_schemes: false,
             polar_division_um: None,
@@ -380,6 +393,7 @@ impl eframe::App for HexacalApp {
         let generation = self.worker.generation();
         self.take_worker_result(&ctx);
         self.take_report_result();
+        self.take_montecarlo_result();
         self.handle_dropped_files(&ctx);
         self.keyboard(&ctx);
         if first_pass {

@@ -37,11 +37,13 @@ pub enum PlotKind {
     Measured,
     /// The workspace accuracy map.
     Workspace,
+    /// The Monte Carlo's box plots (the runs set with [`PlotPainter::set_montecarlo`]).
+    MonteCarlo,
 }
 
 impl PlotKind {
     /// Every kind, with its command-line name.
-    pub const ALL: [(PlotKind, &'static str); 10] = [
+    pub const ALL: [(PlotKind, &'static str); 11] = [
         (PlotKind::Polar, "polar"),
         (PlotKind::Schemes, "schemes"),
         (PlotKind::Convergence, "convergence"),
@@ -52,6 +54,7 @@ impl PlotKind {
         (PlotKind::Iso, "iso"),
         (PlotKind::Measured, "measured"),
         (PlotKind::Workspace, "workspace"),
+        (PlotKind::MonteCarlo, "montecarlo"),
     ];
 
     /// Its command-line name.
@@ -83,6 +86,7 @@ impl PlotKind {
             PlotKind::Iso => PlotTab::Iso,
             PlotKind::Measured => PlotTab::Measured,
             PlotKind::Workspace => PlotTab::Workspace,
+            PlotKind::MonteCarlo => PlotTab::MonteCarlo,
         }
     }
 }
@@ -160,6 +164,11 @@ impl PlotPainter {
     /// The device in use.
     pub fn context(&self) -> &RenderContext {
         &self.gpu
+    }
+
+    /// The Monte Carlo runs the `montecarlo` plot shows.
+    pub fn set_montecarlo(&mut self, mc: Arc<crate::study::montecarlo::MonteCarlo>) {
+        self.app.set_montecarlo(mc);
     }
 
     /// The study plotted.
@@ -285,6 +294,11 @@ impl PlotPainter {
     /// Puts the app in the state the request asks for.
     fn set_up(&mut self, request: &PlotRequest) -> Result<(), PlotError> {
         let app = &mut self.app;
+        if request.kind == PlotKind::MonteCarlo && app.montecarlo().is_none() {
+            return Err(PlotError::Request(
+                "the Monte Carlo plot needs runs (--runs N)".into(),
+            ));
+        }
         if request.kind == PlotKind::Measured && app.study.measured.is_none() {
             return Err(PlotError::Request(
                 "the measured-fit plot needs a study of measured data (--traces DIR)".into(),

@@ -27,6 +27,8 @@ pub struct ReportOptions {
     pub sources: Vec<(String, InputFile)>,
     /// The measurement after the compensation against the one before.
     pub after: Option<VerifyReport>,
+    /// A Monte Carlo of the schemes to add.
+    pub montecarlo: Option<Arc<crate::study::montecarlo::MonteCarlo>>,
     /// Which adapter renders.
     pub adapter: AdapterChoice,
 }
@@ -40,6 +42,9 @@ const VIEW: (u32, u32) = (960, 600);
 pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String, PlotError> {
     let gpu = RenderContext::headless(options.adapter)?;
     let mut painter = PlotPainter::on(gpu.clone(), study.clone());
+    if let Some(mc) = &options.montecarlo {
+        painter.set_montecarlo(mc.clone());
+    }
     let scheme = crate::report::report_scheme(&study, options.scheme);
     let request = |kind, test: Option<String>, size, one_scale| PlotRequest {
         kind,
@@ -127,6 +132,19 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         true,
         format!("{}'s workspace accuracy map", scheme.label()),
     )?;
+    let montecarlo = options
+        .montecarlo
+        .as_ref()
+        .map(|mc| {
+            plot(
+                PlotKind::MonteCarlo,
+                None,
+                WIDE,
+                true,
+                format!("Mean centre deviation over {} random truths", mc.runs.len()),
+            )
+        })
+        .transpose()?;
     let views = views(gpu, &study, scheme)?;
     let inputs = ReportInputs {
         sources: options.sources.clone(),
@@ -140,6 +158,7 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         singular,
         flatness: Some(flatness),
         workspace: Some(workspace),
+        montecarlo: options.montecarlo.clone().zip(montecarlo),
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
         json: serde_json::to_string(&crate::report::json::study_json(&study))
@@ -284,6 +303,7 @@ impl super::HexacalApp {
                         command: "hexacal app: Export report".into(),
                         sources,
                         after: None,
+                        montecarlo: None,
                         adapter: AdapterChoice::Any,
                     };
                     report_html(study, &options).map_err(|e| e.to_string())

@@ -33,6 +33,9 @@ pub struct ReportArgs {
     /// Output file (.html).
     #[arg(long, short, default_value = "report.html")]
     out: PathBuf,
+    /// Add a Monte Carlo of N random truths (box plots and their table).
+    #[arg(long, value_name = "N")]
+    montecarlo: Option<usize>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -131,11 +134,25 @@ pub fn run(a: ReportArgs) -> Result<()> {
         })
         .collect::<Vec<_>>()
         .join(" ");
+    let montecarlo = match a.montecarlo {
+        Some(n) => Some(std::sync::Arc::new(
+            hexacal::study::montecarlo::monte_carlo(
+                &study.machine,
+                &study.plan,
+                &study.scenario,
+                n,
+                1,
+                &|_| {},
+            )?,
+        )),
+        None => None,
+    };
     let options = ReportOptions {
         scheme,
         command,
         sources,
         after,
+        montecarlo,
         adapter: if a.cpu {
             AdapterChoice::Cpu
         } else {

@@ -18,7 +18,8 @@ use super::snapshot::{parse_iteration, parse_size};
 #[derive(Args)]
 pub struct PlotArgs {
     /// The plot: polar, schemes (Fig. 6, the four schemes overlaid), convergence, parameters,
-    /// singular, table3, flatness, iso (ISO 230-4 and diagnostics) or measured.
+    /// singular, table3, flatness, iso (ISO 230-4 and diagnostics), measured, workspace or
+    /// montecarlo (with --runs).
     #[arg(required_unless_present = "all")]
     kind: Option<String>,
     #[command(flatten)]
@@ -54,6 +55,9 @@ pub struct PlotArgs {
     /// Every plot into the folder --out: the study's plots once, a test's plots per test.
     #[arg(long)]
     all: bool,
+    /// Monte Carlo runs for the `montecarlo` plot (random truths from the scenario's σ).
+    #[arg(long, value_name = "N")]
+    runs: Option<usize>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -116,6 +120,20 @@ pub fn run(a: PlotArgs) -> Result<()> {
         );
     }
     super::snapshot::check_iteration(&study, scheme, iteration)?;
+    if kind == Some(PlotKind::MonteCarlo) && a.runs.is_none() {
+        bail!("plot montecarlo: give the number of runs with --runs N");
+    }
+    let montecarlo = match a.runs {
+        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo(
+            &study.machine,
+            &study.plan,
+            &study.scenario,
+            n,
+            1,
+            &|_| {},
+        )?)),
+        None => None,
+    };
     let mut painter = PlotPainter::new(
         study.clone(),
         if a.cpu {
@@ -124,6 +142,9 @@ pub fn run(a: PlotArgs) -> Result<()> {
             AdapterChoice::Any
         },
     )?;
+    if let Some(mc) = &montecarlo {
+        painter.set_montecarlo(mc.clone());
+    }
     let request = |kind, test: Option<String>| PlotRequest {
         kind,
         test,
@@ -155,7 +176,9 @@ pub fn run(a: PlotArgs) -> Result<()> {
     };
     let mut jobs: Vec<(PlotKind, Option<String>, String)> = Vec::new();
     for (kind, name) in PlotKind::ALL {
-        if kind == PlotKind::Measured && study.measured.is_none() {
+        if (kind == PlotKind::Measured && study.measured.is_none())
+            || (kind == PlotKind::MonteCarlo && montecarlo.is_none())
+        {
             continue;
         }
         if kind.per_test() {

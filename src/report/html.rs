@@ -65,6 +65,11 @@ pub struct ReportInputs {
     pub flatness: Option<ReportImage>,
     /// The workspace accuracy map of the report's scheme.
     pub workspace: Option<ReportImage>,
+    /// A Monte Carlo of the schemes and its box plot.
+    pub montecarlo: Option<(
+        std::sync::Arc<crate::study::montecarlo::MonteCarlo>,
+        ReportImage,
+    )>,
     /// The measurement after the compensation against the one before, when there is one.
     pub after: Option<VerifyReport>,
     /// The compensation as sent to the controller: (what it is, its text).
@@ -96,6 +101,7 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
     table3_part(&mut h, study);
     flatness_part(&mut h, study, inputs);
     workspace_part(&mut h, study, inputs);
+    montecarlo_part(&mut h, inputs);
     tests_part(&mut h, study, inputs, scheme);
     views_part(&mut h, inputs);
     identification_part(&mut h, study, inputs, scheme);
@@ -301,6 +307,38 @@ fn workspace_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
         image(h, img, "wide");
     }
     h.push_str("</section>\n");
+}
+
+fn montecarlo_part(h: &mut String, inputs: &ReportInputs) {
+    let Some((mc, img)) = &inputs.montecarlo else {
+        return;
+    };
+    let _ = write!(
+        h,
+        "<section id=\"montecarlo\">\n<h2>Monte Carlo of the schemes</h2>\n<p>{} random truths \
+         (σ ΔL {} µm, ΔQ {} µm, ΔP {} µm, seed {}), each with its own set-up, jig and noise \
+         draws, through all four schemes: the median and 5–95 % of each figure, µm.</p>\n",
+        mc.runs.len(),
+        mc.sigma_um[0],
+        mc.sigma_um[1],
+        mc.sigma_um[2],
+        mc.seed
+    );
+    image(h, img, "wide");
+    h.push_str(
+        "<table class=\"num\"><tr><th>figure</th><th>median</th><th>5 %</th><th>95 %</th></tr>\n",
+    );
+    for d in &mc.distributions {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+            esc(&d.figure),
+            d.median,
+            d.p5,
+            d.p95
+        );
+    }
+    h.push_str("</table>\n</section>\n");
 }
 
 fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme) {

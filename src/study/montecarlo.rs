@@ -55,6 +55,10 @@ pub struct Distribution {
     pub median: f64,
     /// 5th percentile.
     pub p5: f64,
+    /// 25th percentile.
+    pub p25: f64,
+    /// 75th percentile.
+    pub p75: f64,
     /// 95th percentile.
     pub p95: f64,
     /// Smallest.
@@ -74,6 +78,13 @@ pub struct MonteCarlo {
     pub runs: Vec<Run>,
     /// Every figure's distribution.
     pub distributions: Vec<Distribution>,
+}
+
+impl MonteCarlo {
+    /// The distribution of `figure`, if there is one.
+    pub fn distribution(&self, figure: &str) -> Option<&Distribution> {
+        self.distributions.iter().find(|d| d.figure == figure)
+    }
 }
 
 /// Why a Monte Carlo cannot run.
@@ -192,8 +203,11 @@ fn figures_of(r: &super::SchemeResult) -> SchemeFigures {
     }
 }
 
+/// A figure read from one scheme's figures.
+pub type Figure = fn(&SchemeFigures) -> f64;
+
 /// The figures of a scheme by name, for the tables.
-pub const FIGURES: [(&str, fn(&SchemeFigures) -> f64); 6] = [
+pub const FIGURES: [(&str, Figure); 6] = [
     ("mean_center_deviation_um", |f| f.mean_center_deviation_um),
     ("max_center_deviation_um", |f| f.max_center_deviation_um),
     ("mean_radial_um", |f| f.mean_radial_um),
@@ -251,6 +265,8 @@ fn distribution(figure: String, mut v: Vec<f64>) -> Option<Distribution> {
         figure,
         median: q(0.5),
         p5: q(0.05),
+        p25: q(0.25),
+        p75: q(0.75),
         p95: q(0.95),
         min: v[0],
         max: v[v.len() - 1],

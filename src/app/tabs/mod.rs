@@ -7,6 +7,7 @@ mod convergence;
 mod fig7;
 mod iso;
 mod measured;
+mod montecarlo;
 mod parameters;
 mod polar;
 mod singular;
@@ -68,6 +69,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Flatness, "Flatness · parallelity"),
             (PlotTab::Iso, "ISO 230-4 · diagnostics"),
             (PlotTab::Workspace, "Workspace"),
+            (PlotTab::MonteCarlo, "Monte Carlo"),
             (PlotTab::Measured, "Measured fit"),
         ] {
             // Every tab is always listed (greyed where it has nothing to show), so that the
@@ -98,6 +100,7 @@ pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
         PlotTab::Measured => measured::show(app, ui),
         PlotTab::Iso => iso::show(app, ui),
         PlotTab::Workspace => workspace::show(app, ui),
+        PlotTab::MonteCarlo => montecarlo::show(app, ui),
     }
 }
 
