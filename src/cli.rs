@@ -2,6 +2,7 @@
 //! Human tables by default, `--json` for machines. Thin: the work is in the library.
 
 mod capture;
+mod design;
 mod export;
 mod html;
 mod kinematics;
@@ -64,6 +65,9 @@ enum Command {
     Snapshot(Box<SnapshotArgs>),
     /// Run the four schemes over many random truths: the distribution of every Table III figure.
     Montecarlo(Box<montecarlo::MonteCarloArgs>),
+    /// Test plans: design one by observability.
+    #[command(subcommand)]
+    Plan(design::PlanCommand),
     /// Write the calibration report: one self-contained, printable HTML file.
     Report(Box<html::ReportArgs>),
     /// Render one of the app's plots (or all of them) to PNG with no window.
@@ -354,6 +358,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Plot(a)) => plot::run(*a),
         Some(Command::Report(a)) => html::run(*a),
+        Some(Command::Plan(c)) => design::run(c),
         Some(Command::Montecarlo(a)) => montecarlo::run(*a),
         Some(Command::Program(a)) => program::run(a),
         Some(Command::Import(a)) => capture::import(a),

@@ -146,8 +146,13 @@ pub struct ParallelitySpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluationSpec {
-    /// Tests re-run on the jig after calibration (the first one sets the work offset).
+    /// Tests re-run on the jig after calibration (the first one sets the work offset): names of
+    /// the plan's tests or of `tests` below.
     pub positions: Vec<String>,
+    /// Jig tests only the evaluation runs, not the calibration (a designed plan keeps the
+    /// evaluation positions of the plan it started from this way).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tests: Vec<TestSpec>,
     /// Flatness points.
     pub flatness: FlatnessSpec,
     /// Parallelity move.
@@ -358,27 +363,36 @@ impl TestPlan {
             )?;
         }
         let mut seen = std::collections::BTreeSet::new();
-        for (i, t) in self.tests.iter().enumerate() {
+        let all = self
+            .tests
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (format!("tests[{i}]"), t))
+            .chain(
+                self.evaluation
+                    .tests
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| (format!("evaluation.tests[{i}]"), t)),
+            );
+        for (at, t) in all {
             if !seen.insert(t.name.clone()) {
-                return err(format!(
-                    "tests[{i}]: test name \"{}\" appears twice",
-                    t.name
-                ));
+                return err(format!("{at}: test name \"{}\" appears twice", t.name));
             }
             check_finite(
                 path,
-                &format!("tests[{i}] ({}) orientation", t.name),
+                &format!("{at} ({}) orientation", t.name),
                 &[t.a_deg, t.b_deg],
             )?;
             if !self.jig.bores.iter().any(|b| b.number == t.bore) {
                 return err(format!(
-                    "tests[{i}] ({}): bore {} is not on the jig plate",
+                    "{at} ({}): bore {} is not on the jig plate",
                     t.name, t.bore
                 ));
             }
             if !self.z_levels.iter().any(|z| z.level == t.z_level) {
                 return err(format!(
-                    "tests[{i}] ({}): z_level {} is not defined in z_levels",
+                    "{at} ({}): z_level {} is not defined in z_levels",
                     t.name, t.z_level
                 ));
             }
@@ -451,7 +465,11 @@ impl TestPlan {
 
     /// Resolves a test by name.
     pub fn resolve(&self, name: &str) -> Option<ResolvedTest> {
-        let t = self.tests.iter().find(|t| t.name == name)?;
+        let t = self
+            .tests
+            .iter()
+            .chain(&self.evaluation.tests)
+            .find(|t| t.name == name)?;
         self.resolve_spec(t)
     }
 
@@ -468,7 +486,8 @@ impl TestPlan {
             .collect()
     }
 
-    fn resolve_spec(&self, t: &TestSpec) -> Option<ResolvedTest> {
+    /// Resolves one test specification against the jig and the Z levels.
+    pub fn resolve_spec(&self, t: &TestSpec) -> Option<ResolvedTest> {
         let bore = self.jig.bores.iter().find(|b| b.number == t.bore)?;
         let level = self.z_levels.iter().find(|z| z.level == t.z_level)?;
         let holder = self.jig.holders.get(&level.holder)?;

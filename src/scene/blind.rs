@@ -89,7 +89,6 @@ pub fn shown_shift(study: &Study, view: &ViewState) -> Option<ParamVector> {
 /// Where the fixed ball is: under the spindle as the machine `real` places it (conventional
 /// set-up), or in the jig's bore.
 pub fn fixed_ball(
-    machine: &Machine,
     test: &ResolvedTest,
     scheme: Scheme,
     controller: &StrutModel,
@@ -97,7 +96,6 @@ pub fn fixed_ball(
 ) -> [f64; 3] {
     if scheme.ball_under_spindle() {
         let centre = test.center_pose();
-        let _ = machine;
         if let Ok(s) = real.realise(&controller.command(&centre), &centre) {
             let p = s.pose.position;
             return [p.x, p.y, p.z];
@@ -125,7 +123,7 @@ fn first_order_reading_um(
             .ok()?
             .pose
             .position;
-        let ball = fixed_ball(machine, test, scheme, &controller, &real);
+        let ball = fixed_ball(test, scheme, &controller, &real);
         Some((tip - nalgebra::Vector3::from(ball)).norm())
     };
     Some((reading(1.0)? - reading(-1.0)?) / 2.0 * 1e3)

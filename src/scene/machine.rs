@@ -179,7 +179,7 @@ pub(super) fn add_machine(
         // Holder in the test's bore, carrying the fixed ball (along a blind direction of a
         // conventional scheme, the ball is set under the spindle: it moves with the machine).
         let b = if view.blind.is_some() {
-            super::blind::fixed_ball(machine, test, view.scheme, &controller, &real)
+            super::blind::fixed_ball(test, view.scheme, &controller, &real)
         } else {
             test.center_mm
         };

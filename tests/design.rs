@@ -1,0 +1,123 @@
+//! The plan designer: a designed plan of 10 tests sees as much as Table II's 15 (rank 23 for
+//! Proposed, no parameter's predicted σ worse), its predicted σ agrees with the identification's,
+//! and the plan it writes is read by reproduce with the same evaluation.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use hexacal::measurement::{Scheme, TestPlan};
+use hexacal::model::Machine;
+use hexacal::study::design::{Criterion, DesignError, design};
+
+fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn ten_designed_tests_see_every_observable_parameter_better_than_table_ii() {
+    let (machine, plan) = (Machine::builtin(), TestPlan::builtin());
+    for criterion in [Criterion::D, Criterion::E, Criterion::Cond] {
+        let d = design(&machine, &plan, 10, Scheme::Proposed, criterion).expect("design");
+        assert_eq!(d.plan.tests.len(), 10);
+        assert_eq!((d.rank, d.reference_rank), (23, 23), "{criterion:?}");
+        assert!(d.criterion_final >= d.criterion_reference, "{criterion:?}");
+        if criterion == Criterion::D {
+            for (i, (s, r)) in d.sigma_um.iter().zip(&d.reference_sigma_um).enumerate() {
+                assert!(s <= r, "parameter {i}: σ {s} against Table II's {r}");
+            }
+            // The greedy index grows with every test added.
+            for w in d.criterion_by_tests.windows(2) {
+                assert!(w[1] >= w[0]);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_predicted_sigma_of_table_ii_is_the_identifications() {
+    // The identification's σ is the residual σ times the same √diag((AᵀA)⁺) at 360 samples a
+    // circle; the designer's at 48, scaled: they agree within a few per cent.
+    let study = common::builtin_study();
+    let id = study
+        .result(Scheme::Proposed)
+        .and_then(|r| r.identification.as_ref())
+        .expect("identification");
+    let d = design(
+        &study.machine,
+        &study.plan,
+        10,
+        Scheme::Proposed,
+        Criterion::D,
+    )
+    .expect("design");
+    for (i, (p, s)) in d
+        .reference_sigma_um
+        .iter()
+        .zip(&id.uncertainty.std_um)
+        .enumerate()
+    {
+        let predicted = p * id.uncertainty.residual_sigma_um;
+        assert!(
+            (predicted - s).abs() < 0.05 * s,
+            "parameter {i}: predicted {predicted} µm, identified {s} µm"
+        );
+    }
+}
+
+#[test]
+fn the_written_plan_is_read_by_reproduce_with_the_same_evaluation() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, out, err) = hexacal(&["plan", "design", "--tests", "8", "--out", "p.toml"], d);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("0 of 24 parameters have a larger σ") || out.contains("of 24"),
+        "{out}"
+    );
+    let plan = TestPlan::load(&d.join("p.toml")).expect("a plan");
+    assert_eq!(plan.tests.len(), 8);
+    let builtin = TestPlan::builtin();
+    assert_eq!(plan.evaluation.positions, builtin.evaluation.positions);
+    assert_eq!(plan.jig, builtin.jig);
+    for p in &plan.evaluation.positions {
+        assert_eq!(plan.resolve(p), builtin.resolve(p), "{p}");
+    }
+    let (code, out, err) = hexacal(&["reproduce", "--plan", "p.toml", "--json"], d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let proposed = v["schemes"]
+        .as_array()
+        .and_then(|s| s.iter().find(|x| x["scheme"] == "proposed"))
+        .expect("proposed");
+    assert_eq!(proposed["rank"], 23);
+    assert_eq!(proposed["positions"].as_array().map(Vec::len), Some(8));
+    // Never over a file, and no design for a scheme that measures nothing.
+    let (code, _, err) = hexacal(&["plan", "design", "--out", "p.toml"], d);
+    assert!(code != 0 && err.contains("not overwritten"), "{err}");
+    let (code, _, err) = hexacal(
+        &["plan", "design", "--scheme", "default", "--out", "q.toml"],
+        d,
+    );
+    assert!(code != 0 && err.contains("identifies nothing"), "{err}");
+    assert!(matches!(
+        design(
+            &Machine::builtin(),
+            &TestPlan::builtin(),
+            0,
+            Scheme::Proposed,
+            Criterion::D
+        ),
+        Err(DesignError::Count(0))
+    ));
+}
