@@ -121,3 +121,51 @@ fn the_written_plan_is_read_by_reproduce_with_the_same_evaluation() {
         Err(DesignError::Count(0))
     ));
 }
+
+#[test]
+fn the_design_comes_as_a_plot_in_the_report_and_in_the_app() {
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, _, err) = hexacal(&["plot", "plan", "--out", "p.png"], d);
+    assert!(code != 0 && err.contains("--design"), "{err}");
+    let (code, _, err) = hexacal(
+        &[
+            "plot", "plan", "--cpu", "--design", "6", "--size", "480x400", "--out", "p.png",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(d.join("p.png").is_file());
+    let (code, _, err) = hexacal(&["report", "--cpu", "--design", "6", "--out", "r.html"], d);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(d.join("r.html")).expect("report");
+    assert!(html.contains("<h2>A designed plan</h2>") && html.contains("<td>p6</td>"));
+    // The app: design, then save the plan through the dialog; it reads back.
+    let study = common::builtin_study().clone();
+    let mut h: Harness<'static, hexacal::app::HexacalApp> = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
+    h.run_steps(2);
+    h.get_by_label("Plan designer").click();
+    h.run_steps(2);
+    h.get_by_label("Design").click();
+    h.run_steps(3);
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+    h.get_by_label_contains("10 tests for Proposed from 243 candidates");
+    h.state_mut()
+        .set_path_field(1, &d.join("x.toml").display().to_string());
+    h.run_steps(1);
+    h.get_by_label("Save plan…").click();
+    h.run_steps(3);
+    h.get_by_label("Save here").click();
+    h.run_steps(3);
+    let plan = TestPlan::load(&d.join("hexacal-plan-designed.toml")).expect("the saved plan");
+    assert_eq!(plan.tests.len(), 10);
+    assert_eq!(
+        plan.evaluation.positions,
+        TestPlan::builtin().evaluation.positions
+    );
+}

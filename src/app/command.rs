@@ -42,6 +42,8 @@ pub enum Command {
     ExportReport,
     /// Write the HTML report of the study shown to this file.
     ExportReportTo(std::path::PathBuf),
+    /// Save the designed plan to this file.
+    SavePlanTo(std::path::PathBuf),
     /// Open a file dialog.
     OpenDialog(super::dialogs::DialogPurpose),
     /// Recompute with an edited scenario.
@@ -100,6 +102,7 @@ impl HexacalApp {
             Command::SaveScenarioTo(path) => super::panel::save_scenario(self, &path),
             Command::ExportReport => self.open_dialog(super::dialogs::DialogPurpose::ExportReport),
             Command::ExportReportTo(path) => self.export_report(path),
+            Command::SavePlanTo(path) => self.save_design(&path),
             Command::OpenDialog(purpose) => self.open_dialog(purpose),
             Command::WhatIf(scenario) => {
                 let inputs = StudyInputs {

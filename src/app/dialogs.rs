@@ -18,6 +18,8 @@ pub enum DialogPurpose {
     SaveScenario,
     /// Where to write the HTML report.
     ExportReport,
+    /// Where to save the designed plan.
+    SavePlan,
 }
 
 /// The open dialog and what it is for.
@@ -51,6 +53,10 @@ impl HexacalApp {
                     self.study.scenario.seed
                 ))
                 .initial_path(PathBuf::from(".")),
+            DialogPurpose::SavePlan => FileDialog::save_file()
+                .title("Save the designed plan (TOML)")
+                .default_filename("hexacal-plan-designed.toml".to_string())
+                .initial_path(start_folder(&self.paths[1])),
             DialogPurpose::ExportReport => FileDialog::save_file()
                 .title("Export the calibration report (HTML)")
                 .default_filename(format!("hexacal-report-{}.html", self.study.machine.name))
@@ -83,6 +89,7 @@ impl HexacalApp {
                     }
                     DialogPurpose::SaveScenario => self.push(Command::SaveScenarioTo(path)),
                     DialogPurpose::ExportReport => self.push(Command::ExportReportTo(path)),
+                    DialogPurpose::SavePlan => self.push(Command::SavePlanTo(path)),
                 }
             }
         } else if !open.dialog.visible() {

@@ -5,7 +5,7 @@
 mod command;
 mod curves;
 mod derived;
-mod dialogs;
+pub(crate) mod dialogs;
 mod focus;
 mod frames;
 mod montecarlo_job;
@@ -83,6 +83,8 @@ pub enum PlotTab {
     Workspace,
     /// The Monte Carlo of the schemes as box plots.
     MonteCarlo,
+    /// The plan designer.
+    Plan,
 }
 
 /// A test's name, circularity and centre deviation (µm) for the test list.
@@ -166,6 +168,10 @@ pub struct HexacalApp {
     montecarlo_job: Option<montecarlo_job::MonteCarloJob>,
     montecarlo_runs: usize,
     montecarlo_figure: usize,
+    /// The plan designed in the Plan tab, how many tests to pick and by which index.
+    design: Option<Arc<crate::study::design::Design>>,
+    design_tests: usize,
+    design_criterion: crate::study::design::Criterion,
     /// The report being written, while it is.
     report_job: Option<report_export::ReportJob>,
     /// Whether the tabs show their controls (not in a headless plot).
@@ -263,6 +269,9 @@ impl HexacalApp {
             polar_calibration: false,
             polar_one_scale: true,
             report_job: None,
+            design: None,
+            design_tests: 10,
+            design_criterion: crate::study::design::Criterion::D,
             montecarlo: None,
             montecarlo_job: None,
             montecarlo_runs: 100,

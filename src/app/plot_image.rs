@@ -39,11 +39,13 @@ pub enum PlotKind {
     Workspace,
     /// The Monte Carlo's box plots (the runs set with [`PlotPainter::set_montecarlo`]).
     MonteCarlo,
+    /// The plan designer (the design set with [`PlotPainter::set_design`]).
+    Plan,
 }
 
 impl PlotKind {
     /// Every kind, with its command-line name.
-    pub const ALL: [(PlotKind, &'static str); 11] = [
+    pub const ALL: [(PlotKind, &'static str); 12] = [
         (PlotKind::Polar, "polar"),
         (PlotKind::Schemes, "schemes"),
         (PlotKind::Convergence, "convergence"),
@@ -55,6 +57,7 @@ impl PlotKind {
         (PlotKind::Measured, "measured"),
         (PlotKind::Workspace, "workspace"),
         (PlotKind::MonteCarlo, "montecarlo"),
+        (PlotKind::Plan, "plan"),
     ];
 
     /// Its command-line name.
@@ -87,6 +90,7 @@ impl PlotKind {
             PlotKind::Measured => PlotTab::Measured,
             PlotKind::Workspace => PlotTab::Workspace,
             PlotKind::MonteCarlo => PlotTab::MonteCarlo,
+            PlotKind::Plan => PlotTab::Plan,
         }
     }
 }
@@ -169,6 +173,11 @@ impl PlotPainter {
     /// The Monte Carlo runs the `montecarlo` plot shows.
     pub fn set_montecarlo(&mut self, mc: Arc<crate::study::montecarlo::MonteCarlo>) {
         self.app.set_montecarlo(mc);
+    }
+
+    /// The design the `plan` plot shows.
+    pub fn set_design(&mut self, d: Arc<crate::study::design::Design>) {
+        self.app.set_design(d);
     }
 
     /// The study plotted.
@@ -294,6 +303,11 @@ impl PlotPainter {
     /// Puts the app in the state the request asks for.
     fn set_up(&mut self, request: &PlotRequest) -> Result<(), PlotError> {
         let app = &mut self.app;
+        if request.kind == PlotKind::Plan && app.design.is_none() {
+            return Err(PlotError::Request(
+                "the plan plot needs a design (--design N)".into(),
+            ));
+        }
         if request.kind == PlotKind::MonteCarlo && app.montecarlo().is_none() {
             return Err(PlotError::Request(
                 "the Monte Carlo plot needs runs (--runs N)".into(),

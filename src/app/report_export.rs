@@ -29,6 +29,8 @@ pub struct ReportOptions {
     pub after: Option<VerifyReport>,
     /// A Monte Carlo of the schemes to add.
     pub montecarlo: Option<Arc<crate::study::montecarlo::MonteCarlo>>,
+    /// A designed plan to add.
+    pub design: Option<Arc<crate::study::design::Design>>,
     /// Which adapter renders.
     pub adapter: AdapterChoice,
 }
@@ -44,6 +46,9 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
     let mut painter = PlotPainter::on(gpu.clone(), study.clone());
     if let Some(mc) = &options.montecarlo {
         painter.set_montecarlo(mc.clone());
+    }
+    if let Some(d) = &options.design {
+        painter.set_design(d.clone());
     }
     let scheme = crate::report::report_scheme(&study, options.scheme);
     let request = |kind, test: Option<String>, size, one_scale| PlotRequest {
@@ -145,6 +150,19 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
             )
         })
         .transpose()?;
+    let design = options
+        .design
+        .as_ref()
+        .map(|d| {
+            plot(
+                PlotKind::Plan,
+                None,
+                WIDE,
+                true,
+                format!("{} tests designed for {}", d.chosen.len(), d.scheme.label()),
+            )
+        })
+        .transpose()?;
     let views = views(gpu, &study, scheme)?;
     let inputs = ReportInputs {
         sources: options.sources.clone(),
@@ -159,6 +177,7 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         flatness: Some(flatness),
         workspace: Some(workspace),
         montecarlo: options.montecarlo.clone().zip(montecarlo),
+        design: options.design.clone().zip(design),
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
         json: serde_json::to_string(&crate::report::json::study_json(&study))
@@ -304,6 +323,7 @@ impl super::HexacalApp {
                         sources,
                         after: None,
                         montecarlo: None,
+                        design: None,
                         adapter: AdapterChoice::Any,
                     };
                     report_html(study, &options).map_err(|e| e.to_string())

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 
 use hexacal::measurement::Scheme;
 use hexacal::model::params::{PARAM_COUNT, param_name};
-use hexacal::study::design::{Criterion, design};
+use hexacal::study::design::{Criterion, design, design_toml};
 
 #[derive(Subcommand)]
 pub enum PlanCommand {
@@ -77,20 +77,8 @@ pub fn run(c: PlanCommand) -> Result<()> {
     let machine = super::machine_or_builtin(&a.machine)?;
     let plan = super::plan_or_builtin(&a.plan)?;
     let d = design(&machine, &plan, a.tests, scheme, criterion)?;
-    let text = toml::to_string(&d.plan).context("writing the plan")?;
-    let header = format!(
-        "# {}\n# written by hexacal {} (`hexacal plan design`); the evaluation keeps the starting \
-         plan's positions as jig-only tests.\n",
-        d.plan.description,
-        env!("CARGO_PKG_VERSION")
-    );
-    // What is written must read back as the designed plan.
-    let back = hexacal::measurement::TestPlan::from_toml_str(&a.out, &text)?;
-    if back != d.plan {
-        bail!("the designed plan does not read back as written");
-    }
-    std::fs::write(&a.out, format!("{header}{text}"))
-        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    let text = design_toml(&d).map_err(|e| anyhow::anyhow!("{}: {e}", a.out.display()))?;
+    std::fs::write(&a.out, text).with_context(|| format!("{}: cannot write", a.out.display()))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&d)?);
         return Ok(());

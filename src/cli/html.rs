@@ -36,6 +36,9 @@ pub struct ReportArgs {
     /// Add a Monte Carlo of N random truths (box plots and their table).
     #[arg(long, value_name = "N")]
     montecarlo: Option<usize>,
+    /// Add a plan of N tests designed for the report's scheme (D-optimal).
+    #[arg(long, value_name = "N")]
+    design: Option<usize>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -147,12 +150,23 @@ pub fn run(a: ReportArgs) -> Result<()> {
         )),
         None => None,
     };
+    let design = match a.design {
+        Some(n) => Some(std::sync::Arc::new(hexacal::study::design::design(
+            &study.machine,
+            &study.plan,
+            n,
+            hexacal::report::report_scheme(&study, scheme),
+            hexacal::study::design::Criterion::D,
+        )?)),
+        None => None,
+    };
     let options = ReportOptions {
         scheme,
         command,
         sources,
         after,
         montecarlo,
+        design,
         adapter: if a.cpu {
             AdapterChoice::Cpu
         } else {

@@ -18,8 +18,8 @@ use super::snapshot::{parse_iteration, parse_size};
 #[derive(Args)]
 pub struct PlotArgs {
     /// The plot: polar, schemes (Fig. 6, the four schemes overlaid), convergence, parameters,
-    /// singular, table3, flatness, iso (ISO 230-4 and diagnostics), measured, workspace or
-    /// montecarlo (with --runs).
+    /// singular, table3, flatness, iso (ISO 230-4 and diagnostics), measured, workspace,
+    /// montecarlo (with --runs) or plan (with --design).
     #[arg(required_unless_present = "all")]
     kind: Option<String>,
     #[command(flatten)]
@@ -58,6 +58,9 @@ pub struct PlotArgs {
     /// Monte Carlo runs for the `montecarlo` plot (random truths from the scenario's σ).
     #[arg(long, value_name = "N")]
     runs: Option<usize>,
+    /// Tests to design for the `plan` plot (D-optimal, for --scheme).
+    #[arg(long, value_name = "N")]
+    design: Option<usize>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -145,6 +148,24 @@ pub fn run(a: PlotArgs) -> Result<()> {
     if let Some(mc) = &montecarlo {
         painter.set_montecarlo(mc.clone());
     }
+    if kind == Some(PlotKind::Plan) && a.design.is_none() {
+        bail!("plot plan: give the number of tests to design with --design N");
+    }
+    let designed = a.design.is_some();
+    if let Some(n) = a.design {
+        let for_scheme = if scheme == Scheme::Default {
+            Scheme::Proposed
+        } else {
+            scheme
+        };
+        painter.set_design(Arc::new(hexacal::study::design::design(
+            &study.machine,
+            &study.plan,
+            n,
+            for_scheme,
+            hexacal::study::design::Criterion::D,
+        )?));
+    }
     let request = |kind, test: Option<String>| PlotRequest {
         kind,
         test,
@@ -178,6 +199,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
     for (kind, name) in PlotKind::ALL {
         if (kind == PlotKind::Measured && study.measured.is_none())
             || (kind == PlotKind::MonteCarlo && montecarlo.is_none())
+            || (kind == PlotKind::Plan && !designed)
         {
             continue;
         }

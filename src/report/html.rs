@@ -65,6 +65,8 @@ pub struct ReportInputs {
     pub flatness: Option<ReportImage>,
     /// The workspace accuracy map of the report's scheme.
     pub workspace: Option<ReportImage>,
+    /// A designed plan and the Plan tab's picture of it.
+    pub design: Option<(std::sync::Arc<crate::study::design::Design>, ReportImage)>,
     /// A Monte Carlo of the schemes and its box plot.
     pub montecarlo: Option<(
         std::sync::Arc<crate::study::montecarlo::MonteCarlo>,
@@ -102,6 +104,7 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
     flatness_part(&mut h, study, inputs);
     workspace_part(&mut h, study, inputs);
     montecarlo_part(&mut h, inputs);
+    super::html_parts::design_part(&mut h, inputs);
     tests_part(&mut h, study, inputs, scheme);
     views_part(&mut h, inputs);
     identification_part(&mut h, study, inputs, scheme);
@@ -116,7 +119,7 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
     h
 }
 
-fn image(h: &mut String, img: &ReportImage, class: &str) {
+pub(super) fn image(h: &mut String, img: &ReportImage, class: &str) {
     let data = base64::engine::general_purpose::STANDARD.encode(&img.png);
     let _ = writeln!(
         h,

@@ -183,3 +183,44 @@ pub fn blind_sentence(scheme: Scheme, name: &str) -> String {
             .into()
     }
 }
+
+/// A designed plan: its tests, and each parameter's predicted σ beside the study's plan's.
+pub(super) fn design_part(h: &mut String, inputs: &super::ReportInputs) {
+    let Some((d, img)) = &inputs.design else {
+        return;
+    };
+    let _ = write!(
+        h,
+        "<section id=\"design\">\n<h2>A designed plan</h2>\n<p>{} tests for {} picked from {} \
+         candidates (every bore × Z level × A, B reachable all round the circle) by a greedy start \
+         and exchange on the D-optimal index of the column-scaled sensitivity: rank {} (this \
+         study's plan: {}).</p>\n",
+        d.chosen.len(),
+        d.scheme.label(),
+        d.candidates.len(),
+        d.rank,
+        d.reference_rank
+    );
+    super::html::image(h, img, "wide");
+    h.push_str("<table class=\"num\"><tr><th>test</th><th>bore</th><th>Z level</th><th>A °</th><th>B °</th></tr>\n");
+    for t in &d.plan.tests {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:+.0}</td><td>{:+.0}</td></tr>",
+            esc(&t.name),
+            t.bore,
+            t.z_level,
+            t.a_deg,
+            t.b_deg
+        );
+    }
+    h.push_str("</table>\n<table class=\"num\"><tr><th>σ per µm of noise</th><th>designed</th><th>this study's plan</th></tr>\n");
+    for (i, (s, r)) in d.sigma_um.iter().zip(&d.reference_sigma_um).enumerate() {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{s:.3}</td><td>{r:.3}</td></tr>",
+            crate::model::params::param_name(i)
+        );
+    }
+    h.push_str("</table>\n</section>\n");
+}

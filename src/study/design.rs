@@ -388,3 +388,20 @@ pub fn design(
         plan: out_plan,
     })
 }
+
+/// The designed plan as the TOML file that `reproduce`, `calibrate` and the app read, headed by
+/// how it was made; checked to read back as the plan.
+pub fn design_toml(d: &Design) -> Result<String, String> {
+    let text = toml::to_string(&d.plan).map_err(|e| e.to_string())?;
+    let back = TestPlan::from_toml_str(std::path::Path::new("designed plan"), &text)
+        .map_err(|e| e.to_string())?;
+    if back != d.plan {
+        return Err("the designed plan does not read back as written".into());
+    }
+    Ok(format!(
+        "# {}\n# written by hexacal {} (`hexacal plan design`); the evaluation keeps the starting \
+         plan's positions as jig-only tests.\n{text}",
+        d.plan.description,
+        env!("CARGO_PKG_VERSION")
+    ))
+}

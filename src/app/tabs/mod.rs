@@ -9,6 +9,7 @@ mod iso;
 mod measured;
 mod montecarlo;
 mod parameters;
+mod plan;
 mod polar;
 mod singular;
 mod table3;
@@ -70,6 +71,7 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             (PlotTab::Iso, "ISO 230-4 · diagnostics"),
             (PlotTab::Workspace, "Workspace"),
             (PlotTab::MonteCarlo, "Monte Carlo"),
+            (PlotTab::Plan, "Plan designer"),
             (PlotTab::Measured, "Measured fit"),
         ] {
             // Every tab is always listed (greyed where it has nothing to show), so that the
@@ -101,6 +103,7 @@ pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
         PlotTab::Iso => iso::show(app, ui),
         PlotTab::Workspace => workspace::show(app, ui),
         PlotTab::MonteCarlo => montecarlo::show(app, ui),
+        PlotTab::Plan => plan::show(app, ui),
     }
 }
 
