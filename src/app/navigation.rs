@@ -65,6 +65,10 @@ impl HexacalApp {
 
     /// Selects a scheme.
     pub fn select_scheme(&mut self, scheme: Scheme) {
+        // Another scheme has other blind directions: the one shown stops.
+        if scheme != self.view.scheme {
+            self.show_blind(None);
+        }
         self.view.scheme = scheme;
     }
 
