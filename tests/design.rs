@@ -169,3 +169,38 @@ fn the_design_comes_as_a_plot_in_the_report_and_in_the_app() {
         TestPlan::builtin().evaluation.positions
     );
 }
+
+#[test]
+fn the_3d_view_draws_each_chosen_test_on_its_ball_among_the_candidates() {
+    let study = common::builtin_study();
+    let d = design(
+        &study.machine,
+        &study.plan,
+        10,
+        Scheme::Proposed,
+        Criterion::D,
+    )
+    .expect("design");
+    let overlay = hexacal::scene::overlay_of(&d.plan, &d.candidates);
+    // 9 bores × 2 holder heights.
+    assert_eq!(overlay.candidates.len(), 18);
+    assert_eq!(overlay.chosen.len(), 10);
+    for (m, t) in overlay.chosen.iter().zip(&d.plan.tests) {
+        let r = d.plan.resolve_spec(t).expect("resolves");
+        assert!((m.ball.z as f64 - r.center_mm[2]).abs() < 1e-3);
+        // A tilted tool axis leans by the tilt; an upright one points up.
+        let tilt = m.axis.z.clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(
+            tilt <= 15.0 && (t.a_deg != 0.0 || t.b_deg != 0.0) == (tilt > 1.0),
+            "{t:?}"
+        );
+    }
+    let mut view = hexacal::scene::ViewState::default();
+    let without = hexacal::scene::build(study, &view).expect("scene");
+    view.plan = Some(std::sync::Arc::new(overlay.clone()));
+    let with = hexacal::scene::build(study, &view).expect("scene");
+    assert_eq!(
+        with.meshes.len() - without.meshes.len(),
+        overlay.candidates.len() + 3 * overlay.chosen.len()
+    );
+}

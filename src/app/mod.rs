@@ -170,6 +170,8 @@ pub struct HexacalApp {
     montecarlo_figure: usize,
     /// The plan designed in the Plan tab, how many tests to pick and by which index.
     design: Option<Arc<crate::study::design::Design>>,
+    /// What the 3D view draws of it while the Plan designer tab is shown.
+    design_overlay: Option<Arc<scene::PlanOverlay>>,
     design_tests: usize,
     design_criterion: crate::study::design::Criterion,
     /// The report being written, while it is.
@@ -270,6 +272,7 @@ impl HexacalApp {
             polar_one_scale: true,
             report_job: None,
             design: None,
+            design_overlay: None,
             design_tests: 10,
             design_criterion: crate::study::design::Criterion::D,
             montecarlo: None,

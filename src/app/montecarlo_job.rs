@@ -85,7 +85,7 @@ impl HexacalApp {
         ) {
             Ok(d) => {
                 self.status = format!("designed {} tests for {}", d.chosen.len(), scheme.label());
-                self.design = Some(Arc::new(d));
+                self.set_design(Arc::new(d));
             }
             Err(e) => self.error = Some(format!("plan design: {e}")),
         }
@@ -108,6 +108,7 @@ impl HexacalApp {
 
     /// Shows this design in the Plan tab (as `hexacal plot plan` does).
     pub fn set_design(&mut self, d: Arc<crate::study::design::Design>) {
+        self.design_overlay = Some(Arc::new(crate::scene::overlay_of(&d.plan, &d.candidates)));
         self.design = Some(d);
     }
 }

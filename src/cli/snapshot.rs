@@ -87,6 +87,9 @@ pub struct SnapshotArgs {
     /// Frames of a motion animation.
     #[arg(long, default_value_t = 36)]
     frames: usize,
+    /// Draw a plan of N tests designed for the scheme on the jig (D-optimal).
+    #[arg(long, value_name = "N")]
+    design: Option<usize>,
     /// Use only a CPU (software) adapter, as the image tests do.
     #[arg(long)]
     cpu: bool,
@@ -206,6 +209,7 @@ fn parse_view(a: &SnapshotArgs) -> Result<ViewState> {
         colouring,
         layers: parse_layers(&a.hide, &a.show)?,
         blind: None,
+        plan: None,
     })
 }
 
@@ -280,6 +284,25 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     let study =
         Study::run(machine, plan, scenario, &options, &|_| {}).context("running the study")?;
     check_iteration(&study, view.scheme, view.iteration)?;
+    let mut view = view;
+    if let Some(n) = a.design {
+        let for_scheme = if view.scheme == Scheme::Default {
+            Scheme::Proposed
+        } else {
+            view.scheme
+        };
+        let d = hexacal::study::design::design(
+            &study.machine,
+            &study.plan,
+            n,
+            for_scheme,
+            hexacal::study::design::Criterion::D,
+        )?;
+        view.plan = Some(std::sync::Arc::new(hexacal::scene::overlay_of(
+            &d.plan,
+            &d.candidates,
+        )));
+    }
     let mut shots = Snapshotter::new(if a.cpu {
         AdapterChoice::Cpu
     } else {

@@ -10,6 +10,7 @@ mod camera;
 mod machine;
 mod occlusion;
 mod overlays;
+mod plan;
 mod screen;
 mod workspace;
 
@@ -18,6 +19,7 @@ pub use blind::{BLIND_STEP_UM, BlindView, ShownDirection, directions as shown_di
 pub use camera::{Camera, CameraPreset};
 pub use occlusion::visible_from;
 pub use overlays::{nice_scale_um, trajectory_points};
+pub use plan::{PlanMark, PlanOverlay, overlay_of};
 pub use screen::{TriadAxis, legend_panels, triad_axes, triad_origin};
 
 use glam::{Mat4, Quat, Vec2, Vec3};
@@ -262,6 +264,8 @@ pub struct ViewState {
     pub layers: Layers,
     /// The machine moved along a blind (or the weakest observable) direction, when shown.
     pub blind: Option<BlindView>,
+    /// A designed plan drawn on the jig, when shown.
+    pub plan: Option<std::sync::Arc<PlanOverlay>>,
 }
 
 /// Default magnification: 100 µm reads as 50 mm against the 150 mm circle.
@@ -281,6 +285,7 @@ impl Default for ViewState {
             colouring: StrutColouring::StrokeUse,
             layers: Layers::default(),
             blind: None,
+            plan: None,
         }
     }
 }
@@ -355,6 +360,9 @@ pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
     }
     if view.layers.labels {
         blind::add_text(&mut scene, study, &test, view);
+    }
+    if let Some(p) = &view.plan {
+        plan::add_plan(&mut scene, p);
     }
     Ok(scene)
 }

@@ -87,6 +87,12 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     });
     super::panel::section_gap(ui);
     let tab = app.tab;
+    // The 3D view draws the designed plan on the jig while its tab is shown.
+    app.view.plan = if tab == PlotTab::Plan {
+        app.design_overlay.clone()
+    } else {
+        None
+    };
     show_tab(app, ui, tab);
 }
 
