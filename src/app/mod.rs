@@ -5,6 +5,7 @@
 mod command;
 mod curves;
 mod derived;
+mod design_job;
 pub(crate) mod dialogs;
 mod focus;
 mod frames;
