@@ -4,31 +4,12 @@
 use std::path::Path;
 use std::process::Command;
 
-fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+
+use common::{fails_with, hexacal};
 
 fn asset(rel: &str) -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).expect("asset")
-}
-
-/// Expects a failure whose message contains every fragment.
-fn fails_with(args: &[&str], dir: &Path, fragments: &[&str]) {
-    let (code, _, err) = hexacal(args, dir);
-    assert_ne!(code, 0, "{args:?} should fail");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    for f in fragments {
-        assert!(err.contains(f), "{args:?}: expected `{f}` in: {err}");
-    }
 }
 
 #[test]

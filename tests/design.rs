@@ -4,25 +4,11 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
+use common::hexacal;
 
 use hexacal::measurement::{Scheme, TestPlan};
 use hexacal::model::Machine;
 use hexacal::study::design::{Criterion, DesignError, design};
-
-fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn ten_designed_tests_see_every_observable_parameter_better_than_table_ii() {

@@ -1,8 +1,9 @@
 //! The Monte Carlo of the schemes: deterministic for a seed, truths drawn from the scenario's
 //! σ, the paper's conclusion in the distributions, and the command's files and refusals.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
+
+use common::hexacal;
 
 use hexacal::measurement::{Scenario, TestPlan};
 use hexacal::model::Machine;
@@ -91,19 +92,6 @@ fn a_scenario_without_random_sigma_or_a_zero_run_count_is_refused() {
         &|_| {},
     );
     assert!(matches!(e, Err(MonteCarloError::Runs(0))));
-}
-
-fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

@@ -1,30 +1,9 @@
 //! Headless plots (`hexacal plot`), the snapshot command's refusals and its iterations GIF, and
 //! the report command's refusals, end to end through the binary.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexacal");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn fails_with(args: &[&str], dir: &Path, fragments: &[&str]) {
-    let (code, _, err) = hexacal(args, dir);
-    assert_ne!(code, 0, "{args:?} should fail");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    for f in fragments {
-        assert!(err.contains(f), "{args:?}: expected `{f}` in: {err}");
-    }
-}
+use common::{fails_with, hexacal};
 
 fn colours(img: &image::RgbaImage) -> usize {
     let mut seen = std::collections::HashSet::new();

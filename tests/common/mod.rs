@@ -134,3 +134,27 @@ pub fn hexacal_ok(args: &[&str], dir: &Path) -> String {
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
+
+/// Runs the `hexacal` binary in `dir`: its exit code, standard output and standard error.
+pub fn hexacal(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run hexacal");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Expects `hexacal args` to fail, without a panic, with every fragment in its message.
+pub fn fails_with(args: &[&str], dir: &Path, fragments: &[&str]) {
+    let (code, _, err) = hexacal(args, dir);
+    assert_ne!(code, 0, "{args:?} should fail");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    for f in fragments {
+        assert!(err.contains(f), "{args:?}: expected `{f}` in: {err}");
+    }
+}
