@@ -52,6 +52,28 @@ pub struct WorkspaceMap {
     pub worst_sigma_um: Option<f64>,
 }
 
+impl WorkspacePoint {
+    /// What a map of it shows: its ±1σ (`sigma`, measured data) or its error against the truth.
+    pub fn shown_um(&self, sigma: bool) -> Option<f64> {
+        if sigma {
+            self.sigma_um
+        } else {
+            self.position_error_um
+        }
+    }
+}
+
+impl WorkspaceMap {
+    /// The smallest and largest value a map of it shows (see [`WorkspacePoint::shown_um`]): its
+    /// colour scale, so that a nearly uniform error (a blind direction's offset) still shows
+    /// its shape. `None` when no point has a value.
+    pub fn shown_range_um(&self, sigma: bool) -> Option<(f64, f64)> {
+        let mut values = self.points.iter().filter_map(|p| p.shown_um(sigma));
+        let first = values.next()?;
+        Some(values.fold((first, first), |(l, h), v| (l.min(v), h.max(v))))
+    }
+}
+
 /// The real machine, when the truth is known.
 pub struct Truth<'a> {
     /// ΔL and ΔQ.

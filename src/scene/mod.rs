@@ -21,6 +21,7 @@ pub use occlusion::visible_from;
 pub use overlays::{nice_scale_um, trajectory_points};
 pub use plan::{PlanMark, PlanOverlay, overlay_of};
 pub use screen::{TriadAxis, legend_panels, triad_axes, triad_origin};
+pub use workspace::heat_srgb;
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 

@@ -16,26 +16,14 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
         return;
     };
     let measured = study.measured.is_some();
-    let value = |p: &crate::evaluation::workspace::WorkspacePoint| {
-        if measured {
-            p.sigma_um
-        } else {
-            p.position_error_um
-        }
-    };
-    let (low, top) = map
-        .points
-        .iter()
-        .filter_map(value)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-    if !low.is_finite() {
+    let Some((low, top)) = map.shown_range_um(measured) else {
         return;
-    }
+    };
     let span = (top - low).max(1e-6);
     for p in &map.points {
-        let Some(v) = value(p) else { continue };
+        let Some(v) = p.shown_um(measured) else {
+            continue;
+        };
         let c = Vec3::new(p.xyz_mm[0] as f32, p.xyz_mm[1] as f32, p.xyz_mm[2] as f32);
         scene.meshes.push(MeshInstance {
             shape: Shape::Cube,
@@ -45,7 +33,7 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
                 c,
             ),
             material: Material {
-                color: heat_linear(((v - low) / span) as f32),
+                color: heat_srgb(((v - low) / span) as f32).map(|c| c.powf(2.2)),
                 roughness: 0.9,
             },
         });
@@ -66,11 +54,12 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
     }
 }
 
-/// 0 → blue, 0.5 → yellow, 1 → red, in linear RGB.
-fn heat_linear(t: f32) -> [f32; 3] {
+/// The colour of `t` (0 → blue, 0.5 → yellow, 1 → red) on a map's scale, sRGB 0–1: the
+/// workspace tiles and the Workspace tab share it.
+pub fn heat_srgb(t: f32) -> [f32; 3] {
     let t = t.clamp(0.0, 1.0);
     let lerp = |a: f32, b: f32, u: f32| a + (b - a) * u;
-    let srgb = if t < 0.5 {
+    if t < 0.5 {
         let u = t * 2.0;
         [
             lerp(0.16, 0.94, u),
@@ -84,6 +73,5 @@ fn heat_linear(t: f32) -> [f32; 3] {
             lerp(0.82, 0.16, u),
             lerp(0.16, 0.12, u),
         ]
-    };
-    srgb.map(|c| c.powf(2.2))
+    }
 }

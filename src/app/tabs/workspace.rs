@@ -43,22 +43,10 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let Some(map) = app.workspace(app.view.scheme) else {
         return;
     };
-    let value = |p: &crate::evaluation::workspace::WorkspacePoint| {
-        if measured {
-            p.sigma_um
-        } else {
-            p.position_error_um
-        }
+    // One colour scale for the planes (the scheme shown's range, as in the 3D view).
+    let Some((low, top)) = map.shown_range_um(measured) else {
+        return;
     };
-    // One colour scale for the planes, from the smallest to the largest value of the scheme
-    // shown: an error that is nearly uniform (a blind direction's offset) still shows its shape.
-    let (low, top) = map
-        .points
-        .iter()
-        .filter_map(value)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
     let span = (top - low).max(1e-6);
     ui.label(format!(
         "{} · colour from {} µm (blue) to {} µm (red) · one plot per plane, X and Y in mm; \
@@ -87,7 +75,9 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     .allow_scroll(false)
                     .show(ui, |plot| {
                         for p in map.points.iter().filter(|p| p.xyz_mm[2] == z) {
-                            let Some(v) = value(p) else { continue };
+                            let Some(v) = p.shown_um(measured) else {
+                                continue;
+                            };
                             plot.points(
                                 Points::new(
                                     format!("{} µm", fmt_1(v)),
@@ -105,23 +95,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     });
 }
 
-/// 0 → blue, 0.5 → yellow, 1 → red.
+/// The map's colour of `t`, as the 3D view's tiles have it.
 fn heat(t: f64) -> Color32 {
-    let t = t.clamp(0.0, 1.0) as f32;
-    let lerp = |a: f32, b: f32, u: f32| (a + (b - a) * u).round() as u8;
-    if t < 0.5 {
-        let u = t * 2.0;
-        Color32::from_rgb(
-            lerp(40.0, 240.0, u),
-            lerp(90.0, 210.0, u),
-            lerp(220.0, 40.0, u),
-        )
-    } else {
-        let u = (t - 0.5) * 2.0;
-        Color32::from_rgb(
-            lerp(240.0, 210.0, u),
-            lerp(210.0, 40.0, u),
-            lerp(40.0, 30.0, u),
-        )
-    }
+    let [r, g, b] = crate::scene::heat_srgb(t as f32).map(|c| (c * 255.0).round() as u8);
+    Color32::from_rgb(r, g, b)
 }
