@@ -103,13 +103,7 @@ fn app(a: AppArgs) -> Result<()> {
     if let Some(shot) = &a.screenshot {
         hexacal::input::refuse_overwriting_inputs(shot, &a.files.given())?;
     }
-    let inputs = hexacal::study::StudyInputs {
-        machine: a.files.machine.clone(),
-        plan: a.files.plan.clone(),
-        scenario: a.files.scenario.clone(),
-        scenario_override: None,
-        traces: a.traces.clone(),
-    };
+    let inputs = a.files.inputs(&a.traces);
     // Bad files are reported here, before a window opens.
     let started = std::time::Instant::now();
     let study = hexacal::study::compute_study(&inputs)?;
@@ -170,6 +164,17 @@ impl StudyFiles {
 
     fn machine(&self) -> Result<Machine> {
         machine_or_builtin(&self.machine)
+    }
+
+    /// The study's inputs: these files and a measurement folder.
+    fn inputs(&self, traces: &Option<PathBuf>) -> hexacal::study::StudyInputs {
+        hexacal::study::StudyInputs {
+            machine: self.machine.clone(),
+            plan: self.plan.clone(),
+            scenario: self.scenario.clone(),
+            scenario_override: None,
+            traces: traces.clone(),
+        }
     }
     fn plan(&self) -> Result<TestPlan> {
         plan_or_builtin(&self.plan)

@@ -9,19 +9,14 @@ impl HexacalApp {
     /// Designs a plan of `design_tests` tests for the selected scheme (Proposed when Default is
     /// selected) on the study's machine and jig: a fraction of a second, so in the pass.
     pub(super) fn run_design(&mut self) {
-        let scheme = match self.view.scheme {
-            crate::measurement::Scheme::Default => crate::measurement::Scheme::Proposed,
-            s => s,
-        };
-        match crate::study::design::design(
-            &self.study.machine,
-            &self.study.plan,
+        match crate::study::design::design_for_study(
+            &self.study,
             self.design_tests,
-            scheme,
+            self.view.scheme,
             self.design_criterion,
         ) {
             Ok(d) => {
-                self.status = format!("designed {} tests for {}", d.chosen.len(), scheme.label());
+                self.status = format!("designed {} tests for {}", d.chosen.len(), d.scheme.label());
                 self.set_design(Arc::new(d));
             }
             Err(e) => self.error = Some(format!("plan design: {e}")),

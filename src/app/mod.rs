@@ -34,7 +34,7 @@ use crate::study::StudyInputs;
 pub use command::Command;
 use derived::Caches;
 pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
-pub use report_export::{ReportOptions, report_html};
+pub use report_export::{ReportOptions, report_html, sources_of};
 pub use tabs::division_um;
 pub use viewport::OrbitCamera;
 

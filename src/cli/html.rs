@@ -8,11 +8,11 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexacal::app::{ReportOptions, report_html};
-use hexacal::input::{InputFile, folder_inputs, sha256_hex};
+use hexacal::app::{ReportOptions, report_html, sources_of};
+use hexacal::input::folder_inputs;
 use hexacal::measurement::Scheme;
 use hexacal::render::AdapterChoice;
-use hexacal::study::{StudyInputs, compute_study};
+use hexacal::study::compute_study;
 
 use super::StudyFiles;
 
@@ -67,35 +67,12 @@ pub fn run(a: ReportArgs) -> Result<()> {
         );
     }
     let started = Instant::now();
-    let inputs = StudyInputs {
-        machine: a.files.machine.clone(),
-        plan: a.files.plan.clone(),
-        scenario: a.files.scenario.clone(),
-        traces: a.traces.clone(),
-        ..Default::default()
-    };
+    let inputs = a.files.inputs(&a.traces);
     let study = Arc::new(compute_study(&inputs)?);
-    let mut sources: Vec<(String, InputFile)> = Vec::new();
-    for (role, path) in [
-        ("machine", &a.files.machine),
-        ("plan", &a.files.plan),
-        ("scenario", &a.files.scenario),
-    ] {
-        if let Some(p) = path {
-            sources.push((
-                role.into(),
-                InputFile {
-                    file: p.display().to_string(),
-                    sha256: sha256_hex(p)?,
-                },
-            ));
-        }
-    }
-    for (role, dir) in [("measurement", &a.traces), ("after", &a.after)] {
-        if let Some(d) = dir {
-            for f in folder_inputs(d)? {
-                sources.push((role.into(), f));
-            }
+    let mut sources = sources_of(&inputs)?;
+    if let Some(d) = &a.after {
+        for f in folder_inputs(d)? {
+            sources.push(("after".into(), f));
         }
     }
     let after = match (&a.after, &study.measured) {
@@ -138,22 +115,14 @@ pub fn run(a: ReportArgs) -> Result<()> {
         .collect::<Vec<_>>()
         .join(" ");
     let montecarlo = match a.montecarlo {
-        Some(n) => Some(std::sync::Arc::new(
-            hexacal::study::montecarlo::monte_carlo(
-                &study.machine,
-                &study.plan,
-                &study.scenario,
-                n,
-                1,
-                &|_| {},
-            )?,
-        )),
+        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo_of_study(
+            &study, n, 1,
+        )?)),
         None => None,
     };
     let design = match a.design {
-        Some(n) => Some(std::sync::Arc::new(hexacal::study::design::design(
-            &study.machine,
-            &study.plan,
+        Some(n) => Some(Arc::new(hexacal::study::design::design_for_study(
+            &study,
             n,
             hexacal::report::report_scheme(&study, scheme),
             hexacal::study::design::Criterion::D,

@@ -10,7 +10,7 @@ use clap::Args;
 use hexacal::app::{PlotKind, PlotPainter, PlotRequest};
 use hexacal::measurement::Scheme;
 use hexacal::render::AdapterChoice;
-use hexacal::study::{StudyInputs, compute_study};
+use hexacal::study::compute_study;
 
 use super::StudyFiles;
 use super::snapshot::{parse_iteration, parse_size};
@@ -105,13 +105,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
             a.out.display()
         );
     }
-    let inputs = StudyInputs {
-        machine: a.files.machine.clone(),
-        plan: a.files.plan.clone(),
-        scenario: a.files.scenario.clone(),
-        traces: a.traces.clone(),
-        ..Default::default()
-    };
+    let inputs = a.files.inputs(&a.traces);
     let started = Instant::now();
     let study = Arc::new(compute_study(&inputs)?);
     if let Some(t) = &a.test
@@ -127,13 +121,8 @@ pub fn run(a: PlotArgs) -> Result<()> {
         bail!("plot montecarlo: give the number of runs with --runs N");
     }
     let montecarlo = match a.runs {
-        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo(
-            &study.machine,
-            &study.plan,
-            &study.scenario,
-            n,
-            1,
-            &|_| {},
+        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo_of_study(
+            &study, n, 1,
         )?)),
         None => None,
     };
@@ -153,16 +142,10 @@ pub fn run(a: PlotArgs) -> Result<()> {
     }
     let designed = a.design.is_some();
     if let Some(n) = a.design {
-        let for_scheme = if scheme == Scheme::Default {
-            Scheme::Proposed
-        } else {
-            scheme
-        };
-        painter.set_design(Arc::new(hexacal::study::design::design(
-            &study.machine,
-            &study.plan,
+        painter.set_design(Arc::new(hexacal::study::design::design_for_study(
+            &study,
             n,
-            for_scheme,
+            scheme,
             hexacal::study::design::Criterion::D,
         )?));
     }

@@ -286,16 +286,10 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     check_iteration(&study, view.scheme, view.iteration)?;
     let mut view = view;
     if let Some(n) = a.design {
-        let for_scheme = if view.scheme == Scheme::Default {
-            Scheme::Proposed
-        } else {
-            view.scheme
-        };
-        let d = hexacal::study::design::design(
-            &study.machine,
-            &study.plan,
+        let d = hexacal::study::design::design_for_study(
+            &study,
             n,
-            for_scheme,
+            view.scheme,
             hexacal::study::design::Criterion::D,
         )?;
         view.plan = Some(std::sync::Arc::new(hexacal::scene::overlay_of(

@@ -100,6 +100,22 @@ pub enum DesignError {
     Count(usize),
 }
 
+/// Designs `n` tests on `study`'s machine and jig for `scheme` (Default measures nothing: a
+/// design asked with it selected is for Proposed).
+pub fn design_for_study(
+    study: &crate::study::Study,
+    n: usize,
+    scheme: Scheme,
+    criterion: Criterion,
+) -> Result<Design, DesignError> {
+    let scheme = if scheme == Scheme::Default {
+        Scheme::Proposed
+    } else {
+        scheme
+    };
+    design(&study.machine, &study.plan, n, scheme, criterion)
+}
+
 /// Every candidate of `plan`'s jig that the machine reaches all round the circle.
 pub fn candidates(machine: &Machine, plan: &TestPlan) -> Vec<TestSpec> {
     let mut specs = Vec::new();

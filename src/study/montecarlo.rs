@@ -186,6 +186,22 @@ pub fn monte_carlo(
     })
 }
 
+/// [`monte_carlo`] on `study`'s machine, plan and scenario.
+pub fn monte_carlo_of_study(
+    study: &Study,
+    runs: usize,
+    seed: u64,
+) -> Result<MonteCarlo, MonteCarloError> {
+    monte_carlo(
+        &study.machine,
+        &study.plan,
+        &study.scenario,
+        runs,
+        seed,
+        &|_| {},
+    )
+}
+
 fn figures_of(r: &super::SchemeResult) -> SchemeFigures {
     let e = &r.evaluation;
     SchemeFigures {
