@@ -9,6 +9,7 @@ mod design_job;
 pub(crate) mod dialogs;
 mod focus;
 mod frames;
+mod job;
 mod montecarlo_job;
 mod navigation;
 mod panel;
@@ -166,7 +167,7 @@ pub struct HexacalApp {
     /// The Monte Carlo shown in its tab, the one being computed, how many runs to ask for and
     /// which figure the box plots show (an index into `montecarlo::FIGURES`).
     montecarlo: Option<Arc<crate::study::montecarlo::MonteCarlo>>,
-    montecarlo_job: Option<montecarlo_job::MonteCarloJob>,
+    montecarlo_job: Option<job::Job<crate::study::montecarlo::MonteCarlo>>,
     montecarlo_runs: usize,
     montecarlo_figure: usize,
     /// The plan designed in the Plan tab, how many tests to pick and by which index.
@@ -176,7 +177,7 @@ pub struct HexacalApp {
     design_tests: usize,
     design_criterion: crate::study::design::Criterion,
     /// The report being written, while it is.
-    report_job: Option<report_export::ReportJob>,
+    report_job: Option<job::Job<PathBuf>>,
     /// Whether the tabs show their controls (not in a headless plot).
     interactive: bool,
     /// Whether the polar plot overlays the four schemes' jig tests (the paper's Fig. 6).

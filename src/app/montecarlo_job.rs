@@ -2,13 +2,10 @@
 //! and scenario; the window is woken when they are done.
 
 use std::sync::Arc;
-use std::sync::mpsc::{Receiver, TryRecvError, channel};
 
 use super::HexacalApp;
+use super::job::Job;
 use crate::study::montecarlo::{MonteCarlo, monte_carlo};
-
-/// A Monte Carlo being computed: its outcome.
-pub(super) type MonteCarloJob = Receiver<Result<MonteCarlo, String>>;
 
 impl HexacalApp {
     /// Starts `montecarlo_runs` runs (a second start waits for the first to end).
@@ -22,38 +19,25 @@ impl HexacalApp {
             self.study.scenario.clone(),
         );
         let runs = self.montecarlo_runs;
-        let ctx = self.worker.context();
-        let (sender, receiver) = channel();
-        std::thread::spawn(move || {
-            let result = monte_carlo(&machine, &plan, &scenario, runs, 1, &|_| {})
-                .map_err(|e| e.to_string());
-            let _ = sender.send(result);
-            ctx.request_repaint();
+        let job = Job::spawn(self.worker.context(), move || {
+            monte_carlo(&machine, &plan, &scenario, runs, 1, &|_| {}).map_err(|e| e.to_string())
         });
         self.status = format!("Monte Carlo: {runs} runs…");
-        self.montecarlo_job = Some(receiver);
+        self.montecarlo_job = Some(job);
     }
 
     /// Takes the runs once they are done.
     pub(super) fn take_montecarlo_result(&mut self) {
-        let Some(job) = &self.montecarlo_job else {
+        let Some(outcome) = self.montecarlo_job.as_ref().and_then(Job::poll) else {
             return;
         };
-        match job.try_recv() {
-            Ok(Ok(mc)) => {
+        self.montecarlo_job = None;
+        match outcome {
+            Ok(mc) => {
                 self.status = format!("Monte Carlo: {} runs done", mc.runs.len());
                 self.montecarlo = Some(Arc::new(mc));
-                self.montecarlo_job = None;
             }
-            Ok(Err(e)) => {
-                self.error = Some(format!("Monte Carlo: {e}"));
-                self.montecarlo_job = None;
-            }
-            Err(TryRecvError::Empty) => {}
-            Err(TryRecvError::Disconnected) => {
-                self.error = Some("Monte Carlo: the runs stopped".into());
-                self.montecarlo_job = None;
-            }
+            Err(e) => self.error = Some(format!("Monte Carlo: {e}")),
         }
     }
 

@@ -287,9 +287,6 @@ pub fn sources_of(
     Ok(out)
 }
 
-/// A report being written off the UI thread: the file, or why not.
-pub(super) type ReportJob = std::sync::mpsc::Receiver<Result<std::path::PathBuf, String>>;
-
 impl super::HexacalApp {
     /// Writes the report of the study shown to `path` off the UI thread (it renders some forty
     /// images); the status line says when it is done. An existing file is not overwritten.
@@ -311,10 +308,8 @@ impl super::HexacalApp {
         let study = self.study.clone();
         let inputs = self.inputs.clone();
         let scheme = (self.view.scheme != Scheme::Default).then_some(self.view.scheme);
-        let ctx = self.worker.context();
-        let (sender, receiver) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let result = sources_of(&inputs)
+        let job = super::job::Job::spawn(self.worker.context(), move || {
+            sources_of(&inputs)
                 .map_err(|e| e.to_string())
                 .and_then(|sources| {
                     let options = ReportOptions {
@@ -332,33 +327,21 @@ impl super::HexacalApp {
                     std::fs::write(&path, html)
                         .map(|()| path.clone())
                         .map_err(|e| format!("{}: {e}", path.display()))
-                });
-            let _ = sender.send(result);
-            ctx.request_repaint();
+                })
         });
         self.status = "writing the report…".into();
-        self.report_job = Some(receiver);
+        self.report_job = Some(job);
     }
 
     /// Takes the written report's outcome, once there is one.
     pub(super) fn take_report_result(&mut self) {
-        let Some(job) = &self.report_job else {
+        let Some(outcome) = self.report_job.as_ref().and_then(super::job::Job::poll) else {
             return;
         };
-        match job.try_recv() {
-            Ok(Ok(path)) => {
-                self.status = format!("report written to {}", path.display());
-                self.report_job = None;
-            }
-            Ok(Err(e)) => {
-                self.error = Some(format!("report: {e}"));
-                self.report_job = None;
-            }
-            Err(std::sync::mpsc::TryRecvError::Empty) => {}
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                self.error = Some("report: the writer stopped".into());
-                self.report_job = None;
-            }
+        self.report_job = None;
+        match outcome {
+            Ok(path) => self.status = format!("report written to {}", path.display()),
+            Err(e) => self.error = Some(format!("report: {e}")),
         }
     }
 }
