@@ -76,7 +76,8 @@ pub fn run(c: PlanCommand) -> Result<()> {
     }
     let machine = super::machine_or_builtin(&a.machine)?;
     let plan = super::plan_or_builtin(&a.plan)?;
-    let d = design(&machine, &plan, a.tests, scheme, criterion)?;
+    let d = design(&machine, &plan, a.tests, scheme, criterion)
+        .map_err(|e| anyhow::anyhow!("--tests {} --scheme {}: {e}", a.tests, a.scheme))?;
     let text = design_toml(&d).map_err(|e| anyhow::anyhow!("{}: {e}", a.out.display()))?;
     std::fs::write(&a.out, text).with_context(|| format!("{}: cannot write", a.out.display()))?;
     if a.json {

@@ -115,18 +115,22 @@ pub fn run(a: ReportArgs) -> Result<()> {
         .collect::<Vec<_>>()
         .join(" ");
     let montecarlo = match a.montecarlo {
-        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo_of_study(
-            &study, n, 1,
-        )?)),
+        Some(n) => Some(Arc::new(
+            hexacal::study::montecarlo::monte_carlo_of_study(&study, n, 1)
+                .map_err(|e| anyhow::anyhow!("--montecarlo {n}: {e}"))?,
+        )),
         None => None,
     };
     let design = match a.design {
-        Some(n) => Some(Arc::new(hexacal::study::design::design_for_study(
-            &study,
-            n,
-            hexacal::report::report_scheme(&study, scheme),
-            hexacal::study::design::Criterion::D,
-        )?)),
+        Some(n) => Some(Arc::new(
+            hexacal::study::design::design_for_study(
+                &study,
+                n,
+                hexacal::report::report_scheme(&study, scheme),
+                hexacal::study::design::Criterion::D,
+            )
+            .map_err(|e| anyhow::anyhow!("--design {n}: {e}"))?,
+        )),
         None => None,
     };
     let options = ReportOptions {

@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexacal::study::montecarlo::{FIGURES, MonteCarlo, monte_carlo};
+use hexacal::study::montecarlo::{FIGURES, MonteCarlo, MonteCarloError, monte_carlo};
 
 use super::StudyFiles;
 
@@ -54,7 +54,10 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         pb.set_position(done as u64);
     });
     pb.finish_and_clear();
-    let mc = mc?;
+    let mc = mc.map_err(|e| match e {
+        MonteCarloError::Runs(_) => anyhow::anyhow!("--runs: {e}"),
+        e => anyhow::anyhow!(e),
+    })?;
     let seconds = started.elapsed().as_secs_f64();
     if let Some(csv) = &a.csv {
         std::fs::write(csv, csv_text(&mc))

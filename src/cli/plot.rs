@@ -121,9 +121,10 @@ pub fn run(a: PlotArgs) -> Result<()> {
         bail!("plot montecarlo: give the number of runs with --runs N");
     }
     let montecarlo = match a.runs {
-        Some(n) => Some(Arc::new(hexacal::study::montecarlo::monte_carlo_of_study(
-            &study, n, 1,
-        )?)),
+        Some(n) => Some(Arc::new(
+            hexacal::study::montecarlo::monte_carlo_of_study(&study, n, 1)
+                .map_err(|e| anyhow::anyhow!("--runs {n}: {e}"))?,
+        )),
         None => None,
     };
     let mut painter = PlotPainter::new(
@@ -142,12 +143,15 @@ pub fn run(a: PlotArgs) -> Result<()> {
     }
     let designed = a.design.is_some();
     if let Some(n) = a.design {
-        painter.set_design(Arc::new(hexacal::study::design::design_for_study(
-            &study,
-            n,
-            scheme,
-            hexacal::study::design::Criterion::D,
-        )?));
+        painter.set_design(Arc::new(
+            hexacal::study::design::design_for_study(
+                &study,
+                n,
+                scheme,
+                hexacal::study::design::Criterion::D,
+            )
+            .map_err(|e| anyhow::anyhow!("--design {n}: {e}"))?,
+        ));
     }
     let request = |kind, test: Option<String>| PlotRequest {
         kind,

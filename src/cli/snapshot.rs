@@ -291,7 +291,8 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
             n,
             view.scheme,
             hexacal::study::design::Criterion::D,
-        )?;
+        )
+        .map_err(|e| anyhow::anyhow!("--design {n}: {e}"))?;
         view.plan = Some(std::sync::Arc::new(hexacal::scene::overlay_of(
             &d.plan,
             &d.candidates,

@@ -85,10 +85,10 @@ pub struct Design {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
     /// Default measures nothing.
-    #[error("--scheme default identifies nothing: design for conv-a, conv-b or proposed")]
+    #[error("Default identifies nothing: design for Conv-A, Conv-B or Proposed")]
     Default,
     /// Too few candidates for the tests asked.
-    #[error("--tests {asked}: only {available} candidate tests are reachable all round the circle")]
+    #[error("{asked} tests: only {available} candidate tests are reachable all round the circle")]
     TooFew {
         /// Asked.
         asked: usize,
@@ -96,7 +96,7 @@ pub enum DesignError {
         available: usize,
     },
     /// A test count out of range.
-    #[error("--tests: expected 1 to 100, found {0}")]
+    #[error("the number of tests: expected 1 to 100, found {0}")]
     Count(usize),
 }
 

@@ -96,7 +96,7 @@ pub enum MonteCarloError {
     )]
     NoRandomSection(String),
     /// The run count.
-    #[error("--runs: expected 1 to {MAX_RUNS}, found {0}")]
+    #[error("the number of runs: expected 1 to {MAX_RUNS}, found {0}")]
     Runs(usize),
     /// A run failed.
     #[error("run {run} (seed {seed}): {reason}")]
