@@ -159,7 +159,7 @@ fn analytic_jacobian_matches_central_differences() {
 #[test]
 fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
     use hexacal::model::kinematics::forward_with_state;
-    use hexacal::model::lu6::Lu6;
+    use hexacal::model::lu6::Inverse6;
     use nalgebra::Vector6;
     let machine = Machine::builtin();
     let g = machine.geometry(100.0);
@@ -176,7 +176,7 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
             &Vector3::new(1e-4 * offset, 0.0, -2e-4 * offset),
         );
         let (j_near, _, _) = jacobian(&g, &near);
-        let mut slot = Lu6::new(&j_near);
+        let mut slot = Inverse6::new(&j_near);
         let (sol, state) =
             forward_with_state(&g, &lengths, &near, &mut slot, &ForwardOptions::default())
                 .expect("converges");

@@ -19,7 +19,7 @@ use crate::measurement::plan::{Direction, circle_poses};
 use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
 use crate::model::kinematics::forward_with_state;
-use crate::model::lu6::Lu6;
+use crate::model::lu6::Inverse6;
 use crate::model::params::ParamVector;
 use crate::model::{KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
 
@@ -194,7 +194,7 @@ pub struct TraceWarm {
     /// Solved pose per sample.
     pub poses: Vec<Pose>,
     /// Factorised Jacobian per sample (empty when not kept).
-    pub factors: Vec<Option<Lu6>>,
+    pub factors: Vec<Option<Inverse6>>,
 }
 
 /// Factorisations are kept between passes up to this many samples (≈ 400 bytes each); beyond,
@@ -337,7 +337,7 @@ impl Problem {
             angle_deg: angle_deg_normalised(theta),
             reason,
         };
-        let solve = |lengths: &[f64; STRUTS], start: &Pose, factor: &mut Option<Lu6>| {
+        let solve = |lengths: &[f64; STRUTS], start: &Pose, factor: &mut Option<Inverse6>| {
             let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);
             forward_with_state(&g, &actual, start, factor, &Default::default())
         };
@@ -366,7 +366,7 @@ impl Problem {
             warm.factors.reserve(n);
         }
         // The factorisation slot when none are kept: each sample starts from the previous one's.
-        let mut factor: Option<Lu6> = None;
+        let mut factor: Option<Inverse6> = None;
         // The previous sample's error (solved pose against commanded pose).
         let mut prev_error: Option<(Vector3<f64>, Rotation3<f64>)> = None;
         for s in 0..n {

@@ -10,7 +10,7 @@ use nalgebra::{Matrix3x6, Matrix6, SMatrix, Vector3, Vector6};
 
 use crate::model::kinematics::SolvedState;
 use crate::model::kinematics::jacobian;
-use crate::model::lu6::Lu6;
+use crate::model::lu6::Inverse6;
 use crate::model::params::{PARAM_COUNT, ParamVector, dq_index};
 use crate::model::{Geometry, Pose, STRUTS};
 
@@ -40,7 +40,7 @@ pub fn tip_sensitivity(g: &Geometry, pose: &Pose) -> Option<SMatrix<f64, 3, PARA
 #[inline]
 pub fn radial_row_solved(
     state: &SolvedState,
-    lu: &mut Lu6,
+    lu: &mut Inverse6,
     n: &Vector3<f64>,
 ) -> Option<ParamVector> {
     let w = state.solve_transpose(lu, &Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0))?;

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
-use crate::model::lu6::Lu6;
+use crate::model::lu6::{Factorisation, Inverse6, Lu6};
 use crate::model::machine::{Geometry, Machine, STRUTS};
 use crate::model::pose::Pose;
 
@@ -130,17 +130,6 @@ pub struct ForwardSolution {
     pub residual_mm: f64,
 }
 
-/// Strut state at one pose: what both the residual and the Jacobian need, computed once.
-#[derive(Clone, Copy, Debug)]
-pub struct StrutState {
-    /// Unit strut directions `u_i`.
-    pub units: [Vector3<f64>; STRUTS],
-    /// Platform joints rotated into the world frame, `R·P_i`.
-    pub rotated: [Vector3<f64>; STRUTS],
-    /// Strut-length residuals `|d_i| − L_i`, mm.
-    pub residual: Vector6<f64>,
-}
-
 /// What [`forward_with_state`] leaves for a caller that differentiates the solution.
 #[derive(Clone, Copy, Debug)]
 pub struct SolvedState {
@@ -167,7 +156,7 @@ impl SolvedState {
     /// when the Jacobian is singular. A replacement is left in `lu`: it belongs to the
     /// solution, which is where the next pass over the same sample starts from.
     #[inline]
-    pub fn solve_transpose(&self, lu: &mut Lu6, b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    pub fn solve_transpose(&self, lu: &mut Inverse6, b: &Vector6<f64>) -> Option<Vector6<f64>> {
         let mut x = lu.solve_transpose(b);
         if self.exact {
             return Some(x);
@@ -185,7 +174,7 @@ impl SolvedState {
                 break;
             }
         }
-        *lu = Lu6::new(&j)?;
+        *lu = Inverse6::new(&j)?;
         Some(lu.solve_transpose(b))
     }
 }
@@ -219,39 +208,66 @@ fn jacobian_of(units: &[Vector3<f64>; STRUTS], rotated: &[Vector3<f64>; STRUTS])
     j
 }
 
+/// Strut state at one pose: what both the residual and the Jacobian need, computed once.
+#[derive(Clone, Copy)]
+struct StrutState {
+    /// Unit strut directions `u_i`.
+    units: [Vector3<f64>; STRUTS],
+    /// Platform joints rotated into the world frame, `R·P_i`.
+    rotated: [Vector3<f64>; STRUTS],
+    /// Strut-length residuals `|d_i| − L_i`, mm.
+    residual: Vector6<f64>,
+}
+
 impl StrutState {
-    /// Evaluates the struts of `g` at `pose` against the target `lengths`.
-    #[inline]
-    pub fn at(g: &Geometry, pose: &Pose, lengths: &[f64; STRUTS]) -> Self {
-        let mut units = [Vector3::zeros(); STRUTS];
-        let mut rotated = [Vector3::zeros(); STRUTS];
-        let mut residual = Vector6::zeros();
+    const ZERO: Self = Self {
+        units: [Vector3::new(0.0, 0.0, 0.0); STRUTS],
+        rotated: [Vector3::new(0.0, 0.0, 0.0); STRUTS],
+        residual: Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// Evaluates the struts of `g` at `pose` against the target `lengths`, in place: the solve
+    /// keeps two states and swaps them, since moving one (over 300 bytes) per trial step cost
+    /// as much as computing it.
+    #[inline(always)]
+    fn evaluate(&mut self, g: &Geometry, pose: &Pose, lengths: &[f64; STRUTS]) {
         let r = pose.rotation.matrix();
         for i in 0..STRUTS {
             let rp = r * g.platform[i];
             let d = pose.position + rp - g.base[i];
             let l = d.norm();
-            units[i] = d * (1.0 / l);
-            rotated[i] = rp;
-            residual[i] = l - lengths[i];
-        }
-        Self {
-            units,
-            rotated,
-            residual,
+            self.units[i] = d * (1.0 / l);
+            self.rotated[i] = rp;
+            self.residual[i] = l - lengths[i];
         }
     }
 
-    /// The Jacobian at this pose (see [`jacobian`]).
-    #[inline]
-    pub fn jacobian(&self) -> Matrix6<f64> {
-        jacobian_of(&self.units, &self.rotated)
+    /// `J·s`: the strut-length rates of the twist `s = (v, ω)`, `u_i·(v + ω × R·P_i)`, without
+    /// forming `J`.
+    #[inline(always)]
+    fn rate(&self, s: &Vector6<f64>) -> Vector6<f64> {
+        let v = Vector3::new(s[0], s[1], s[2]);
+        let w = Vector3::new(s[3], s[4], s[5]);
+        let mut out = Vector6::zeros();
+        for i in 0..STRUTS {
+            out[i] = self.units[i].dot(&(v + w.cross(&self.rotated[i])));
+        }
+        out
     }
 
     /// The factorised Jacobian at this pose.
-    #[inline]
-    fn factorise(&self) -> Result<Lu6, KinematicsError> {
-        Lu6::new(&self.jacobian()).ok_or(KinematicsError::Singular)
+    #[inline(always)]
+    fn factorise<F: Factorisation>(&self) -> Result<F, KinematicsError> {
+        F::of(&jacobian_of(&self.units, &self.rotated)).ok_or(KinematicsError::Singular)
+    }
+
+    /// The interface form of the state at a solution.
+    fn solved(&self, exact: bool) -> SolvedState {
+        SolvedState {
+            units: self.units,
+            rotated: self.rotated,
+            exact,
+        }
     }
 }
 
@@ -263,7 +279,7 @@ pub fn forward(
     start: &Pose,
     options: &ForwardOptions,
 ) -> Result<ForwardSolution, KinematicsError> {
-    solve(g, lengths, start, &mut None, options, false).map(|(s, _)| s)
+    solve::<Lu6>(g, lengths, start, &mut None, options, false).map(|(s, _)| s)
 }
 
 /// [`forward`], also returning the strut state at the solution, so a caller that needs the
@@ -279,7 +295,7 @@ pub fn forward_with_state(
     g: &Geometry,
     lengths: &[f64; STRUTS],
     start: &Pose,
-    factor: &mut Option<Lu6>,
+    factor: &mut Option<Inverse6>,
     options: &ForwardOptions,
 ) -> Result<(ForwardSolution, SolvedState), KinematicsError> {
     let (solution, state) = solve(g, lengths, start, factor, options, true)?;
@@ -289,12 +305,14 @@ pub fn forward_with_state(
     }
 }
 
-/// The Newton–Raphson solve; the state at the solution only when `want_state`.
-fn solve(
+/// The Newton–Raphson solve; the state at the solution only when `want_state`. Inlined into
+/// both callers, so that [`forward`] neither builds nor moves a state it does not return.
+#[inline(always)]
+fn solve<F: Factorisation>(
     g: &Geometry,
     lengths: &[f64; STRUTS],
     start: &Pose,
-    factor: &mut Option<Lu6>,
+    factor: &mut Option<F>,
     options: &ForwardOptions,
     want_state: bool,
 ) -> Result<(ForwardSolution, Option<SolvedState>), KinematicsError> {
@@ -302,8 +320,11 @@ fn solve(
         return Err(KinematicsError::NotFinite("strut lengths"));
     }
     let mut pose = *start;
-    let mut state = StrutState::at(g, &pose, lengths);
-    let mut worst = max_abs(&state.residual);
+    // The current state and the trial's, swapped when a trial is accepted.
+    let mut current = StrutState::ZERO;
+    current.evaluate(g, &pose, lengths);
+    let mut trial_state = StrutState::ZERO;
+    let mut worst = max_abs(&current.residual);
     // Below this, the residual is at the rounding level of a metre-long strut: stop if the step
     // no longer improves it instead of failing on round-off.
     let rounding_floor = 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
@@ -311,49 +332,30 @@ fn solve(
     // be reused for the next step.
     let mut lu_here = false;
     let mut reuse = factor.is_some();
-    let done = |pose: Pose,
-                iterations: usize,
-                worst: f64,
-                state: &StrutState,
-                factor: &mut Option<Lu6>,
-                here: bool| {
-        let solved = if want_state {
-            let exact = match factor {
-                Some(_) => here,
-                None => {
-                    *factor = Some(state.factorise()?);
-                    true
-                }
-            };
-            Some(SolvedState {
-                units: state.units,
-                rotated: state.rotated,
-                exact,
-            })
-        } else {
-            None
-        };
-        Ok((
-            ForwardSolution {
-                pose,
-                iterations,
-                residual_mm: worst,
-            },
-            solved,
-        ))
-    };
+    let mut iterations = options.max_iterations;
     for iteration in 0..options.max_iterations {
         if !worst.is_finite() {
             return Err(KinematicsError::NotFinite("forward kinematics residual"));
         }
         if worst <= options.tolerance_mm {
-            return done(pose, iteration, worst, &state, factor, lu_here);
+            iterations = iteration;
+            break;
         }
         let lu = match factor {
             Some(f) if reuse => &*f,
-            _ => &*factor.insert(state.factorise()?),
+            _ => {
+                lu_here = true;
+                &*factor.insert(current.factorise()?)
+            }
         };
-        let step = lu.solve(&(-state.residual));
+        let mut step = lu.solve(&(-current.residual));
+        if !lu_here {
+            // A factorisation from another pose: one round of refinement against the
+            // Jacobian here makes the step Newton's to second order in their difference
+            // (a warm solve then ends a step sooner, for less than a step costs).
+            let correction = lu.solve(&(-(current.residual + current.rate(&step))));
+            step += correction;
+        }
         if !step.iter().all(|s| s.is_finite()) {
             return Err(KinematicsError::Singular);
         }
@@ -366,26 +368,27 @@ fn solve(
             let v = Vector3::new(step[0], step[1], step[2]) * scale;
             let w = Vector3::new(step[3], step[4], step[5]) * scale;
             trial.apply_twist(&v, &w);
-            let ts = StrutState::at(g, &trial, lengths);
-            let tw = max_abs(&ts.residual);
+            trial_state.evaluate(g, &trial, lengths);
+            let tw = max_abs(&trial_state.residual);
             if tw < worst || tw <= options.tolerance_mm {
-                accepted = Some((trial, ts, tw));
+                accepted = Some((trial, tw));
                 break;
             }
             scale *= 0.5;
         }
         match accepted {
-            Some((p, ns, nw)) => {
+            Some((p, nw)) => {
                 reuse = scale == 1.0 && nw <= 1e-3 * worst;
                 lu_here = false;
                 pose = p;
-                state = ns;
+                std::mem::swap(&mut current, &mut trial_state);
                 worst = nw;
             }
             // A stale factorisation may be what failed: refresh it before giving up.
             None if reuse => reuse = false,
             None if worst <= rounding_floor => {
-                return done(pose, iteration, worst, &state, factor, lu_here);
+                iterations = iteration;
+                break;
             }
             None => {
                 return Err(KinematicsError::NotConverged {
@@ -395,13 +398,32 @@ fn solve(
             }
         }
     }
-    if worst <= options.tolerance_mm || worst <= rounding_floor {
-        return done(pose, options.max_iterations, worst, &state, factor, lu_here);
+    if !(worst <= options.tolerance_mm || worst <= rounding_floor) {
+        return Err(KinematicsError::NotConverged {
+            iterations: options.max_iterations,
+            residual_mm: worst,
+        });
     }
-    Err(KinematicsError::NotConverged {
-        iterations: options.max_iterations,
-        residual_mm: worst,
-    })
+    let solved = if want_state {
+        let exact = match factor {
+            Some(_) => lu_here,
+            None => {
+                *factor = Some(current.factorise()?);
+                true
+            }
+        };
+        Some(current.solved(exact))
+    } else {
+        None
+    };
+    Ok((
+        ForwardSolution {
+            pose,
+            iterations,
+            residual_mm: worst,
+        },
+        solved,
+    ))
 }
 
 impl Machine {

@@ -1,5 +1,8 @@
 //! A 6×6 LU factorisation with partial pivoting that solves with the matrix and with its
 //! transpose: forward kinematics needs `J⁻¹·r`, the sensitivity `J⁻ᵀ·n`, from one factorisation.
+//! [`Inverse6`] keeps the explicit inverse instead, for a factorisation that serves many solves
+//! (an identification pass reuses the previous pass's): a product with it has no chain of
+//! dependent steps, where each triangular solve of an LU is one long chain.
 
 use nalgebra::{Matrix6, Vector6};
 
@@ -46,11 +49,6 @@ impl Lu6 {
             inv_diag,
             perm,
         })
-    }
-
-    /// Reciprocals of U's diagonal.
-    pub fn inv_diag(&self) -> [f64; 6] {
-        self.inv_diag
     }
 
     /// Solves `J·x = b`.
@@ -100,6 +98,114 @@ impl Lu6 {
             x[self.perm[r]] = z[r];
         }
         Vector6::from(x)
+    }
+}
+
+/// `J⁻¹` of a regular 6×6 `J`, by row (`rows[r][c]`), made from its [`Lu6`].
+#[derive(Clone, Copy, Debug)]
+pub struct Inverse6 {
+    rows: [[f64; 6]; 6],
+}
+
+impl Inverse6 {
+    /// The inverse of `j`; `None` when it is singular or the inverse is not finite.
+    #[inline]
+    pub fn new(j: &Matrix6<f64>) -> Option<Self> {
+        let lu = Lu6::new(j)?;
+        let a = &lu.lu;
+        // J⁻¹ = U⁻¹·L⁻¹·P, row by row: each step updates a whole row of six, so the six
+        // right-hand sides run side by side. Row r of P is the unit row perm[r].
+        let mut rows = [[0.0; 6]; 6];
+        for (r, row) in rows.iter_mut().enumerate() {
+            row[lu.perm[r]] = 1.0;
+        }
+        for r in 1..6 {
+            for c in 0..r {
+                let l = a[c][r];
+                let above = rows[c];
+                for k in 0..6 {
+                    rows[r][k] -= l * above[k];
+                }
+            }
+        }
+        let mut finite = true;
+        for r in (0..6).rev() {
+            for c in r + 1..6 {
+                let u = a[c][r];
+                let below = rows[c];
+                for k in 0..6 {
+                    rows[r][k] -= u * below[k];
+                }
+            }
+            for k in 0..6 {
+                rows[r][k] *= lu.inv_diag[r];
+                finite &= rows[r][k].is_finite();
+            }
+        }
+        finite.then_some(Self { rows })
+    }
+
+    /// `J⁻¹·b`.
+    #[inline]
+    pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        Vector6::from(self.rows.map(|row| {
+            (row[0] * b[0] + row[1] * b[1])
+                + (row[2] * b[2] + row[3] * b[3])
+                + (row[4] * b[4] + row[5] * b[5])
+        }))
+    }
+
+    /// `J⁻ᵀ·b`.
+    #[inline]
+    pub fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let mut x = [0.0; 6];
+        for (row, &f) in self.rows.iter().zip(b.iter()) {
+            for k in 0..6 {
+                x[k] += row[k] * f;
+            }
+        }
+        Vector6::from(x)
+    }
+}
+
+/// What forward kinematics asks of a factorised Jacobian: [`Lu6`] for one solve that keeps
+/// nothing, [`Inverse6`] for one whose factorisation serves later solves too.
+pub trait Factorisation: Copy {
+    /// Factorises `j`; `None` when it is singular.
+    fn of(j: &Matrix6<f64>) -> Option<Self>;
+    /// `J⁻¹·b`.
+    fn solve(&self, b: &Vector6<f64>) -> Vector6<f64>;
+    /// `J⁻ᵀ·b`.
+    fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64>;
+}
+
+impl Factorisation for Lu6 {
+    #[inline(always)]
+    fn of(j: &Matrix6<f64>) -> Option<Self> {
+        Lu6::new(j)
+    }
+    #[inline(always)]
+    fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        Lu6::solve(self, b)
+    }
+    #[inline(always)]
+    fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        Lu6::solve_transpose(self, b)
+    }
+}
+
+impl Factorisation for Inverse6 {
+    #[inline(always)]
+    fn of(j: &Matrix6<f64>) -> Option<Self> {
+        Inverse6::new(j)
+    }
+    #[inline(always)]
+    fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        Inverse6::solve(self, b)
+    }
+    #[inline(always)]
+    fn solve_transpose(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        Inverse6::solve_transpose(self, b)
     }
 }
 
@@ -160,6 +266,10 @@ mod tests {
         let b = Vector6::new(1.0, -2.0, 3.0, 0.5, -0.25, 4.0);
         let lu = Lu6::new(&j).expect("regular");
         assert!((j * lu.solve(&b) - b).amax() < 1e-10);
+        let inv = Inverse6::new(&j).expect("regular");
+        assert!((j * inv.solve(&b) - b).amax() < 1e-10);
+        assert!((j.transpose() * inv.solve_transpose(&b) - b).amax() < 1e-10);
+        assert!(Inverse6::new(&Matrix6::zeros()).is_none());
         assert!((j.transpose() * lu.solve_transpose(&b) - b).amax() < 1e-10);
         assert!(Lu6::new(&Matrix6::zeros()).is_none());
         // Zero leading entries force row exchanges.
@@ -172,6 +282,9 @@ mod tests {
         });
         let lu = Lu6::new(&p).expect("regular");
         assert!((p * lu.solve(&b) - b).amax() < 1e-12);
+        let inv = Inverse6::new(&p).expect("regular");
+        assert!((p * inv.solve(&b) - b).amax() < 1e-12);
+        assert!((p.transpose() * inv.solve_transpose(&b) - b).amax() < 1e-12);
         assert!((p.transpose() * lu.solve_transpose(&b) - b).amax() < 1e-12);
         let mut nan = j;
         nan[(2, 2)] = f64::NAN;
