@@ -381,12 +381,13 @@ impl Problem {
                 },
                 (false, None) => *cmd,
             };
-            // Solved in place in the kept factorisations (they are hundreds of bytes each),
-            // the first pass starting each from its predecessor's.
+            // Solved in place in the kept factorisations (they are hundreds of bytes each).
+            // The first pass starts each with none: the predecessor's, a sample's step away,
+            // is too far for the adjoint to refine, and a solve that needs a step factorises
+            // where it starts, micrometres from the answer, which the adjoint then refines.
             let slot = if keep_factors {
                 if !have_factors {
-                    let previous = warm.factors.last().copied().flatten();
-                    warm.factors.push(previous);
+                    warm.factors.push(None);
                 }
                 &mut warm.factors[s]
             } else {

@@ -101,6 +101,15 @@ pub fn jacobian(
     (j, units, lengths)
 }
 
+/// Largest strut residual (mm) above which a step is corrected for its curvature: below it
+/// the second-order part (the residual squared over a strut length) is already at the
+/// rounding level.
+const CURVATURE_FROM_MM: f64 = 1e-6;
+
+/// Largest strut residual (mm) up to which the correction is tried: beyond, far from the
+/// solution, the expansion does not hold and backtracking takes over.
+const CURVATURE_UP_TO_MM: f64 = 10.0;
+
 /// Settings of the Newton–Raphson forward solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForwardOptions {
@@ -151,8 +160,8 @@ impl SolvedState {
 
     /// Solves `Jᵀ·x = b` with the Jacobian at the solution, given the factorisation `lu` the
     /// solve left. One from a nearby pose is corrected by iterative refinement against the
-    /// exact Jacobian (each round multiplies the error by the relative difference of the two),
-    /// or replaced when too far off, so the answer is exact to rounding either way; `None` only
+    /// exact Jacobian (each round multiplies the error by the relative difference of the two)
+    /// until a round changes it by at most 1e-13 relative, or replaced when too far off; `None` only
     /// when the Jacobian is singular. A replacement is left in `lu`: it belongs to the
     /// solution, which is where the next pass over the same sample starts from.
     #[inline]
@@ -166,7 +175,7 @@ impl SolvedState {
             let dx = lu.solve_transpose(&(b - j.tr_mul(&x)));
             x += dx;
             let ratio = max_abs(&dx) / max_abs(&x);
-            if ratio <= 1e-14 {
+            if ratio <= 1e-13 {
                 return Some(x);
             }
             // A first correction this large means several more rounds: factorise instead.
@@ -226,6 +235,14 @@ impl StrutState {
         residual: Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     };
 
+    /// The state of the struts of `g` at `pose` against the target `lengths`.
+    #[cfg(test)]
+    fn at_pose(g: &Geometry, pose: &Pose, lengths: &[f64; STRUTS]) -> Self {
+        let mut state = Self::ZERO;
+        state.evaluate(g, pose, lengths);
+        state
+    }
+
     /// Evaluates the struts of `g` at `pose` against the target `lengths`, in place: the solve
     /// keeps two states and swaps them, since moving one (over 300 bytes) per trial step cost
     /// as much as computing it.
@@ -253,6 +270,26 @@ impl StrutState {
             out[i] = self.units[i].dot(&(v + w.cross(&self.rotated[i])));
         }
         out
+    }
+
+    /// The second-order part `q` of the strut lengths' change under the twist `s = (v, ω)`
+    /// (with the rotation `cay(ω) = I + Ω + Ω²/2 + …` of [`Pose::apply_twist`]):
+    /// `|d_i + e_i + f_i| = l_i + u_i·e_i + q_i + O(s³)`, with `e_i = v + ω × R·P_i`,
+    /// `f_i = ½ ω × (ω × R·P_i)` and `q_i = u_i·f_i + (|e_i|² − (u_i·e_i)²) / 2l_i`.
+    #[inline(always)]
+    fn curvature(&self, s: &Vector6<f64>, lengths: &[f64; STRUTS]) -> Vector6<f64> {
+        let v = Vector3::new(s[0], s[1], s[2]);
+        let w = Vector3::new(s[3], s[4], s[5]);
+        let mut q = Vector6::zeros();
+        for i in 0..STRUTS {
+            let wr = w.cross(&self.rotated[i]);
+            let e = v + wr;
+            let f = w.cross(&wr) * 0.5;
+            let ue = self.units[i].dot(&e);
+            let l = lengths[i] + self.residual[i];
+            q[i] = self.units[i].dot(&f) + (e.norm_squared() - ue * ue) / (2.0 * l);
+        }
+        q
     }
 
     /// The factorised Jacobian at this pose.
@@ -316,7 +353,10 @@ fn solve<F: Factorisation>(
     options: &ForwardOptions,
     want_state: bool,
 ) -> Result<(ForwardSolution, Option<SolvedState>), KinematicsError> {
-    if lengths.iter().any(|l| !l.is_finite()) {
+    // One sum instead of six tests (it is not finite when any length is not).
+    if !((lengths[0] + lengths[1]) + (lengths[2] + lengths[3]) + (lengths[4] + lengths[5]))
+        .is_finite()
+    {
         return Err(KinematicsError::NotFinite("strut lengths"));
     }
     let mut pose = *start;
@@ -327,7 +367,9 @@ fn solve<F: Factorisation>(
     let mut worst = max_abs(&current.residual);
     // Below this, the residual is at the rounding level of a metre-long strut: stop if the step
     // no longer improves it instead of failing on round-off.
-    let rounding_floor = 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
+    // (Only wanted when a step fails, which a solve near its answer never does.)
+    let rounding_floor =
+        || 64.0 * f64::EPSILON * lengths.iter().fold(1.0f64, |m, l| m.max(l.abs()));
     // Whether the factorisation in the slot belongs to the current pose, and whether it may
     // be reused for the next step.
     let mut lu_here = false;
@@ -355,6 +397,15 @@ fn solve<F: Factorisation>(
             // (a warm solve then ends a step sooner, for less than a step costs).
             let correction = lu.solve(&(-(current.residual + current.rate(&step))));
             step += correction;
+        }
+        if (CURVATURE_FROM_MM..CURVATURE_UP_TO_MM).contains(&worst) {
+            // The step's own second-order change of the struts, taken out by one more solve:
+            // the residual after it is of third order in the step instead of second, which
+            // saves a step wherever the start is more than a micrometre off.
+            let correction = lu.solve(&(-current.curvature(&step, lengths)));
+            if max_abs(&correction) <= 0.5 * max_abs(&step) {
+                step += correction;
+            }
         }
         if !step.iter().all(|s| s.is_finite()) {
             return Err(KinematicsError::Singular);
@@ -386,7 +437,7 @@ fn solve<F: Factorisation>(
             }
             // A stale factorisation may be what failed: refresh it before giving up.
             None if reuse => reuse = false,
-            None if worst <= rounding_floor => {
+            None if worst <= rounding_floor() => {
                 iterations = iteration;
                 break;
             }
@@ -398,7 +449,7 @@ fn solve<F: Factorisation>(
             }
         }
     }
-    if !(worst <= options.tolerance_mm || worst <= rounding_floor) {
+    if !(worst <= options.tolerance_mm || worst <= rounding_floor()) {
         return Err(KinematicsError::NotConverged {
             iterations: options.max_iterations,
             residual_mm: worst,
@@ -513,5 +564,74 @@ impl Machine {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The curvature term is the second-order part of the strut lengths' change: what is left
+    /// after it shrinks eightfold when the twist halves (third order), where what is left
+    /// after the first-order part alone shrinks fourfold.
+    #[test]
+    fn the_curvature_correction_is_the_second_order_term() {
+        let machine = Machine::builtin();
+        let g = machine.geometry(100.0);
+        let pose = Pose::from_array([120.0, -80.0, 150.0, 12.0, -8.0, 5.0]);
+        let lengths = inverse(&g, &pose);
+        let state = StrutState::at_pose(&g, &pose, &lengths);
+        let direction = Vector6::new(0.7, -0.4, 0.5, 2e-3, -1e-3, 3e-3);
+        let left = |h: f64| {
+            let s = direction * h;
+            let mut moved = pose;
+            moved.apply_twist(
+                &Vector3::new(s[0], s[1], s[2]),
+                &Vector3::new(s[3], s[4], s[5]),
+            );
+            let after = inverse(&g, &moved);
+            let first = state.rate(&s);
+            let second = state.curvature(&s, &lengths);
+            let mut both = 0.0f64;
+            let mut linear = 0.0f64;
+            for i in 0..STRUTS {
+                let change = after[i] - lengths[i];
+                linear = linear.max((change - first[i]).abs());
+                both = both.max((change - first[i] - second[i]).abs());
+            }
+            (linear, both)
+        };
+        let (l1, b1) = left(0.4);
+        let (l2, b2) = left(0.2);
+        assert!(
+            (3.5..4.5).contains(&(l1 / l2)),
+            "first-order remainder ratio {}",
+            l1 / l2
+        );
+        assert!(
+            (7.0..9.0).contains(&(b1 / b2)),
+            "second-order remainder ratio {}",
+            b1 / b2
+        );
+        assert!(b1 < 1e-2 * l1, "the correction leaves {b1:e} of {l1:e}");
+    }
+
+    /// A solve one 1 kHz sample back along a circle (17 µm) ends in one corrected step.
+    #[test]
+    fn a_warm_solve_one_sample_back_takes_one_step() {
+        let machine = Machine::builtin();
+        let g = machine.geometry(100.0);
+        let at = |th: f64| {
+            Pose::from_array([150.0 * th.cos(), 150.0 * th.sin(), 150.0, 10.0, -10.0, 0.0])
+        };
+        let step = (1000.0 / 60.0 / 1000.0) / 150.0;
+        let target = at(0.3);
+        let lengths = inverse(&g, &target);
+        let s =
+            forward(&g, &lengths, &at(0.3 - step), &ForwardOptions::default()).expect("converges");
+        assert_eq!(s.iterations, 1);
+        assert!(s.residual_mm <= 1e-12);
+        let (dp, dr) = s.pose.distance_to(&target);
+        assert!(dp < 1e-9 && dr < 1e-12, "{dp:e} mm, {dr:e} rad");
     }
 }

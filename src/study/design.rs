@@ -311,17 +311,15 @@ pub fn design(
     let mut chosen: Vec<usize> = Vec::new();
     let mut criterion_by_tests = Vec::new();
     for _ in 0..n {
-        let best = (0..infos.len())
-            .filter(|k| !chosen.contains(k))
-            .map(|k| {
-                let mut s = chosen.clone();
-                s.push(k);
-                // The D index until the plan sees every direction: E and the condition number
-                // are zero for all of them before.
-                let v = score(&sum(&s), &d, &u, Criterion::D, ridge).0;
-                (k, v)
-            })
-            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let best = (0..infos.len()).filter(|k| !chosen.contains(k)).map(|k| {
+            let mut s = chosen.clone();
+            s.push(k);
+            // The D index until the plan sees every direction: E and the condition number
+            // are zero for all of them before.
+            let v = score(&sum(&s), &d, &u, Criterion::D, ridge).0;
+            (k, v)
+        });
+        let best = first_best(best);
         let Some((k, _)) = best else { break };
         chosen.push(k);
         criterion_by_tests.push(eval(&chosen));
@@ -331,14 +329,12 @@ pub fn design(
     for _ in 0..50 {
         let mut improved = false;
         for i in 0..chosen.len() {
-            let best = (0..infos.len())
-                .filter(|k| !chosen.contains(k))
-                .map(|k| {
-                    let mut s = chosen.clone();
-                    s[i] = k;
-                    (k, eval(&s))
-                })
-                .max_by(|a, b| a.1.total_cmp(&b.1));
+            let best = (0..infos.len()).filter(|k| !chosen.contains(k)).map(|k| {
+                let mut s = chosen.clone();
+                s[i] = k;
+                (k, eval(&s))
+            });
+            let best = first_best(best);
             if let Some((k, v)) = best
                 && v > current * (1.0 + 1e-9) + 1e-12
             {
@@ -403,6 +399,19 @@ pub fn design(
         candidates,
         plan: out_plan,
     })
+}
+
+/// The first candidate whose index is within rounding (1e-9 relative) of the best. The
+/// machine's symmetry makes ties (mirror images of one test), and which of two tied values
+/// rounds higher would otherwise decide between them.
+fn first_best(scores: impl Iterator<Item = (usize, f64)>) -> Option<(usize, f64)> {
+    let scores: Vec<(usize, f64)> = scores.filter(|(_, v)| !v.is_nan()).collect();
+    let top = scores
+        .iter()
+        .map(|&(_, v)| v)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let slack = 1e-9 * top.abs().max(1.0);
+    scores.into_iter().find(|&(_, v)| v >= top - slack)
 }
 
 /// The designed plan as the TOML file that `reproduce`, `calibrate` and the app read, headed by
