@@ -491,6 +491,11 @@ impl Machine {
         }
         let d = strut_vectors(geometry, pose);
         let mut lengths = [0.0; STRUTS];
+        // Every sample of every circle is checked: a tilt whose cosine is within the limit's
+        // passes without an arc cosine, and the angle itself decides the rest, as before.
+        let base_cos = self.joint_limits.base_max_tilt_deg.to_radians().cos();
+        let platform_cos = self.joint_limits.platform_max_tilt_deg.to_radians().cos();
+        let tilt_deg = |c: f64| c.clamp(-1.0, 1.0).acos().to_degrees();
         for i in 0..STRUTS {
             let l = d[i].norm();
             lengths[i] = l;
@@ -503,26 +508,26 @@ impl Machine {
                 });
             }
             let u = d[i] / l;
-            let base_tilt = u
-                .dot(&self.base_axes[i])
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            if base_tilt > self.joint_limits.base_max_tilt_deg {
+            let base_cos_tilt = u.dot(&self.base_axes[i]);
+            if !(base_cos_tilt >= base_cos)
+                && tilt_deg(base_cos_tilt) > self.joint_limits.base_max_tilt_deg
+            {
                 return Err(KinematicsError::JointLimit {
                     joint: "base",
                     strut: i + 1,
-                    angle_deg: base_tilt,
+                    angle_deg: tilt_deg(base_cos_tilt),
                     limit_deg: self.joint_limits.base_max_tilt_deg,
                 });
             }
             let platform_axis = pose.rotation * self.platform_axes[i];
-            let plat_tilt = u.dot(&platform_axis).clamp(-1.0, 1.0).acos().to_degrees();
-            if plat_tilt > self.joint_limits.platform_max_tilt_deg {
+            let plat_cos_tilt = u.dot(&platform_axis);
+            if !(plat_cos_tilt >= platform_cos)
+                && tilt_deg(plat_cos_tilt) > self.joint_limits.platform_max_tilt_deg
+            {
                 return Err(KinematicsError::JointLimit {
                     joint: "platform",
                     strut: i + 1,
-                    angle_deg: plat_tilt,
+                    angle_deg: tilt_deg(plat_cos_tilt),
                     limit_deg: self.joint_limits.platform_max_tilt_deg,
                 });
             }
