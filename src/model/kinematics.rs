@@ -509,7 +509,7 @@ impl Machine {
             }
             let u = d[i] / l;
             let base_cos_tilt = u.dot(&self.base_axes[i]);
-            if !(base_cos_tilt >= base_cos)
+            if base_cos_tilt < base_cos
                 && tilt_deg(base_cos_tilt) > self.joint_limits.base_max_tilt_deg
             {
                 return Err(KinematicsError::JointLimit {
@@ -521,7 +521,7 @@ impl Machine {
             }
             let platform_axis = pose.rotation * self.platform_axes[i];
             let plat_cos_tilt = u.dot(&platform_axis);
-            if !(plat_cos_tilt >= platform_cos)
+            if plat_cos_tilt < platform_cos
                 && tilt_deg(plat_cos_tilt) > self.joint_limits.platform_max_tilt_deg
             {
                 return Err(KinematicsError::JointLimit {
