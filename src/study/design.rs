@@ -430,3 +430,22 @@ pub fn design_toml(d: &Design) -> Result<String, String> {
         env!("CARGO_PKG_VERSION")
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::first_best;
+
+    #[test]
+    fn ties_within_rounding_go_to_the_first_candidate() {
+        // Mirror images: equal but for the last bits.
+        let tied = [(3, -140.0), (5, -139.0), (8, -139.0 + 1e-12), (9, -150.0)];
+        assert_eq!(first_best(tied.into_iter()).map(|(k, _)| k), Some(5));
+        // A real difference still wins.
+        let better = [(3, -140.0), (5, -139.0), (8, -138.9)];
+        assert_eq!(first_best(better.into_iter()).map(|(k, _)| k), Some(8));
+        // NaN scores are passed over; nothing to choose from gives nothing.
+        let with_nan = [(1, f64::NAN), (2, 0.5)];
+        assert_eq!(first_best(with_nan.into_iter()).map(|(k, _)| k), Some(2));
+        assert_eq!(first_best(std::iter::empty()), None);
+    }
+}
