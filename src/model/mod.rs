@@ -8,6 +8,7 @@ pub mod lu6;
 pub mod machine;
 pub mod params;
 pub mod pose;
+mod reach;
 
 pub use controller::StrutModel;
 pub use kinematics::{
