@@ -197,7 +197,7 @@ pub struct TraceWarm {
     pub factors: Vec<Option<Inverse6>>,
 }
 
-/// Factorisations are kept between passes up to this many samples (≈ 400 bytes each); beyond,
+/// Factorisations are kept between passes up to this many samples (≈ 300 bytes each); beyond,
 /// each sample starts from its predecessor's, which at the ball bar's 1 kHz is just as close.
 const FACTOR_CACHE_SAMPLES: usize = 200_000;
 

@@ -18,11 +18,9 @@ impl Machine {
         }
         let d = strut_vectors(geometry, pose);
         let mut lengths = [0.0; STRUTS];
-        // Every sample of every circle is checked: a tilt whose cosine is within the limit's
-        // passes without an arc cosine, and the angle itself decides the rest, as before.
-        let base_cos = self.joint_limits.base_max_tilt_deg.to_radians().cos();
-        let platform_cos = self.joint_limits.platform_max_tilt_deg.to_radians().cos();
-        let tilt_deg = |c: f64| c.clamp(-1.0, 1.0).acos().to_degrees();
+        let limits = &self.joint_limits;
+        let base_cos = limits.base_max_tilt_deg.to_radians().cos();
+        let platform_cos = limits.platform_max_tilt_deg.to_radians().cos();
         for i in 0..STRUTS {
             let l = d[i].norm();
             lengths[i] = l;
@@ -35,29 +33,22 @@ impl Machine {
                 });
             }
             let u = d[i] / l;
-            let base_cos_tilt = u.dot(&self.base_axes[i]);
-            if base_cos_tilt < base_cos
-                && tilt_deg(base_cos_tilt) > self.joint_limits.base_max_tilt_deg
-            {
-                return Err(KinematicsError::JointLimit {
-                    joint: "base",
-                    strut: i + 1,
-                    angle_deg: tilt_deg(base_cos_tilt),
-                    limit_deg: self.joint_limits.base_max_tilt_deg,
-                });
-            }
+            let strut = i + 1;
             let platform_axis = pose.rotation * self.platform_axes[i];
-            let plat_cos_tilt = u.dot(&platform_axis);
-            if plat_cos_tilt < platform_cos
-                && tilt_deg(plat_cos_tilt) > self.joint_limits.platform_max_tilt_deg
-            {
-                return Err(KinematicsError::JointLimit {
-                    joint: "platform",
-                    strut: i + 1,
-                    angle_deg: tilt_deg(plat_cos_tilt),
-                    limit_deg: self.joint_limits.platform_max_tilt_deg,
-                });
-            }
+            check_tilt(
+                "base",
+                strut,
+                u.dot(&self.base_axes[i]),
+                base_cos,
+                limits.base_max_tilt_deg,
+            )?;
+            check_tilt(
+                "platform",
+                strut,
+                u.dot(&platform_axis),
+                platform_cos,
+                limits.platform_max_tilt_deg,
+            )?;
         }
         Ok(lengths)
     }
@@ -96,5 +87,69 @@ impl Machine {
             }
         }
         Ok(())
+    }
+}
+
+/// A joint's tilt against its limit, from the cosine of the tilt. Every sample of every circle
+/// is checked: a cosine within the limit's passes without an arc cosine, and the angle itself
+/// decides the rest.
+fn check_tilt(
+    joint: &'static str,
+    strut: usize,
+    cos_tilt: f64,
+    cos_limit: f64,
+    limit_deg: f64,
+) -> Result<(), KinematicsError> {
+    if cos_tilt >= cos_limit {
+        return Ok(());
+    }
+    let angle_deg = cos_tilt.clamp(-1.0, 1.0).acos().to_degrees();
+    if angle_deg > limit_deg {
+        return Err(KinematicsError::JointLimit {
+            joint,
+            strut,
+            angle_deg,
+            limit_deg,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::kinematics::KinematicsError;
+    use crate::model::{Machine, Pose};
+
+    /// A tilted tool at the edge of the workspace: refused when a limit is set below the
+    /// joint's tilt there, reported with that tilt, and reached when the limit is above it.
+    #[test]
+    fn a_joint_past_its_limit_is_refused_with_its_tilt() {
+        let machine = Machine::builtin();
+        let g = machine.geometry(machine.workspace.reference_tool_mm);
+        let pose = Pose::from_array([200.0, -100.0, 120.0, 15.0, -10.0, 0.0]);
+        let lengths = machine
+            .check_reachable(&g, &pose)
+            .expect("reachable as built");
+        assert!(lengths.iter().all(|l| l.is_finite()));
+        for joint in ["base", "platform"] {
+            let mut strict = machine.clone();
+            match joint {
+                "base" => strict.joint_limits.base_max_tilt_deg = 0.5,
+                _ => strict.joint_limits.platform_max_tilt_deg = 0.5,
+            }
+            match strict.check_reachable(&g, &pose) {
+                Err(KinematicsError::JointLimit {
+                    joint: j,
+                    angle_deg,
+                    limit_deg,
+                    ..
+                }) => {
+                    assert_eq!(j, joint);
+                    assert_eq!(limit_deg, 0.5);
+                    assert!(angle_deg > 0.5 && angle_deg < 90.0, "{angle_deg}");
+                }
+                other => panic!("{joint}: expected a joint limit, got {other:?}"),
+            }
+        }
     }
 }
