@@ -118,6 +118,7 @@ fn app(a: AppArgs) -> Result<()> {
             inputs,
             // Chosen by the window for its adapter.
             study_wait: None,
+            still_after: None,
         },
     )
     .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))

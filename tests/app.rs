@@ -125,6 +125,9 @@ fn switching_scheme_moves_the_table_iii_highlight() {
     golden::check("app-table-conv-a", &conv_a);
 }
 
+/// Longer than a frame of the test takes on a busy machine.
+const STILL_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
+
 /// Where frames wait for the study they ask for (a software rasteriser's window), the frame
 /// of a what-if edit already shows the study computed from it.
 #[test]
@@ -139,6 +142,7 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
                 hexacal::app::AppOptions {
                     // Longer than any study takes, so the check does not depend on speed.
                     study_wait: Some(std::time::Duration::from_secs(120)),
+                    still_after: Some(STILL_AFTER),
                     ..Default::default()
                 },
             )
@@ -176,6 +180,18 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
         identified(after)
     );
     assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
+    // The new study is drawn at the moving view's quality while edits may follow, and in
+    // full once they pause.
+    assert_eq!(h.state().picture_in_full(), Some(false));
+    h.run_steps(1);
+    assert_eq!(
+        h.state().picture_in_full(),
+        Some(false),
+        "drawn in full straight after the study"
+    );
+    std::thread::sleep(STILL_AFTER);
+    h.run_steps(1);
+    assert_eq!(h.state().picture_in_full(), Some(true));
     // Reset what-if: back to the scenario the study started from.
     h.get_by_label("Reset what-if").click();
     h.run_steps(1);

@@ -56,11 +56,20 @@ pub struct AppOptions {
     /// `HexacalApp::show_asked_study_now`); `None`: it never waits. [`run`] sets it on a
     /// software rasteriser.
     pub study_wait: Option<Duration>,
+    /// How long after a new study the 3D picture stays at the moving view's quality
+    /// (`None`: [`STILL_AFTER`]).
+    pub still_after: Option<Duration>,
 }
 
 /// The longest a frame waits for the study it asked for: the what-if target itself, so a
 /// slower study (a large loaded plan) is shown when it is ready while the window goes on.
 pub const STUDY_WAIT: Duration = Duration::from_millis(100);
+
+/// How long after the last new study the 3D picture stays at the moving view's quality. The
+/// full picture costs several cheap frames on a software rasteriser and cannot be cut short:
+/// drawn straight after every study, it stood in front of the next edit's (typing a number
+/// asks for a study per digit, a drag for one per frame).
+pub const STILL_AFTER: Duration = Duration::from_millis(300);
 
 /// What the plot area shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -155,9 +164,10 @@ pub struct HexacalApp {
     /// A new study arrived: when it was asked for, and its computing time (ms), until the
     /// frame that shows it has been drawn.
     update_pending: Option<(Instant, f64)>,
-    /// Whether the next 3D picture is drawn at the moving view's quality: a new study then
-    /// reaches every view in one cheap frame, and is redrawn in full in the next.
-    preview: bool,
+    /// Until when the 3D picture is drawn at the moving view's quality after a new study: it
+    /// then reaches every view in one cheap frame, and is redrawn in full once the edits
+    /// pause (see [`STILL_AFTER`]).
+    preview_until: Option<Instant>,
     /// The scenario being edited in the what-if panel.
     scenario_edit: Option<crate::measurement::Scenario>,
     /// Whether the polar plot also shows the calibration trace and the model's prediction.
@@ -267,7 +277,7 @@ impl HexacalApp {
             dialog: None,
             frame_times: frames::FrameTimes::new(),
             update_pending: None,
-            preview: false,
+            preview_until: None,
             scenario_edit: None,
             // Off at start: at its scale the jig test under inspection would read as a circle.
             polar_calibration: false,

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::Instant;
 
 use super::{HexacalApp, worker};
 
@@ -22,7 +23,8 @@ impl HexacalApp {
                 self.error = None;
                 self.status = format!("study recomputed in {ms:.0} ms");
                 self.update_pending = Some((self.worker.submitted(), ms));
-                self.preview = true;
+                let still_after = self.options.still_after.unwrap_or(super::STILL_AFTER);
+                self.preview_until = Some(Instant::now() + still_after);
                 // Draw it now, and the next frame straight after, which ends the timing.
                 ctx.request_repaint();
                 if self.inputs.scenario_override.is_none() {

@@ -324,19 +324,26 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 (app.camera.distance * (-scroll * 0.002).exp()).clamp(300.0, 12000.0);
         }
     }
-    // While the picture moves, and for the first frame of a new study, half resolution and no
-    // MSAA (a small part of the software rasteriser's work); full resolution with MSAA as soon
-    // as it is still.
+    // While the picture moves, and while new studies come (see `STILL_AFTER`), half
+    // resolution and no MSAA (a small part of the software rasteriser's work); full resolution
+    // with MSAA once it is still.
+    let now = std::time::Instant::now();
+    let previewing = match app.preview_until {
+        Some(until) if now < until => {
+            // The full picture follows when the edits pause.
+            ui.ctx().request_repaint_after(until - now);
+            true
+        }
+        _ => {
+            app.preview_until = None;
+            false
+        }
+    };
     let moving = response.dragged()
         || (app.play.demo && app.play.demo_moving)
         || app.play.playing_motion
         || app.play.turntable
-        || app.preview;
-    if app.preview {
-        app.preview = false;
-        // The full picture follows straight after.
-        ui.ctx().request_repaint();
-    }
+        || previewing;
     let ppp = ui.ctx().pixels_per_point() * if moving { 0.5 } else { 1.0 };
     let size = (
         ((rect.width() * ppp) as u32).clamp(16, 8192),
