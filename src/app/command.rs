@@ -109,7 +109,7 @@ impl HexacalApp {
                     scenario_override: Some(*scenario),
                     ..self.inputs.clone()
                 };
-                self.worker.submit(inputs);
+                self.worker.submit(inputs, Some(self.study.clone()));
             }
             Command::ResetWhatIf => {
                 self.scenario_edit = None;
@@ -117,7 +117,7 @@ impl HexacalApp {
                     scenario_override: None,
                     ..self.inputs.clone()
                 };
-                self.worker.submit(inputs);
+                self.worker.submit(inputs, Some(self.study.clone()));
             }
             Command::DismissError => self.error = None,
         }

@@ -101,6 +101,6 @@ impl HexacalApp {
         inputs.scenario = to_path(&self.paths[2]);
         inputs.traces = to_path(&self.paths[3]);
         inputs.scenario_override = None;
-        self.worker.submit(inputs);
+        self.worker.submit(inputs, Some(self.study.clone()));
     }
 }

@@ -1,13 +1,17 @@
 //! The study recomputed off the UI thread: the newest request wins, and a failure leaves the
 //! study on screen as it was.
 
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::{Duration, Instant};
 
-use crate::study::{Study, StudyInputs, compute_study};
+use crate::study::{Study, StudyInputs, compute_study_after};
 
 /// A study, the inputs it was computed from and its computing time (ms); or why it failed.
 pub(crate) type Outcome = Result<(Study, StudyInputs, f64), String>;
+
+/// What a study is computed from, and the study it may take over from.
+type Request = (StudyInputs, Option<Arc<Study>>);
 
 /// One computation at a time, off the UI thread. Requests made while one runs are coalesced:
 /// only the newest waits, and starts when the running one ends (a drag of a value asks many
@@ -22,7 +26,7 @@ pub struct Worker {
     /// Whether a computation is running.
     running: bool,
     /// The newest request made while one was running.
-    queued: Option<(u64, StudyInputs)>,
+    queued: Option<(u64, Request)>,
     /// When the newest request was made.
     submitted: Instant,
 }
@@ -47,18 +51,19 @@ impl Worker {
         self.ctx.clone()
     }
 
-    /// Asks for a study of `inputs`: started now, or as soon as the running one ends.
-    pub fn submit(&mut self, inputs: StudyInputs) {
+    /// Asks for a study of `inputs`: started now, or as soon as the running one ends. What
+    /// `previous` prepared is taken over where it serves (a what-if edit of the study shown).
+    pub fn submit(&mut self, inputs: StudyInputs, previous: Option<Arc<Study>>) {
         self.generation += 1;
         self.submitted = Instant::now();
         if self.running {
-            self.queued = Some((self.generation, inputs));
+            self.queued = Some((self.generation, (inputs, previous)));
         } else {
-            self.start(self.generation, inputs);
+            self.start(self.generation, (inputs, previous));
         }
     }
 
-    fn start(&mut self, generation: u64, inputs: StudyInputs) {
+    fn start(&mut self, generation: u64, (inputs, previous): Request) {
         self.running = true;
         let sender = self.sender.clone();
         let ctx = self.ctx.clone();
@@ -69,7 +74,7 @@ impl Worker {
             // A panic in a pool job would end the process: it becomes an error the UI shows,
             // and the study shown stays.
             let computed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                compute_study(&inputs).map_err(|e| e.to_string())
+                compute_study_after(&inputs, previous.as_deref()).map_err(|e| e.to_string())
             }))
             .unwrap_or_else(|_| Err("the study could not be computed (internal error)".into()));
             let outcome = computed.map(|s| (s, inputs, started.elapsed().as_secs_f64() * 1e3));
@@ -120,9 +125,9 @@ impl Worker {
             }
         }
         if !self.running
-            && let Some((generation, inputs)) = self.queued.take()
+            && let Some((generation, request)) = self.queued.take()
         {
-            self.start(generation, inputs);
+            self.start(generation, request);
         }
         answer
     }
@@ -155,11 +160,11 @@ mod tests {
                 ..StudyInputs::default()
             }
         };
-        worker.submit(with_seed(1));
+        worker.submit(with_seed(1), None);
         // Three more while the first runs: only the last is computed after it.
-        worker.submit(with_seed(2));
-        worker.submit(with_seed(3));
-        worker.submit(with_seed(4));
+        worker.submit(with_seed(2), None);
+        worker.submit(with_seed(3), None);
+        worker.submit(with_seed(4), None);
         assert!(worker.busy());
         let first = wait_for(&mut worker).expect("study");
         assert_eq!(first.0.scenario.seed, 1);
@@ -175,7 +180,7 @@ mod tests {
         let started = Instant::now();
         assert!(worker.wait(Duration::from_secs(5)).is_none());
         assert!(started.elapsed() < Duration::from_secs(1));
-        worker.submit(StudyInputs::default());
+        worker.submit(StudyInputs::default(), None);
         let generation = worker.generation();
         let answer = worker.wait(Duration::from_secs(120)).expect("an answer");
         assert!(answer.is_ok());

@@ -5,8 +5,10 @@ pub mod centre;
 mod groups;
 pub mod normal;
 pub mod observability;
+mod pass;
 mod prepared;
 pub mod problem;
+mod remeasure;
 pub mod residual;
 pub mod sensitivity;
 pub mod solver;
@@ -14,5 +16,7 @@ pub mod validation;
 
 pub use observability::{BlindDirection, Observability};
 pub use problem::{CalibrationError, Problem, TraceFit};
-pub use solver::{Identification, IterationRecord, SolverOptions, Uncertainty, identify};
+pub use solver::{
+    Identification, IterationRecord, SolverOptions, Start, Uncertainty, identify, identify_reusing,
+};
 pub use validation::{HeldOut, Validation, leave_one_test_out};

@@ -4,7 +4,9 @@
 
 use nalgebra::Vector3;
 
+use crate::calibration::centre::compensate_centre;
 use crate::measurement::plan::Direction;
+use crate::measurement::scheme::Scheme;
 use crate::model::{Geometry, Pose, STRUTS};
 
 /// One trace, ready for repeated prediction.
@@ -34,4 +36,20 @@ pub struct PreparedTrace {
     pub centre_pose: Pose,
     /// Measurement used in the fit, mm (for Conv-A with the centre shift removed).
     pub measured_mm: Vec<f64>,
+}
+
+/// The measurement a fit uses from a trace's deviations (µm) at the angles whose `(cos θ,
+/// sin θ)` are `unit`: in mm, and for a centre-compensated scheme with the centre shift removed.
+pub(crate) fn measured_of(
+    scheme: Scheme,
+    unit: &[[f64; 2]],
+    deviation_um: &[f64],
+    radius_mm: f64,
+) -> Vec<f64> {
+    let measured_mm: Vec<f64> = deviation_um.iter().map(|d| d * 1e-3).collect();
+    if scheme.center_compensated() {
+        compensate_centre(unit, &measured_mm, radius_mm)
+    } else {
+        measured_mm
+    }
 }

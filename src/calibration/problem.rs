@@ -2,17 +2,17 @@
 //! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
 //! the normal equations (with the centre shift projected out for Conv-A).
 
-use std::sync::Arc;
-
 use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::{TraceGroup, group_traces};
-use crate::calibration::normal::Gram;
 pub use crate::calibration::normal::NormalMatrix;
+pub use crate::calibration::pass::{Evaluation, LinearTrace, Prediction};
 pub use crate::calibration::prepared::PreparedTrace;
+use crate::calibration::prepared::measured_of;
+use crate::calibration::remeasure::Source;
 use crate::calibration::sensitivity::{radial_row_solved, tip_sensitivity};
 use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::{Direction, circle_poses};
@@ -95,9 +95,11 @@ pub struct Problem {
     /// Reference radius, mm.
     pub radius_mm: f64,
     /// Traces.
-    traces: Vec<PreparedTrace>,
+    pub(super) traces: Vec<PreparedTrace>,
     /// The traces grouped by the poses they visit.
-    groups: Vec<TraceGroup>,
+    pub(super) groups: Vec<TraceGroup>,
+    /// What it was prepared from, less the measured values (see [`Problem::remeasured`]).
+    pub(super) source: Source,
 }
 
 /// Per-trace prediction at one K.
@@ -113,71 +115,9 @@ pub struct TraceFit {
     pub predicted_um: Vec<f32>,
 }
 
-/// Everything one pass over the data gives.
-#[derive(Clone, Debug)]
-pub struct Evaluation {
-    /// `AᵀA`.
-    pub normal: NormalMatrix,
-    /// `Aᵀr` with `r = measured − predicted`.
-    pub gradient: ParamVector,
-    /// `rᵀr`, mm².
-    pub residual_sq: f64,
-    /// Largest |r|, mm.
-    pub residual_max: f64,
-    /// Number of samples.
-    pub samples: usize,
-    /// Per-trace prediction, when asked for.
-    pub fits: Option<Vec<TraceFit>>,
-    /// Solved poses and factorisations, for the next pass's warm start.
-    pub warm: Vec<TraceWarm>,
-    /// Per trace, in the set's order, each sample's residual and row (kept when the problem
-    /// is small enough, as the factorisations are): what [`Problem::linear_step`] needs.
-    pub linear: Option<Vec<LinearTrace>>,
-}
-
-/// One trace's residuals (mm) and sensitivity rows at the evaluated K.
-#[derive(Clone, Debug, Default)]
-pub struct LinearTrace {
-    /// `measured − predicted` per sample, mm.
-    pub residual_mm: Vec<f64>,
-    /// The rows, shared by the traces of a group (the same poses give the same rows).
-    rows: Arc<Vec<ParamVector>>,
-    /// For a trace that shares another's rows: that trace's sample for each of its own.
-    map: Option<Arc<[usize]>>,
-}
-
-impl LinearTrace {
-    /// `∂R/∂K` of sample `s` (for Conv-A with the centre shift projected out).
-    pub fn row(&self, s: usize) -> &ParamVector {
-        match &self.map {
-            Some(map) => &self.rows[map[s]],
-            None => &self.rows[s],
-        }
-    }
-
-    /// Adds this trace's `Aᵀr`, `rᵀr` and largest |r| to `sums`.
-    fn accumulate(&self, sums: &mut ResidualSums) {
-        for (s, r) in self.residual_mm.iter().enumerate() {
-            sums.gradient += self.row(s) * *r;
-            sums.residual_sq += r * r;
-            sums.residual_max = sums.residual_max.max(r.abs());
-        }
-        sums.samples += self.residual_mm.len();
-    }
-}
-
-/// What a pass sums over the samples besides `AᵀA`.
-#[derive(Clone, Debug, Default)]
-struct ResidualSums {
-    gradient: ParamVector,
-    residual_sq: f64,
-    residual_max: f64,
-    samples: usize,
-}
-
 impl TraceFit {
     /// The fit of trace `t` with the model's prediction `predicted_mm` of each sample.
-    fn of(t: &PreparedTrace, predicted_mm: impl Iterator<Item = f64>) -> Self {
+    pub(super) fn of(t: &PreparedTrace, predicted_mm: impl Iterator<Item = f64>) -> Self {
         Self {
             test: t.test.clone(),
             direction: t.direction,
@@ -199,7 +139,7 @@ pub struct TraceWarm {
 
 /// Factorisations are kept between passes up to this many samples (≈ 300 bytes each); beyond,
 /// each sample starts from its predecessor's, which at the ball bar's 1 kHz is just as close.
-const FACTOR_CACHE_SAMPLES: usize = 200_000;
+pub(super) const FACTOR_CACHE_SAMPLES: usize = 200_000;
 
 impl Problem {
     /// Prepares a trace set measured on `machine`.
@@ -221,10 +161,7 @@ impl Problem {
                 let commanded_poses: Vec<Pose> = theta.iter().map(|&th| circle(th)).collect();
                 let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
                 let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
-                let mut measured_mm: Vec<f64> = t.deviation_um.iter().map(|d| d * 1e-3).collect();
-                if set.scheme.center_compensated() {
-                    measured_mm = compensate_centre(&unit, &measured_mm, radius);
-                }
+                let measured_mm = measured_of(set.scheme, &unit, &t.deviation_um, radius);
                 PreparedTrace {
                     test: t.test.clone(),
                     direction: t.direction,
@@ -247,6 +184,7 @@ impl Problem {
             radius_mm: radius,
             traces,
             groups,
+            source: Source::of(machine, set),
         })
     }
 
@@ -265,63 +203,9 @@ impl Problem {
         self.traces.iter().map(|t| t.theta.len()).sum()
     }
 
-    /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds what a
-    /// previous pass left (or `None` to start from the commanded poses); its buffers are
-    /// overwritten and handed on in the result.
-    pub fn evaluate(
-        &self,
-        k: &ParamVector,
-        warm: Option<Vec<TraceWarm>>,
-        want_fits: bool,
-    ) -> Result<Evaluation, CalibrationError> {
-        let params = KinematicParams::from_vector(k);
-        let keep_factors = self.sample_count() <= FACTOR_CACHE_SAMPLES;
-        let mut warm = warm.unwrap_or_default();
-        warm.resize_with(self.groups.len(), TraceWarm::default);
-        let parts: Result<Vec<GroupPass>, CalibrationError> = self
-            .groups
-            .par_iter()
-            .zip(warm)
-            .map(|(g, w)| self.evaluate_group(g, &params, w, keep_factors, want_fits))
-            .collect();
-        let parts = parts?;
-        let mut out = Evaluation {
-            normal: NormalMatrix::zeros(),
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-            residual_max: 0.0,
-            samples: 0,
-            fits: None,
-            warm: Vec::with_capacity(parts.len()),
-            linear: None,
-        };
-        let mut fits: Vec<(usize, TraceFit)> = Vec::new();
-        let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
-        for p in parts {
-            out.normal += p.normal;
-            out.gradient += p.sums.gradient;
-            out.residual_sq += p.sums.residual_sq;
-            out.residual_max = out.residual_max.max(p.sums.residual_max);
-            out.samples += p.sums.samples;
-            fits.extend(p.fits);
-            linear.extend(p.linear);
-            out.warm.push(p.warm);
-        }
-        if keep_factors {
-            linear.sort_by_key(|(i, _)| *i);
-            out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());
-        }
-        if want_fits {
-            // In the order of the trace set.
-            fits.sort_by_key(|(i, _)| *i);
-            out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
-        }
-        Ok(out)
-    }
-
     /// Predicts one trace at `params`: calls `visit(sample, predicted deviation mm, ∂R/∂K)`
     /// for every sample, in order, and returns what the next pass starts from.
-    fn predict_trace(
+    pub(super) fn predict_trace(
         &self,
         t: &PreparedTrace,
         params: &KinematicParams,
@@ -418,56 +302,6 @@ impl Problem {
         Ok(warm)
     }
 
-    /// The pass after a step `dk` from `eval`, predicted with `eval`'s rows instead of solved:
-    /// `r' = r − A·dk`, `Aᵀr'`, the same `AᵀA`. It differs from a solved pass by the residual's
-    /// curvature, of order `|dk|²` over the machine's lever arms (about 1e-12 mm for a 10 nm
-    /// step), so the solver uses it only for steps that small. `None` when `eval` kept no rows.
-    pub fn linear_step(
-        &self,
-        eval: &Evaluation,
-        dk: &ParamVector,
-        want_fits: bool,
-    ) -> Option<Evaluation> {
-        let linear = eval.linear.as_ref()?;
-        let mut sums = ResidualSums::default();
-        let mut fits = want_fits.then(Vec::new);
-        let mut next = Vec::with_capacity(linear.len());
-        for (t, l) in self.traces.iter().zip(linear) {
-            let moved = LinearTrace {
-                residual_mm: l
-                    .residual_mm
-                    .iter()
-                    .enumerate()
-                    .map(|(s, r)| r - l.row(s).dot(dk))
-                    .collect(),
-                rows: l.rows.clone(),
-                map: l.map.clone(),
-            };
-            moved.accumulate(&mut sums);
-            if let Some(f) = fits.as_mut() {
-                let predicted = t
-                    .measured_mm
-                    .iter()
-                    .zip(&moved.residual_mm)
-                    .map(|(m, r)| m - r);
-                f.push(TraceFit::of(t, predicted));
-            }
-            next.push(moved);
-        }
-        let mut out = Evaluation {
-            normal: eval.normal,
-            gradient: sums.gradient,
-            residual_sq: sums.residual_sq,
-            residual_max: sums.residual_max,
-            samples: sums.samples,
-            fits,
-            warm: Vec::new(),
-            linear: None,
-        };
-        out.linear = Some(next);
-        Some(out)
-    }
-
     /// Predicted deviation (mm) and sensitivity row of every sample at `k`, per trace, before
     /// any centre compensation: what the analytic-derivative tests check.
     pub fn predict(&self, k: &ParamVector) -> Result<Vec<TracePrediction>, CalibrationError> {
@@ -485,94 +319,4 @@ impl Problem {
             })
             .collect()
     }
-
-    /// One pass over a group: the primary trace's poses are solved, every member's residual
-    /// and gradient come from them, and `AᵀA` is one product over the shared rows (Conv-A's
-    /// members have rows of their own, projected).
-    fn evaluate_group(
-        &self,
-        g: &TraceGroup,
-        params: &KinematicParams,
-        warm: TraceWarm,
-        keep_factors: bool,
-        want_fits: bool,
-    ) -> Result<GroupPass, CalibrationError> {
-        let primary = &self.traces[g.primary];
-        let compensated = self.scheme.center_compensated();
-        let n = primary.theta.len();
-        let mut predicted = Vec::with_capacity(n);
-        let mut rows = Vec::with_capacity(n);
-        let warm = self.predict_trace(primary, params, warm, keep_factors, |_, p, row| {
-            predicted.push(p);
-            rows.push(*row);
-        })?;
-        let rows = Arc::new(rows);
-        let mut pass = GroupPass {
-            normal: NormalMatrix::zeros(),
-            sums: ResidualSums::default(),
-            fits: Vec::new(),
-            linear: Vec::new(),
-            warm,
-        };
-        let mut gram = Gram::default();
-        // Members whose rows are the primary's (in another order): the same `BᵀB` each.
-        let mut sharing = 0;
-        let members = std::iter::once((g.primary, None))
-            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))));
-        for (index, map) in members {
-            let t = &self.traces[index];
-            let mut pred: Vec<f64> = match &map {
-                None => predicted.clone(),
-                Some(m) => m.iter().map(|&j| predicted[j]).collect(),
-            };
-            let (rows, map) = if compensated {
-                // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
-                // sensitivity is its first-order form, the projection of the centre shift.
-                let mut own: Vec<ParamVector> = match &map {
-                    None => rows.to_vec(),
-                    Some(m) => m.iter().map(|&j| rows[j]).collect(),
-                };
-                pred = compensate_centre(&t.unit, &pred, self.radius_mm);
-                project_centre_shift(&t.unit, &mut own);
-                gram.add(&own, 1.0);
-                (Arc::new(own), None)
-            } else {
-                sharing += 1;
-                (rows.clone(), map)
-            };
-            let member = LinearTrace {
-                residual_mm: t
-                    .measured_mm
-                    .iter()
-                    .zip(&pred)
-                    .map(|(m, p)| m - p)
-                    .collect(),
-                rows,
-                map,
-            };
-            member.accumulate(&mut pass.sums);
-            if want_fits {
-                pass.fits.push((index, TraceFit::of(t, pred.into_iter())));
-            }
-            if keep_factors {
-                pass.linear.push((index, member));
-            }
-        }
-        if sharing > 0 {
-            gram.add(&rows, f64::from(sharing));
-        }
-        pass.normal = gram.normal();
-        Ok(pass)
-    }
-}
-
-/// What one pass over a group gives.
-struct GroupPass {
-    normal: NormalMatrix,
-    sums: ResidualSums,
-    /// Per member trace (by index), when asked for.
-    fits: Vec<(usize, TraceFit)>,
-    /// Per member trace (by index), when kept.
-    linear: Vec<(usize, LinearTrace)>,
-    warm: TraceWarm,
 }

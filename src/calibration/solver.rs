@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
-use crate::calibration::problem::{CalibrationError, Problem, TraceFit};
+use crate::calibration::problem::{CalibrationError, Evaluation, Prediction, Problem, TraceFit};
 use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector};
 use crate::model::{KinematicParams, Machine};
 
@@ -94,12 +94,84 @@ pub struct Identification {
 /// `|step|²/100 mm`, some 1e-12 mm here, far below the 0.1 µm a ball bar resolves.
 pub const LINEAR_STEP_MM: f64 = 1e-5;
 
+/// What an identification computes before the measured values enter: the first pass's
+/// prediction at the prior and the rank analysis of its `AᵀA`. A problem remeasured from the
+/// one it was made on ([`Problem::remeasured`]), identified with the same prior, free set and
+/// rank threshold, starts from it ([`identify_reusing`]): its iterations are then those of a
+/// start from scratch, bit for bit, one solved pass sooner.
+#[derive(Clone, Debug)]
+pub struct Start {
+    preparation: u64,
+    prior: ParamVector,
+    free: ParamSet,
+    rank_threshold: f64,
+    prediction: Prediction,
+    observability: Observability,
+}
+
+impl Start {
+    /// Whether it serves `problem` identified with `options`.
+    pub fn serves(&self, problem: &Problem, options: &SolverOptions) -> bool {
+        self.preparation == problem.preparation()
+            && self.prior == options.prior.to_vector()
+            && self.free == options.free
+            && self.rank_threshold == options.rank_threshold
+    }
+}
+
 /// Identifies the parameters from a prepared problem.
 pub fn identify(
     problem: &Problem,
     machine: &Machine,
     options: &SolverOptions,
 ) -> Result<Identification, CalibrationError> {
+    check_size(problem, options)?;
+    let prediction = problem.predict_pass(&options.prior.to_vector(), None)?;
+    let observability = analyse(
+        &prediction.normal,
+        &options.free,
+        machine,
+        options.rank_threshold,
+    );
+    let eval = problem.fit(prediction, options.record_traces);
+    iterate(problem, options, eval, observability)
+}
+
+/// [`identify`] from `start` where it serves this problem and these options (else from
+/// scratch), with the start of this identification for the next measurement of its traces.
+pub fn identify_reusing(
+    problem: &Problem,
+    machine: &Machine,
+    options: &SolverOptions,
+    start: Option<&Start>,
+) -> Result<(Identification, Start), CalibrationError> {
+    check_size(problem, options)?;
+    let start = match start.filter(|s| s.serves(problem, options)) {
+        Some(s) => s.clone(),
+        None => {
+            let prediction = problem.predict_pass(&options.prior.to_vector(), None)?;
+            Start {
+                preparation: problem.preparation(),
+                prior: prediction.k,
+                free: options.free,
+                rank_threshold: options.rank_threshold,
+                observability: analyse(
+                    &prediction.normal,
+                    &options.free,
+                    machine,
+                    options.rank_threshold,
+                ),
+                prediction,
+            }
+        }
+    };
+    let eval = problem.fit(start.prediction.clone(), options.record_traces);
+    let id = iterate(problem, options, eval, start.observability.clone())?;
+    Ok((id, start))
+}
+
+/// Refuses what cannot be identified at all.
+fn check_size(problem: &Problem, options: &SolverOptions) -> Result<(), CalibrationError> {
     let free = options.free.count();
     if free == 0 {
         return Err(CalibrationError::NoFreeParameters);
@@ -108,15 +180,23 @@ pub fn identify(
     if samples < free {
         return Err(CalibrationError::TooFewSamples { samples, free });
     }
+    Ok(())
+}
+
+/// The iteration from the first pass's evaluation `eval` at the prior.
+fn iterate(
+    problem: &Problem,
+    options: &SolverOptions,
+    mut eval: Evaluation,
+    observability: Observability,
+) -> Result<Identification, CalibrationError> {
+    let free = options.free.count();
+    let samples = problem.sample_count();
     let mut k = options.prior.to_vector();
-    let mut eval = problem.evaluate(&k, None, options.record_traces)?;
-    let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
     if observability.rank == 0 {
         return Err(CalibrationError::NothingObservable { free });
     }
-    let rms = |e: &crate::calibration::problem::Evaluation| {
-        (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3
-    };
+    let rms = |e: &Evaluation| (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3;
     let mut history = vec![IterationRecord {
         iteration: 0,
         params: options.prior,

@@ -65,6 +65,15 @@ impl StudyInputs {
 
 /// Loads the inputs and runs the whole study (all four schemes, the evaluation).
 pub fn compute_study(inputs: &StudyInputs) -> Result<Study, LoadError> {
+    compute_study_after(inputs, None)
+}
+
+/// [`compute_study`], taking over what `previous` prepared where it serves (see
+/// [`Study::run_after`]): what a what-if edit reruns.
+pub fn compute_study_after(
+    inputs: &StudyInputs,
+    previous: Option<&Study>,
+) -> Result<Study, LoadError> {
     let machine = inputs.machine()?;
     let plan = inputs.plan()?;
     if let Some(dir) = &inputs.traces {
@@ -80,5 +89,12 @@ pub fn compute_study(inputs: &StudyInputs) -> Result<Study, LoadError> {
     }
     let scenario = inputs.scenario()?;
     let options = StudyOptions::standard(&plan);
-    Ok(Study::run(machine, plan, scenario, &options, &|_| {})?)
+    Ok(Study::run_after(
+        machine,
+        plan,
+        scenario,
+        &options,
+        &|_| {},
+        previous,
+    )?)
 }

@@ -132,6 +132,8 @@ impl Study {
                 r.traces = Some(set.clone());
                 r.identification = Some(id.clone());
                 r.model = id.params;
+                // What the simulated identification prepared is not this one's.
+                r.reuse = None;
                 if from_measurement {
                     r.evaluation.positions = positions(&residual, &study.plan);
                 }

@@ -7,13 +7,17 @@ mod measured;
 pub mod montecarlo;
 mod views;
 
-pub use inputs::{LoadError, StudyInputs, compute_study};
+pub use inputs::{LoadError, StudyInputs, compute_study, compute_study_after};
 pub use measured::Measured;
+
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::calibration::{CalibrationError, Identification, Problem, SolverOptions, identify};
+use crate::calibration::{
+    CalibrationError, Identification, Problem, SolverOptions, Start, identify_reusing,
+};
 use crate::evaluation::{SchemeEvaluation, evaluate_scheme};
 use crate::measurement::ballbar::{
     SamplingOptions, SimulationError, check_test_reachable, measure, realise_circles,
@@ -51,6 +55,24 @@ pub struct SchemeResult {
     pub model: KinematicParams,
     /// Section IV evaluation with that model.
     pub evaluation: SchemeEvaluation,
+    /// What the identification leaves for the next study of the same traces.
+    #[serde(skip)]
+    pub(crate) reuse: Option<Arc<Reuse>>,
+}
+
+/// A scheme's prepared problem and the start of its identification: a study that measures the
+/// same traces again (a what-if edit of the truth or the noise, a Monte Carlo run) prepares
+/// nothing and solves one pass fewer (see [`Start`]).
+pub(crate) struct Reuse {
+    problem: Problem,
+    start: Start,
+}
+
+impl std::fmt::Debug for Reuse {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The prepared traces are thousands of samples: not for a log line.
+        f.write_str("Reuse")
+    }
 }
 
 /// Settings of a study run.
@@ -101,6 +123,19 @@ impl Study {
         options: &StudyOptions,
         progress: &(dyn Fn(&str) + Sync),
     ) -> Result<Self, StudyError> {
+        Self::run_after(machine, plan, scenario, options, progress, None)
+    }
+
+    /// [`Self::run`], taking over from `previous` what its schemes prepared where they measure
+    /// the same traces again: the same study, bit for bit, sooner.
+    pub fn run_after(
+        machine: Machine,
+        plan: TestPlan,
+        scenario: Scenario,
+        options: &StudyOptions,
+        progress: &(dyn Fn(&str) + Sync),
+        previous: Option<&Study>,
+    ) -> Result<Self, StudyError> {
         let tests = plan.resolved_tests();
         // In plan order, so that the first unreachable test is the one reported.
         let reachable: Vec<Result<(), SimulationError>> = tests
@@ -130,8 +165,8 @@ impl Study {
         // The schemes are independent: computed side by side (each one parallel inside too),
         // in Scheme::ALL order in the result.
         let run_scheme = |(k, scheme): (usize, Scheme)| -> Result<SchemeResult, StudyError> {
-            let (traces, identification, model) = if scheme == Scheme::Default {
-                (None, None, KinematicParams::zero())
+            let (traces, identification, model, reuse) = if scheme == Scheme::Default {
+                (None, None, KinematicParams::zero(), None)
             } else {
                 let set = measure(
                     &machine,
@@ -148,18 +183,33 @@ impl Study {
                     scheme.label(),
                     set.sample_count()
                 ));
-                let problem = Problem::new(&machine, &set)
-                    .map_err(|reason| StudyError::Calibration { scheme, reason })?;
-                let id = identify(&problem, &machine, &options.solver)
-                    .map_err(|reason| StudyError::Calibration { scheme, reason })?;
+                let fail = |reason| StudyError::Calibration { scheme, reason };
+                let earlier = previous
+                    .and_then(|p| p.result(scheme))
+                    .and_then(|r| r.reuse.as_deref());
+                let problem = match earlier.and_then(|r| r.problem.remeasured(&machine, &set)) {
+                    Some(p) => p,
+                    None => Problem::new(&machine, &set).map_err(fail)?,
+                };
+                let earlier = earlier
+                    .map(|r| &r.start)
+                    .filter(|s| s.serves(&problem, &options.solver));
+                let (id, start) =
+                    identify_reusing(&problem, &machine, &options.solver, earlier).map_err(fail)?;
                 progress(&format!(
-                    "{}: identified in {} iterations, rank {}",
+                    "{}: identified in {} iterations, rank {}{}",
                     scheme.label(),
                     id.iterations(),
-                    id.observability.rank
+                    id.observability.rank,
+                    if earlier.is_some() {
+                        " (from the previous study's first pass)"
+                    } else {
+                        ""
+                    }
                 ));
                 let model = id.params;
-                (Some(set), Some(id), model)
+                let reuse = Arc::new(Reuse { problem, start });
+                (Some(set), Some(id), model, Some(reuse))
             };
             let evaluation = evaluate_scheme(
                 &machine,
@@ -177,6 +227,7 @@ impl Study {
                 identification,
                 model,
                 evaluation,
+                reuse,
             })
         };
         let results = Scheme::ALL

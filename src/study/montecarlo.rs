@@ -158,25 +158,36 @@ pub fn monte_carlo(
     let mut options = StudyOptions::standard(plan);
     options.solver.record_traces = false;
     let done = AtomicUsize::new(0);
-    let results: Result<Vec<Run>, MonteCarloError> = (0..runs)
+    let one = |k: usize, first: Option<&Study>| -> Result<(Run, Study), MonteCarloError> {
+        let seed = run_seed(seed, k);
+        let scenario = run_scenario(base, seed);
+        let study = Study::run_after(
+            machine.clone(),
+            plan.clone(),
+            scenario,
+            &options,
+            &|_| {},
+            first,
+        )
+        .map_err(|reason| MonteCarloError::Run {
+            run: k,
+            seed,
+            reason,
+        })?;
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+        let run = Run {
+            seed,
+            schemes: study.results.iter().map(figures_of).collect(),
+        };
+        Ok((run, study))
+    };
+    // Every run measures the same traces: the first one's preparation serves the others.
+    let (first_run, first) = one(0, None)?;
+    let rest: Result<Vec<Run>, MonteCarloError> = (1..runs)
         .into_par_iter()
-        .map(|k| {
-            let seed = run_seed(seed, k);
-            let scenario = run_scenario(base, seed);
-            let study = Study::run(machine.clone(), plan.clone(), scenario, &options, &|_| {})
-                .map_err(|reason| MonteCarloError::Run {
-                    run: k,
-                    seed,
-                    reason,
-                })?;
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok(Run {
-                seed,
-                schemes: study.results.iter().map(figures_of).collect(),
-            })
-        })
+        .map(|k| one(k, Some(&first)).map(|(run, _)| run))
         .collect();
-    let runs = results?;
+    let runs: Vec<Run> = std::iter::once(first_run).chain(rest?).collect();
     let distributions = distributions(&runs);
     Ok(MonteCarlo {
         seed,

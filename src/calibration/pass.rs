@@ -1,0 +1,353 @@
+//! One pass over the data in two halves: the prediction at a K (each sample's solved pose,
+//! predicted deviation and row, and `AᵀA`), which the measured values do not enter, and the
+//! fit of the measurement to it (residuals, `Aᵀr`, `rᵀr`). Another measurement of the same
+//! traces (a what-if edit, a Monte Carlo run) reuses the first pass's prediction.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::calibration::centre::{compensate_centre, project_centre_shift};
+use crate::calibration::groups::TraceGroup;
+use crate::calibration::normal::{Gram, NormalMatrix};
+use crate::calibration::problem::{
+    CalibrationError, FACTOR_CACHE_SAMPLES, Problem, TraceFit, TraceWarm,
+};
+use crate::model::KinematicParams;
+use crate::model::params::ParamVector;
+
+/// Everything one pass over the data gives.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// `AᵀA`.
+    pub normal: NormalMatrix,
+    /// `Aᵀr` with `r = measured − predicted`.
+    pub gradient: ParamVector,
+    /// `rᵀr`, mm².
+    pub residual_sq: f64,
+    /// Largest |r|, mm.
+    pub residual_max: f64,
+    /// Number of samples.
+    pub samples: usize,
+    /// Per-trace prediction, when asked for.
+    pub fits: Option<Vec<TraceFit>>,
+    /// Solved poses and factorisations, for the next pass's warm start.
+    pub warm: Vec<TraceWarm>,
+    /// Per trace, in the set's order, each sample's residual and row (kept when the problem
+    /// is small enough, as the factorisations are): what [`Problem::linear_step`] needs.
+    pub linear: Option<Vec<LinearTrace>>,
+}
+
+/// One trace's residuals (mm) and sensitivity rows at the evaluated K.
+#[derive(Clone, Debug, Default)]
+pub struct LinearTrace {
+    /// `measured − predicted` per sample, mm.
+    pub residual_mm: Vec<f64>,
+    /// The rows, shared by the traces of a group (the same poses give the same rows).
+    rows: Arc<Vec<ParamVector>>,
+    /// For a trace that shares another's rows: that trace's sample for each of its own.
+    map: Option<Arc<[usize]>>,
+}
+
+impl LinearTrace {
+    /// `∂R/∂K` of sample `s` (for Conv-A with the centre shift projected out).
+    pub fn row(&self, s: usize) -> &ParamVector {
+        match &self.map {
+            Some(map) => &self.rows[map[s]],
+            None => &self.rows[s],
+        }
+    }
+
+    /// Adds this trace's `Aᵀr`, `rᵀr` and largest |r| to `sums`.
+    fn accumulate(&self, sums: &mut ResidualSums) {
+        for (s, r) in self.residual_mm.iter().enumerate() {
+            sums.gradient += self.row(s) * *r;
+            sums.residual_sq += r * r;
+            sums.residual_max = sums.residual_max.max(r.abs());
+        }
+        sums.samples += self.residual_mm.len();
+    }
+}
+
+/// What a pass sums over the samples besides `AᵀA`.
+#[derive(Clone, Debug, Default)]
+struct ResidualSums {
+    gradient: ParamVector,
+    residual_sq: f64,
+    residual_max: f64,
+    samples: usize,
+}
+
+/// One member trace's prediction.
+#[derive(Clone, Debug)]
+struct MemberPrediction {
+    /// The trace, in the set's order.
+    index: usize,
+    /// Predicted deviation per sample, mm (for Conv-A compensated as the measurement is).
+    predicted_mm: Vec<f64>,
+    /// Its rows (shared with the group's other members but for Conv-A's, projected).
+    rows: Arc<Vec<ParamVector>>,
+    /// For a trace that shares another's rows: that trace's sample for each of its own.
+    map: Option<Arc<[usize]>>,
+}
+
+/// One group's prediction: each member's, and their `AᵀA`.
+#[derive(Clone, Debug)]
+struct GroupPrediction {
+    normal: NormalMatrix,
+    members: Vec<MemberPrediction>,
+}
+
+/// A pass's prediction at one K, before the measured values enter.
+#[derive(Clone, Debug)]
+pub struct Prediction {
+    /// Where it was made.
+    pub k: ParamVector,
+    /// `AᵀA` there.
+    pub normal: NormalMatrix,
+    /// Per group, in the problem's order.
+    groups: Arc<Vec<GroupPrediction>>,
+    /// Solved poses and factorisations, for the next pass's warm start.
+    pub warm: Vec<TraceWarm>,
+    /// Whether the fit keeps its residuals and rows for [`Problem::linear_step`] (when the
+    /// problem is small enough to keep the factorisations).
+    keep_rows: bool,
+}
+
+/// What the fit of one group gives.
+type GroupFit = (
+    ResidualSums,
+    Vec<(usize, TraceFit)>,
+    Vec<(usize, LinearTrace)>,
+);
+
+impl Problem {
+    /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds what a
+    /// previous pass left (or `None` to start from the commanded poses); its buffers are
+    /// overwritten and handed on in the result.
+    pub fn evaluate(
+        &self,
+        k: &ParamVector,
+        warm: Option<Vec<TraceWarm>>,
+        want_fits: bool,
+    ) -> Result<Evaluation, CalibrationError> {
+        Ok(self.fit(self.predict_pass(k, warm)?, want_fits))
+    }
+
+    /// The first half of [`Self::evaluate`]: every sample predicted at `k`, and `AᵀA`.
+    pub fn predict_pass(
+        &self,
+        k: &ParamVector,
+        warm: Option<Vec<TraceWarm>>,
+    ) -> Result<Prediction, CalibrationError> {
+        let params = KinematicParams::from_vector(k);
+        let keep_factors = self.sample_count() <= FACTOR_CACHE_SAMPLES;
+        let mut warm = warm.unwrap_or_default();
+        warm.resize_with(self.groups.len(), TraceWarm::default);
+        let parts: Vec<(GroupPrediction, TraceWarm)> = self
+            .groups
+            .par_iter()
+            .zip(warm)
+            .map(|(g, w)| self.predict_group(g, &params, w, keep_factors))
+            .collect::<Result<_, _>>()?;
+        let mut normal = NormalMatrix::zeros();
+        let mut groups = Vec::with_capacity(parts.len());
+        let mut warm = Vec::with_capacity(parts.len());
+        for (g, w) in parts {
+            normal += g.normal;
+            groups.push(g);
+            warm.push(w);
+        }
+        Ok(Prediction {
+            k: *k,
+            normal,
+            groups: Arc::new(groups),
+            warm,
+            keep_rows: keep_factors,
+        })
+    }
+
+    /// The second half of [`Self::evaluate`]: this problem's measurement against
+    /// `prediction` (made on this problem's traces, or on those of the problem it was
+    /// remeasured from).
+    pub fn fit(&self, prediction: Prediction, want_fits: bool) -> Evaluation {
+        let parts: Vec<GroupFit> = prediction
+            .groups
+            .par_iter()
+            .map(|g| self.fit_group(g, prediction.keep_rows, want_fits))
+            .collect();
+        let mut out = Evaluation {
+            normal: prediction.normal,
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: 0,
+            fits: None,
+            warm: prediction.warm,
+            linear: None,
+        };
+        let mut fits: Vec<(usize, TraceFit)> = Vec::new();
+        let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
+        for (sums, f, l) in parts {
+            out.gradient += sums.gradient;
+            out.residual_sq += sums.residual_sq;
+            out.residual_max = out.residual_max.max(sums.residual_max);
+            out.samples += sums.samples;
+            fits.extend(f);
+            linear.extend(l);
+        }
+        if prediction.keep_rows {
+            linear.sort_by_key(|(i, _)| *i);
+            out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());
+        }
+        if want_fits {
+            // In the order of the trace set.
+            fits.sort_by_key(|(i, _)| *i);
+            out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
+        }
+        out
+    }
+
+    /// The pass after a step `dk` from `eval`, predicted with `eval`'s rows instead of solved:
+    /// `r' = r − A·dk`, `Aᵀr'`, the same `AᵀA`. It differs from a solved pass by the residual's
+    /// curvature, of order `|dk|²` over the machine's lever arms (about 1e-12 mm for a 10 nm
+    /// step), so the solver uses it only for steps that small. `None` when `eval` kept no rows.
+    pub fn linear_step(
+        &self,
+        eval: &Evaluation,
+        dk: &ParamVector,
+        want_fits: bool,
+    ) -> Option<Evaluation> {
+        let linear = eval.linear.as_ref()?;
+        let mut sums = ResidualSums::default();
+        let mut fits = want_fits.then(Vec::new);
+        let mut next = Vec::with_capacity(linear.len());
+        for (t, l) in self.traces.iter().zip(linear) {
+            let moved = LinearTrace {
+                residual_mm: l
+                    .residual_mm
+                    .iter()
+                    .enumerate()
+                    .map(|(s, r)| r - l.row(s).dot(dk))
+                    .collect(),
+                rows: l.rows.clone(),
+                map: l.map.clone(),
+            };
+            moved.accumulate(&mut sums);
+            if let Some(f) = fits.as_mut() {
+                let predicted = t
+                    .measured_mm
+                    .iter()
+                    .zip(&moved.residual_mm)
+                    .map(|(m, r)| m - r);
+                f.push(TraceFit::of(t, predicted));
+            }
+            next.push(moved);
+        }
+        let mut out = Evaluation {
+            normal: eval.normal,
+            gradient: sums.gradient,
+            residual_sq: sums.residual_sq,
+            residual_max: sums.residual_max,
+            samples: sums.samples,
+            fits,
+            warm: Vec::new(),
+            linear: None,
+        };
+        out.linear = Some(next);
+        Some(out)
+    }
+
+    /// One group's prediction: the primary trace's poses are solved, every member's
+    /// deviations and rows come from them, and `AᵀA` is one product over the shared rows
+    /// (Conv-A's members have rows of their own, projected).
+    fn predict_group(
+        &self,
+        g: &TraceGroup,
+        params: &KinematicParams,
+        warm: TraceWarm,
+        keep_factors: bool,
+    ) -> Result<(GroupPrediction, TraceWarm), CalibrationError> {
+        let primary = &self.traces[g.primary];
+        let compensated = self.scheme.center_compensated();
+        let n = primary.theta.len();
+        let mut predicted = Vec::with_capacity(n);
+        let mut rows = Vec::with_capacity(n);
+        let warm = self.predict_trace(primary, params, warm, keep_factors, |_, p, row| {
+            predicted.push(p);
+            rows.push(*row);
+        })?;
+        let rows = Arc::new(rows);
+        let mut gram = Gram::default();
+        // Members whose rows are the primary's (in another order): the same `BᵀB` each.
+        let mut sharing = 0;
+        let mut members = Vec::with_capacity(1 + g.twins.len());
+        let all = std::iter::once((g.primary, None))
+            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))));
+        for (index, map) in all {
+            let mut pred: Vec<f64> = match &map {
+                None => predicted.clone(),
+                Some(m) => m.iter().map(|&j| predicted[j]).collect(),
+            };
+            let (rows, map) = if compensated {
+                // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
+                // sensitivity is its first-order form, the projection of the centre shift.
+                let t = &self.traces[index];
+                let mut own: Vec<ParamVector> = match &map {
+                    None => rows.to_vec(),
+                    Some(m) => m.iter().map(|&j| rows[j]).collect(),
+                };
+                pred = compensate_centre(&t.unit, &pred, self.radius_mm);
+                project_centre_shift(&t.unit, &mut own);
+                gram.add(&own, 1.0);
+                (Arc::new(own), None)
+            } else {
+                sharing += 1;
+                (rows.clone(), map)
+            };
+            members.push(MemberPrediction {
+                index,
+                predicted_mm: pred,
+                rows,
+                map,
+            });
+        }
+        if sharing > 0 {
+            gram.add(&rows, f64::from(sharing));
+        }
+        let prediction = GroupPrediction {
+            normal: gram.normal(),
+            members,
+        };
+        Ok((prediction, warm))
+    }
+
+    /// One group's members fitted: residuals, their sums, and (when asked) the fits and the
+    /// rows for a linear step.
+    fn fit_group(&self, g: &GroupPrediction, keep_rows: bool, want_fits: bool) -> GroupFit {
+        let mut sums = ResidualSums::default();
+        let mut fits = Vec::new();
+        let mut linear = Vec::new();
+        for m in &g.members {
+            let t = &self.traces[m.index];
+            let member = LinearTrace {
+                residual_mm: t
+                    .measured_mm
+                    .iter()
+                    .zip(&m.predicted_mm)
+                    .map(|(a, p)| a - p)
+                    .collect(),
+                rows: m.rows.clone(),
+                map: m.map.clone(),
+            };
+            member.accumulate(&mut sums);
+            if want_fits {
+                fits.push((m.index, TraceFit::of(t, m.predicted_mm.iter().copied())));
+            }
+            if keep_rows {
+                linear.push((m.index, member));
+            }
+        }
+        (sums, fits, linear)
+    }
+}
