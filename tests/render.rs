@@ -392,6 +392,7 @@ fn a_stroke_covers_its_width_and_keeps_its_colour_in_either_colour_space() {
         b: [180.0, 50.0],
         width_px: 5.0,
         color: [200, 30, 30, 255],
+        square_ends: false,
     };
     for format in [
         wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -434,6 +435,30 @@ fn a_stroke_covers_its_width_and_keeps_its_colour_in_either_colour_space() {
             let edge = at(100, 52);
             assert!(edge[0].abs_diff(100) <= 6, "{edge:?}");
         }
+    }
+}
+
+#[test]
+fn a_rectangle_stroke_fills_its_rectangle_with_square_edges() {
+    use hexacal::render::{Segment2d, Strokes};
+    let s = shots();
+    let ctx = s.context();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let strokes = Strokes::new(ctx, format);
+    let rect = Segment2d::rect([20.0, 30.0], [120.0, 70.0], [30, 90, 200, 255]);
+    let batch = strokes
+        .upload(&ctx.device, &[rect], [200.0, 100.0])
+        .expect("one rectangle");
+    let img = draw_into(ctx, format, (200, 100), |pass| strokes.draw(pass, &batch));
+    let alpha = |x: u32, y: u32| img.get_pixel(x, y).0[3];
+    // Inside, to the corners (a round end would leave them out).
+    for (x, y) in [(70, 50), (20, 30), (119, 30), (20, 69), (119, 69)] {
+        let p = img.get_pixel(x, y).0;
+        assert_eq!(p, [30, 90, 200, 255], "({x}, {y})");
+    }
+    // Outside every edge, and nothing past the ends.
+    for (x, y) in [(19, 50), (120, 50), (70, 29), (70, 70), (125, 50), (15, 50)] {
+        assert_eq!(alpha(x, y), 0, "({x}, {y}) is outside");
     }
 }
 

@@ -1,7 +1,8 @@
 //! Plot curves drawn by the renderer's stroke pipeline inside egui's pass: an egui_plot item
 //! (legend entry, hiding, bounds and hover as for a `Line`) whose pixels come from
 //! `render::Strokes` instead of egui's feathered triangle strips, which a software rasteriser
-//! shades several times over along every curve, every frame.
+//! shades several times over along every curve, every frame. The 3D view's legend panels are
+//! drawn by the same pipeline (egui's general shader costs several times more a pixel).
 
 use std::ops::RangeInclusive;
 use std::sync::Arc;
@@ -80,7 +81,28 @@ impl Curve {
     }
 }
 
-/// The paint callback of one curve.
+/// `segments` (in window pixels) drawn by `gpu` inside `clip`, as one shape of egui's; none
+/// when there are none.
+pub fn strokes_shape(
+    ui: &egui::Ui,
+    gpu: &Arc<CurveGpu>,
+    clip: egui::Rect,
+    segments: &[Segment2d],
+) -> Option<egui::Shape> {
+    let window = ui.ctx().viewport_rect().size() * ui.ctx().pixels_per_point();
+    let batch = gpu
+        .strokes
+        .upload(&gpu.device, segments, [window.x, window.y])?;
+    let paint = CurvePaint {
+        gpu: gpu.clone(),
+        batch,
+    };
+    Some(egui::Shape::Callback(
+        eframe::egui_wgpu::Callback::new_paint_callback(clip, paint),
+    ))
+}
+
+/// The paint callback of one batch of strokes.
 struct CurvePaint {
     gpu: Arc<CurveGpu>,
     batch: StrokeBatch,
@@ -123,7 +145,6 @@ impl PlotItem for Curve {
             return;
         };
         let ppp = ui.ctx().pixels_per_point();
-        let window = ui.ctx().viewport_rect().size() * ppp;
         let color = self.color.to_srgba_unmultiplied();
         let segments: Vec<Segment2d> = screen
             .windows(2)
@@ -132,20 +153,10 @@ impl PlotItem for Curve {
                 b: [w[1].x * ppp, w[1].y * ppp],
                 width_px: width * ppp,
                 color,
+                square_ends: false,
             })
             .collect();
-        let window_px = [window.x, window.y];
-        if let Some(batch) = gpu.strokes.upload(&gpu.device, &segments, window_px) {
-            shapes.push(egui::Shape::Callback(
-                eframe::egui_wgpu::Callback::new_paint_callback(
-                    *transform.frame(),
-                    CurvePaint {
-                        gpu: gpu.clone(),
-                        batch,
-                    },
-                ),
-            ));
-        }
+        shapes.extend(strokes_shape(ui, gpu, *transform.frame(), &segments));
     }
 
     fn initialize(&mut self, _x_range: RangeInclusive<f64>) {}

@@ -10,6 +10,7 @@ pub(crate) mod dialogs;
 mod focus;
 mod frames;
 mod job;
+mod labels;
 mod montecarlo_job;
 mod navigation;
 mod panel;

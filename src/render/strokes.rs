@@ -7,7 +7,7 @@ use wgpu::util::DeviceExt;
 
 use super::{RenderContext, SHADERS};
 
-/// Floats per segment: a.xy b.xy, colour, width + window size + pad.
+/// Floats per segment: a.xy b.xy, colour, width + window size + square ends.
 const STROKE_FLOATS: usize = 12;
 
 /// One straight piece of a stroke.
@@ -21,6 +21,22 @@ pub struct Segment2d {
     pub width_px: f32,
     /// sRGB colour with straight (not premultiplied) alpha.
     pub color: [u8; 4],
+    /// Square ends at `a` and `b` (a rectangle) instead of round ones past them.
+    pub square_ends: bool,
+}
+
+impl Segment2d {
+    /// The rectangle from `min` to `max`, pixels.
+    pub fn rect(min: [f32; 2], max: [f32; 2], color: [u8; 4]) -> Self {
+        let y = (min[1] + max[1]) * 0.5;
+        Self {
+            a: [min[0], y],
+            b: [max[0], y],
+            width_px: max[1] - min[1],
+            color,
+            square_ends: true,
+        }
+    }
 }
 
 /// Segments uploaded for one draw.
@@ -124,7 +140,7 @@ impl Strokes {
                     s.width_px,
                     window_px[0],
                     window_px[1],
-                    0.0,
+                    if s.square_ends { 1.0 } else { 0.0 },
                 ]
             })
             .collect();
