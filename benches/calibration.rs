@@ -107,6 +107,18 @@ fn reproduce(c: &mut Criterion) {
     group.bench_function("what_if_rerun_in_the_app", |b| {
         b.iter(|| hexacal::study::compute_study(&Default::default()).expect("study"))
     });
+    // What the app's what-if worker runs for an edit of the truth: the study after the one
+    // shown, which its schemes' preparation and first pass are taken over from.
+    let shown = hexacal::study::compute_study(&Default::default()).expect("study");
+    let mut edited = Scenario::builtin();
+    edited.truth.dl_mm[0] += 0.01;
+    let inputs = hexacal::study::StudyInputs {
+        scenario_override: Some(edited),
+        ..Default::default()
+    };
+    group.bench_function("what_if_after_an_edit", |b| {
+        b.iter(|| hexacal::study::compute_study_after(&inputs, Some(&shown)).expect("study"))
+    });
     group.finish();
 }
 

@@ -124,14 +124,37 @@ type GroupFit = (
 impl Problem {
     /// Predicts every sample at `k` and accumulates the normal equations. `warm` holds what a
     /// previous pass left (or `None` to start from the commanded poses); its buffers are
-    /// overwritten and handed on in the result.
+    /// overwritten and handed on in the result. Each group is fitted as soon as it is
+    /// predicted, while its prediction is in cache.
     pub fn evaluate(
         &self,
         k: &ParamVector,
         warm: Option<Vec<TraceWarm>>,
         want_fits: bool,
     ) -> Result<Evaluation, CalibrationError> {
-        Ok(self.fit(self.predict_pass(k, warm)?, want_fits))
+        let params = KinematicParams::from_vector(k);
+        let keep_factors = self.sample_count() <= FACTOR_CACHE_SAMPLES;
+        let mut warm = warm.unwrap_or_default();
+        warm.resize_with(self.groups.len(), TraceWarm::default);
+        let parts: Vec<(NormalMatrix, GroupFit, TraceWarm)> = self
+            .groups
+            .par_iter()
+            .zip(warm)
+            .map(|(g, w)| {
+                let (p, w) = self.predict_group(g, &params, w, keep_factors)?;
+                let fit = self.fit_group(&p, keep_factors, want_fits);
+                Ok((p.normal, fit, w))
+            })
+            .collect::<Result<_, CalibrationError>>()?;
+        let mut normal = NormalMatrix::zeros();
+        let mut fits = Vec::with_capacity(parts.len());
+        let mut warm = Vec::with_capacity(parts.len());
+        for (n, f, w) in parts {
+            normal += n;
+            fits.push(f);
+            warm.push(w);
+        }
+        Ok(combine(normal, fits, warm, keep_factors, want_fits))
     }
 
     /// The first half of [`Self::evaluate`]: every sample predicted at `k`, and `AᵀA`.
@@ -176,36 +199,13 @@ impl Problem {
             .par_iter()
             .map(|g| self.fit_group(g, prediction.keep_rows, want_fits))
             .collect();
-        let mut out = Evaluation {
-            normal: prediction.normal,
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-            residual_max: 0.0,
-            samples: 0,
-            fits: None,
-            warm: prediction.warm,
-            linear: None,
-        };
-        let mut fits: Vec<(usize, TraceFit)> = Vec::new();
-        let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
-        for (sums, f, l) in parts {
-            out.gradient += sums.gradient;
-            out.residual_sq += sums.residual_sq;
-            out.residual_max = out.residual_max.max(sums.residual_max);
-            out.samples += sums.samples;
-            fits.extend(f);
-            linear.extend(l);
-        }
-        if prediction.keep_rows {
-            linear.sort_by_key(|(i, _)| *i);
-            out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());
-        }
-        if want_fits {
-            // In the order of the trace set.
-            fits.sort_by_key(|(i, _)| *i);
-            out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
-        }
-        out
+        combine(
+            prediction.normal,
+            parts,
+            prediction.warm,
+            prediction.keep_rows,
+            want_fits,
+        )
     }
 
     /// The pass after a step `dk` from `eval`, predicted with `eval`'s rows instead of solved:
@@ -350,4 +350,45 @@ impl Problem {
         }
         (sums, fits, linear)
     }
+}
+
+/// A pass's evaluation from its `AᵀA`, its groups' fits (in the problem's order) and its warm
+/// starts.
+fn combine(
+    normal: NormalMatrix,
+    parts: Vec<GroupFit>,
+    warm: Vec<TraceWarm>,
+    keep_rows: bool,
+    want_fits: bool,
+) -> Evaluation {
+    let mut out = Evaluation {
+        normal,
+        gradient: ParamVector::zeros(),
+        residual_sq: 0.0,
+        residual_max: 0.0,
+        samples: 0,
+        fits: None,
+        warm,
+        linear: None,
+    };
+    let mut fits: Vec<(usize, TraceFit)> = Vec::new();
+    let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
+    for (sums, f, l) in parts {
+        out.gradient += sums.gradient;
+        out.residual_sq += sums.residual_sq;
+        out.residual_max = out.residual_max.max(sums.residual_max);
+        out.samples += sums.samples;
+        fits.extend(f);
+        linear.extend(l);
+    }
+    if keep_rows {
+        linear.sort_by_key(|(i, _)| *i);
+        out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());
+    }
+    if want_fits {
+        // In the order of the trace set.
+        fits.sort_by_key(|(i, _)| *i);
+        out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
+    }
+    out
 }

@@ -126,14 +126,8 @@ pub fn identify(
     options: &SolverOptions,
 ) -> Result<Identification, CalibrationError> {
     check_size(problem, options)?;
-    let prediction = problem.predict_pass(&options.prior.to_vector(), None)?;
-    let observability = analyse(
-        &prediction.normal,
-        &options.free,
-        machine,
-        options.rank_threshold,
-    );
-    let eval = problem.fit(prediction, options.record_traces);
+    let eval = problem.evaluate(&options.prior.to_vector(), None, options.record_traces)?;
+    let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
     iterate(problem, options, eval, observability)
 }
 
