@@ -116,8 +116,9 @@ fn app(a: AppArgs) -> Result<()> {
             screenshot: a.screenshot,
             screenshot_after: a.frames,
             inputs,
-            // Chosen by the window for its adapter.
+            // These two are chosen by the window for its adapter.
             study_wait: None,
+            software_rasteriser: false,
             still_after: None,
         },
     )

@@ -311,3 +311,32 @@ fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopp
     assert_eq!(h.state().view().scheme, view.scheme);
     assert_eq!(h.state().orbit_camera(), camera);
 }
+
+/// On a software rasteriser egui's shapes go without feathered edges; the window looks the
+/// same but for the few shapes that are not axis-aligned.
+#[test]
+fn a_software_rasteriser_window_draws_without_feathering_and_looks_the_same() {
+    let mut lean = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            HexacalApp::new(
+                cc,
+                study(),
+                hexacal::app::AppOptions {
+                    software_rasteriser: true,
+                    ..Default::default()
+                },
+            )
+        });
+    lean.run_steps(4);
+    let mut full = harness();
+    assert!(!lean.ctx.tessellation_options(|t| t.feathering));
+    assert!(full.ctx.tessellation_options(|t| t.feathering));
+    let changed = golden::differing_fraction(&render(&mut lean), &render(&mut full));
+    assert!(
+        changed > 0.0 && changed < 0.005,
+        "{:.3} % of the window changed",
+        100.0 * changed
+    );
+}

@@ -60,6 +60,11 @@ pub struct AppOptions {
     /// How long after a new study the 3D picture stays at the moving view's quality
     /// (`None`: [`STILL_AFTER`]).
     pub still_after: Option<Duration>,
+    /// The window is drawn by a software rasteriser ([`run`] sets it for a CPU adapter):
+    /// egui's shapes then go without their feathered edges, thin triangles that such a
+    /// rasteriser sets up one by one (10 % of a frame; the widgets' edges are axis-aligned and
+    /// look the same, the plot curves and 3D view are drawn by the renderer).
+    pub software_rasteriser: bool,
 }
 
 /// The longest a frame waits for the study it asked for: the what-if target itself, so a
@@ -227,6 +232,9 @@ impl HexacalApp {
     ) -> Self {
         style::install_fonts(egui_ctx);
         style::square_widgets(egui_ctx);
+        if options.software_rasteriser {
+            egui_ctx.tessellation_options_mut(|t| t.feathering = false);
+        }
         let mut view = ViewState::default();
         let mut tab = PlotTab::Polar;
         if let Some(r) = remembered {
@@ -464,8 +472,11 @@ impl eframe::App for HexacalApp {
 
 /// Opens the window on `study` and runs until it is closed.
 pub fn run(study: Study, mut options: AppOptions) -> eframe::Result {
-    if yield_drawing_to_studies() && options.study_wait.is_none() {
-        options.study_wait = Some(STUDY_WAIT);
+    if yield_drawing_to_studies() {
+        options.software_rasteriser = true;
+        if options.study_wait.is_none() {
+            options.study_wait = Some(STUDY_WAIT);
+        }
     }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
