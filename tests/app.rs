@@ -15,10 +15,15 @@ fn study() -> Study {
 }
 
 fn harness() -> Harness<'static, HexacalApp> {
+    harness_with(hexacal::app::AppOptions::default())
+}
+
+/// The window of the built-in study started with `options`, after its first frames.
+fn harness_with(options: hexacal::app::AppOptions) -> Harness<'static, HexacalApp> {
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
-        .build_eframe(|cc| hexacal::app::app_for(cc, study()));
+        .build_eframe(move |cc| HexacalApp::new(cc, study(), options));
     h.run_steps(4);
     h
 }
@@ -132,22 +137,12 @@ const STILL_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
 /// of a what-if edit already shows the study computed from it.
 #[test]
 fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(|cc| {
-            HexacalApp::new(
-                cc,
-                study(),
-                hexacal::app::AppOptions {
-                    // Longer than any study takes, so the check does not depend on speed.
-                    study_wait: Some(std::time::Duration::from_secs(120)),
-                    still_after: Some(STILL_AFTER),
-                    ..Default::default()
-                },
-            )
-        });
-    h.run_steps(4);
+    let mut h = harness_with(hexacal::app::AppOptions {
+        // Longer than any study takes, so the check does not depend on speed.
+        study_wait: Some(std::time::Duration::from_secs(120)),
+        still_after: Some(STILL_AFTER),
+        ..Default::default()
+    });
     h.get_by_label("Scenario (what-if)").click();
     h.run_steps(3);
     let before = h.state().study().clone();
@@ -316,20 +311,10 @@ fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopp
 /// same but for the few shapes that are not axis-aligned.
 #[test]
 fn a_software_rasteriser_window_draws_without_feathering_and_looks_the_same() {
-    let mut lean = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(|cc| {
-            HexacalApp::new(
-                cc,
-                study(),
-                hexacal::app::AppOptions {
-                    software_rasteriser: true,
-                    ..Default::default()
-                },
-            )
-        });
-    lean.run_steps(4);
+    let mut lean = harness_with(hexacal::app::AppOptions {
+        software_rasteriser: true,
+        ..Default::default()
+    });
     let mut full = harness();
     assert!(!lean.ctx.tessellation_options(|t| t.feathering));
     assert!(full.ctx.tessellation_options(|t| t.feathering));
