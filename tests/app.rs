@@ -130,6 +130,39 @@ fn switching_scheme_moves_the_table_iii_highlight() {
     golden::check("app-table-conv-a", &conv_a);
 }
 
+#[test]
+fn the_views_that_share_a_jig_test_show_what_the_study_gives_for_each() {
+    use hexacal::measurement::plan::Direction;
+    use hexacal::scene::{self, IterationSel};
+    let mut h = harness();
+    // Keys 1-4 select the schemes; the uncalibrated machine's views share its jig test.
+    for (key, scheme) in [
+        (egui::Key::Num1, Scheme::Default),
+        (egui::Key::Num4, Scheme::Proposed),
+    ] {
+        h.key_press(key);
+        h.run_steps(2);
+        let app = h.state_mut();
+        assert_eq!(app.view().scheme, scheme);
+        let (study, view) = (app.study().clone(), app.view().clone());
+        let direct = scene::build(&study, &view).expect("scene");
+        assert_eq!(*app.scene().expect("scene"), direct, "{scheme:?}");
+        let peak = study
+            .trace_views(
+                Scheme::Default,
+                &view.test,
+                &[Direction::Ccw, Direction::Cw],
+                IterationSel::Last,
+            )
+            .expect("views")
+            .iter()
+            .flat_map(|v| v.measured_um.iter())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        assert!(peak > 1.0);
+        assert_eq!(app.uncalibrated_peak_um(), peak, "{scheme:?}");
+    }
+}
+
 /// Longer than a frame of the test takes on a busy machine.
 const STILL_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
 

@@ -177,3 +177,53 @@ fn another_seed_takes_over_and_another_machine_starts_afresh() {
     let (_, said) = run_after(common::other_machine(24), &Scenario::builtin());
     assert!(taken_over(&said).is_empty(), "{said:?}");
 }
+
+#[test]
+fn a_study_after_another_checks_reach_again_on_another_machine_or_plan() {
+    use hexacal::measurement::ballbar::check_test_reachable;
+    // A stroke just short of the longest strut along the circles: out of reach between the
+    // eight samples a realisation checks, so only the study's own check refuses it.
+    let plan = TestPlan::builtin();
+    let options = StudyOptions::standard(&plan);
+    let samples = options.sampling.samples_per_circle;
+    let reaches = |machine: &Machine, n: usize| {
+        plan.resolved_tests()
+            .iter()
+            .all(|t| check_test_reachable(machine, t, plan.radius_mm, n).is_ok())
+    };
+    let mut short = Machine::builtin();
+    let (mut lo, mut hi) = (short.stroke.min_mm, short.stroke.max_mm);
+    for _ in 0..60 {
+        short.stroke.max_mm = 0.5 * (lo + hi);
+        if reaches(&short, samples) {
+            hi = short.stroke.max_mm;
+        } else {
+            lo = short.stroke.max_mm;
+        }
+    }
+    short.stroke.max_mm = lo;
+    assert!(
+        !reaches(&short, samples) && reaches(&short, 8),
+        "the case needs the fine check"
+    );
+    let mut wide = TestPlan::builtin();
+    wide.radius_mm = 5000.0;
+    for (machine, plan) in [(short, plan.clone()), (Machine::builtin(), wide)] {
+        let run = |previous| {
+            let scenario = Scenario::builtin();
+            Study::run_after(
+                machine.clone(),
+                plan.clone(),
+                scenario,
+                &options,
+                &|_| {},
+                previous,
+            )
+        };
+        // (The study itself is not printed: it is megabytes.)
+        let (Err(fresh), Err(after)) = (run(None), run(Some(common::builtin_study()))) else {
+            panic!("a study out of reach was computed");
+        };
+        assert_eq!(after, fresh);
+    }
+}

@@ -53,7 +53,13 @@ impl HexacalApp {
         {
             return Ok(s.clone());
         }
-        let s = Arc::new(scene::build(&self.study, &self.view).map_err(|e| e.to_string())?);
+        // The jig test the plots show is the one the scene draws: run once for both.
+        let traces = self.traces();
+        let built = match traces.iter().find(|(d, _)| *d == self.view.direction) {
+            Some((_, t)) => scene::build_with(&self.study, &self.view, t),
+            None => scene::build(&self.study, &self.view),
+        };
+        let s = Arc::new(built.map_err(|e| e.to_string())?);
         self.cache.scene = Some((key, self.view.clone(), s.clone()));
         Ok(s)
     }
@@ -94,21 +100,25 @@ impl HexacalApp {
         {
             return *peak;
         }
-        let peak = self
-            .study
-            .trace_views(
-                Scheme::Default,
-                &self.view.test,
-                &DIRECTIONS,
-                IterationSel::Last,
-            )
-            .map(|views| {
-                views
-                    .iter()
-                    .flat_map(|v| v.measured_um.iter())
-                    .fold(0.0f64, |a, x| a.max(x.abs()))
-            })
-            .unwrap_or(0.0);
+        let largest = |views: &mut dyn Iterator<Item = &scene::TraceView>| {
+            views
+                .flat_map(|v| v.measured_um.iter())
+                .fold(0.0f64, |a, x| a.max(x.abs()))
+        };
+        // The uncalibrated machine has no iterations: its trajectories shown are those.
+        let peak = if self.view.scheme == Scheme::Default {
+            largest(&mut self.traces().iter().map(|(_, t)| t))
+        } else {
+            self.study
+                .trace_views(
+                    Scheme::Default,
+                    &self.view.test,
+                    &DIRECTIONS,
+                    IterationSel::Last,
+                )
+                .map(|views| largest(&mut views.iter()))
+                .unwrap_or(0.0)
+        };
         self.cache.polar_peak = Some((key, self.view.test.clone(), peak));
         peak
     }

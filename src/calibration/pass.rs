@@ -193,16 +193,17 @@ impl Problem {
     /// The second half of [`Self::evaluate`]: this problem's measurement against
     /// `prediction` (made on this problem's traces, or on those of the problem it was
     /// remeasured from).
-    pub fn fit(&self, prediction: Prediction, want_fits: bool) -> Evaluation {
+    pub fn fit(&self, prediction: &Prediction, want_fits: bool) -> Evaluation {
         let parts: Vec<GroupFit> = prediction
             .groups
             .par_iter()
             .map(|g| self.fit_group(g, prediction.keep_rows, want_fits))
             .collect();
+        // The next pass overwrites the warm start in place: its own copy.
         combine(
             prediction.normal,
             parts,
-            prediction.warm,
+            prediction.warm.clone(),
             prediction.keep_rows,
             want_fits,
         )
@@ -222,7 +223,7 @@ impl Problem {
         let mut sums = ResidualSums::default();
         let mut fits = want_fits.then(Vec::new);
         let mut next = Vec::with_capacity(linear.len());
-        for (t, l) in self.traces.iter().zip(linear) {
+        for ((t, measured), l) in self.traces.iter().zip(&self.measured).zip(linear) {
             let moved = LinearTrace {
                 residual_mm: l
                     .residual_mm
@@ -235,12 +236,8 @@ impl Problem {
             };
             moved.accumulate(&mut sums);
             if let Some(f) = fits.as_mut() {
-                let predicted = t
-                    .measured_mm
-                    .iter()
-                    .zip(&moved.residual_mm)
-                    .map(|(m, r)| m - r);
-                f.push(TraceFit::of(t, predicted));
+                let predicted = measured.iter().zip(&moved.residual_mm).map(|(m, r)| m - r);
+                f.push(TraceFit::of(t, measured, predicted));
             }
             next.push(moved);
         }
@@ -330,9 +327,9 @@ impl Problem {
         let mut linear = Vec::new();
         for m in &g.members {
             let t = &self.traces[m.index];
+            let measured = &self.measured[m.index];
             let member = LinearTrace {
-                residual_mm: t
-                    .measured_mm
+                residual_mm: measured
                     .iter()
                     .zip(&m.predicted_mm)
                     .map(|(a, p)| a - p)
@@ -342,7 +339,10 @@ impl Problem {
             };
             member.accumulate(&mut sums);
             if want_fits {
-                fits.push((m.index, TraceFit::of(t, m.predicted_mm.iter().copied())));
+                fits.push((
+                    m.index,
+                    TraceFit::of(t, measured, m.predicted_mm.iter().copied()),
+                ));
             }
             if keep_rows {
                 linear.push((m.index, member));

@@ -34,8 +34,6 @@ pub struct PreparedTrace {
     pub centre_commanded: [f64; STRUTS],
     /// Commanded centre pose.
     pub centre_pose: Pose,
-    /// Measurement used in the fit, mm (for Conv-A with the centre shift removed).
-    pub measured_mm: Vec<f64>,
 }
 
 /// The measurement a fit uses from a trace's deviations (µm) at the angles whose `(cos θ,

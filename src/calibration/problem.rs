@@ -2,6 +2,8 @@
 //! measurements, and one pass that predicts every sample under a hypothesis K and accumulates
 //! the normal equations (with the centre shift projected out for Conv-A).
 
+use std::sync::Arc;
+
 use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -94,12 +96,15 @@ pub struct Problem {
     pub scheme: Scheme,
     /// Reference radius, mm.
     pub radius_mm: f64,
-    /// Traces.
-    pub(super) traces: Vec<PreparedTrace>,
+    /// Traces (shared by the problems remeasured from this one).
+    pub(super) traces: Arc<Vec<PreparedTrace>>,
+    /// Per trace, the measurement used in the fit, mm (for Conv-A with the centre shift
+    /// removed): all that another measurement of the same traces changes.
+    pub(super) measured: Vec<Vec<f64>>,
     /// The traces grouped by the poses they visit.
-    pub(super) groups: Vec<TraceGroup>,
+    pub(super) groups: Arc<Vec<TraceGroup>>,
     /// What it was prepared from, less the measured values (see [`Problem::remeasured`]).
-    pub(super) source: Source,
+    pub(super) source: Arc<Source>,
 }
 
 /// Per-trace prediction at one K.
@@ -116,12 +121,17 @@ pub struct TraceFit {
 }
 
 impl TraceFit {
-    /// The fit of trace `t` with the model's prediction `predicted_mm` of each sample.
-    pub(super) fn of(t: &PreparedTrace, predicted_mm: impl Iterator<Item = f64>) -> Self {
+    /// The fit of trace `t`, measured `measured_mm`, with the model's prediction
+    /// `predicted_mm` of each sample.
+    pub(super) fn of(
+        t: &PreparedTrace,
+        measured_mm: &[f64],
+        predicted_mm: impl Iterator<Item = f64>,
+    ) -> Self {
         Self {
             test: t.test.clone(),
             direction: t.direction,
-            measured_um: t.measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
+            measured_um: measured_mm.iter().map(|m| (m * 1e3) as f32).collect(),
             predicted_um: predicted_mm.map(|p| (p * 1e3) as f32).collect(),
         }
     }
@@ -148,7 +158,7 @@ impl Problem {
             return Err(CalibrationError::NoMeasurement(set.scheme));
         }
         let radius = set.radius_mm;
-        let traces: Vec<PreparedTrace> = set
+        let (traces, measured): (Vec<PreparedTrace>, Vec<Vec<f64>>) = set
             .traces
             .par_iter()
             .map(|t| {
@@ -162,7 +172,7 @@ impl Problem {
                 let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
                 let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
                 let measured_mm = measured_of(set.scheme, &unit, &t.deviation_um, radius);
-                PreparedTrace {
+                let prepared = PreparedTrace {
                     test: t.test.clone(),
                     direction: t.direction,
                     nominal,
@@ -174,17 +184,18 @@ impl Problem {
                     commanded_poses,
                     centre_commanded: ctrl.command(&centre_pose),
                     centre_pose,
-                    measured_mm,
-                }
+                };
+                (prepared, measured_mm)
             })
-            .collect();
+            .unzip();
         let groups = group_traces(&traces);
         Ok(Self {
             scheme: set.scheme,
             radius_mm: radius,
-            traces,
-            groups,
-            source: Source::of(machine, set),
+            traces: Arc::new(traces),
+            measured,
+            groups: Arc::new(groups),
+            source: Arc::new(Source::of(machine, set)),
         })
     }
 

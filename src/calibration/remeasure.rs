@@ -88,11 +88,16 @@ impl Problem {
         if !same {
             return None;
         }
-        let mut out = self.clone();
-        for (p, t) in out.traces.iter_mut().zip(&set.traces) {
-            p.measured_mm = measured_of(set.scheme, &p.unit, &t.deviation_um, set.radius_mm);
-        }
-        Some(out)
+        let measured = self
+            .traces
+            .iter()
+            .zip(&set.traces)
+            .map(|(p, t)| measured_of(set.scheme, &p.unit, &t.deviation_um, set.radius_mm))
+            .collect();
+        Some(Self {
+            measured,
+            ..self.clone()
+        })
     }
 
     /// The number of the preparation this problem comes from.

@@ -2,6 +2,8 @@
 //! fixed at the start, with every iteration recorded, and the parameter uncertainty from the
 //! residual at the end.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
@@ -137,14 +139,14 @@ pub fn identify_reusing(
     problem: &Problem,
     machine: &Machine,
     options: &SolverOptions,
-    start: Option<&Start>,
-) -> Result<(Identification, Start), CalibrationError> {
+    start: Option<&Arc<Start>>,
+) -> Result<(Identification, Arc<Start>), CalibrationError> {
     check_size(problem, options)?;
     let start = match start.filter(|s| s.serves(problem, options)) {
         Some(s) => s.clone(),
         None => {
             let prediction = problem.predict_pass(&options.prior.to_vector(), None)?;
-            Start {
+            Arc::new(Start {
                 preparation: problem.preparation(),
                 prior: prediction.k,
                 free: options.free,
@@ -156,10 +158,10 @@ pub fn identify_reusing(
                     options.rank_threshold,
                 ),
                 prediction,
-            }
+            })
         }
     };
-    let eval = problem.fit(start.prediction.clone(), options.record_traces);
+    let eval = problem.fit(&start.prediction, options.record_traces);
     let id = iterate(problem, options, eval, start.observability.clone())?;
     Ok((id, start))
 }

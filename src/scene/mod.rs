@@ -341,21 +341,23 @@ pub fn test_focus(plan: &crate::measurement::TestPlan, test: &str) -> Vec3 {
 
 /// Builds the scene of `view` on `study`.
 pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
-    let m = view.magnification;
-    if !(MAGNIFICATION_RANGE.0..=MAGNIFICATION_RANGE.1).contains(&m) {
-        return Err(SceneError::Magnification(m));
-    }
-    let test: ResolvedTest = study
-        .plan
-        .resolve(&view.test)
-        .ok_or_else(|| unknown_test(study, &view.test))?;
-    study
-        .result(view.scheme)
-        .ok_or(SceneError::MissingScheme(view.scheme))?;
+    check_view(study, view)?;
     let traces = study.trace_view(view.scheme, &view.test, view.direction, view.iteration)?;
+    build_with(study, view, &traces)
+}
+
+/// [`build`] with the view's jig test already run (`traces`: the study's
+/// [`Study::trace_view`] of the view's scheme, test, direction and iteration), as a window
+/// that shows those trajectories in its plots has them.
+pub fn build_with(
+    study: &Study,
+    view: &ViewState,
+    traces: &TraceView,
+) -> Result<Scene, SceneError> {
+    let test = check_view(study, view)?;
     let mut scene = Scene::default();
     machine::add_machine(&mut scene, study, &test, &traces.params, view)?;
-    overlays::add_overlays(&mut scene, study, &test, &traces, view);
+    overlays::add_overlays(&mut scene, study, &test, traces, view);
     if view.layers.workspace {
         workspace::add_workspace(&mut scene, study, view);
     }
@@ -366,6 +368,22 @@ pub fn build(study: &Study, view: &ViewState) -> Result<Scene, SceneError> {
         plan::add_plan(&mut scene, p);
     }
     Ok(scene)
+}
+
+/// The view's test, where the view can be drawn.
+fn check_view(study: &Study, view: &ViewState) -> Result<ResolvedTest, SceneError> {
+    let m = view.magnification;
+    if !(MAGNIFICATION_RANGE.0..=MAGNIFICATION_RANGE.1).contains(&m) {
+        return Err(SceneError::Magnification(m));
+    }
+    let test = study
+        .plan
+        .resolve(&view.test)
+        .ok_or_else(|| unknown_test(study, &view.test))?;
+    study
+        .result(view.scheme)
+        .ok_or(SceneError::MissingScheme(view.scheme))?;
+    Ok(test)
 }
 
 /// A transform placing the unit cylinder (or cone) from `a` to `b` with `radius`.

@@ -65,7 +65,7 @@ pub struct SchemeResult {
 /// nothing and solves one pass fewer (see [`Start`]).
 pub(crate) struct Reuse {
     problem: Problem,
-    start: Start,
+    start: Arc<Start>,
 }
 
 impl std::fmt::Debug for Reuse {
@@ -112,6 +112,10 @@ pub struct Study {
     /// For a study of measured data: what was measured and what is known of the fit (`None`
     /// for a simulated study, whose scenario is the truth).
     pub measured: Option<Measured>,
+    /// The samples per circle at which every test of the plan was found reachable on the
+    /// machine: a study after it on the same machine and plan need not check again.
+    #[serde(skip)]
+    reachable_at: usize,
 }
 
 impl Study {
@@ -137,20 +141,20 @@ impl Study {
         previous: Option<&Study>,
     ) -> Result<Self, StudyError> {
         let tests = plan.resolved_tests();
-        // In plan order, so that the first unreachable test is the one reported.
-        let reachable: Vec<Result<(), SimulationError>> = tests
-            .par_iter()
-            .map(|t| {
-                check_test_reachable(
-                    &machine,
-                    t,
-                    plan.radius_mm,
-                    options.sampling.samples_per_circle.min(720),
-                )
-            })
-            .collect();
-        for r in reachable {
-            r?;
+        let samples = options.sampling.samples_per_circle.min(720);
+        // Reachability depends on the machine, the plan and the sampling alone, none of which
+        // a what-if edit of the truth changes.
+        let checked = previous
+            .is_some_and(|p| p.reachable_at == samples && p.machine == machine && p.plan == plan);
+        if !checked {
+            // In plan order, so that the first unreachable test is the one reported.
+            let reachable: Vec<Result<(), SimulationError>> = tests
+                .par_iter()
+                .map(|t| check_test_reachable(&machine, t, plan.radius_mm, samples))
+                .collect();
+            for r in reachable {
+                r?;
+            }
         }
         // Every calibration scheme measures the same circles with the controller on the
         // nominal model: the machine is solved along them once.
@@ -243,6 +247,7 @@ impl Study {
             scenario,
             results,
             measured: None,
+            reachable_at: samples,
         })
     }
 
