@@ -537,6 +537,7 @@ fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {
         // The re-measurement drawn as `reproduce` draws it for the same scheme, so that the
         // same model gives the same figures in both.
         streams::EVALUATE + Scheme::ALL.iter().position(|s| *s == label).unwrap_or(0) as u64,
+        None,
     )?;
     report::evaluated(
         &e,

@@ -227,3 +227,54 @@ fn a_study_after_another_checks_reach_again_on_another_machine_or_plan() {
         assert_eq!(after, fresh);
     }
 }
+
+#[test]
+fn circles_realised_for_the_calibration_measure_as_the_same_circles_solved_again() {
+    use hexacal::measurement::ballbar::{SamplingOptions, measure, realise_circles, simulate};
+    use hexacal::measurement::scenario::streams;
+    let (machine, plan, scenario) = (Machine::builtin(), TestPlan::builtin(), Scenario::builtin());
+    let sampling = SamplingOptions::standard(&plan);
+    let all = plan.resolved_tests();
+    let zero = KinematicParams::zero();
+    let realised =
+        realise_circles(&machine, &plan, &all, &scenario, &zero, &sampling).expect("realise");
+    let mut wanted: Vec<_> = ["k", "a", "n"]
+        .iter()
+        .map(|n| plan.resolve(n).expect("test"))
+        .collect();
+    let n = sampling.samples_per_circle;
+    let subset = realised
+        .subset(&all, &wanted, &zero, n)
+        .expect("the same circles");
+    let dirs = &sampling.directions;
+    let stream = streams::EVALUATE;
+    let taken = measure(
+        &machine,
+        &plan,
+        &wanted,
+        &scenario,
+        Scheme::Proposed,
+        dirs,
+        &subset,
+        stream,
+    );
+    let solved = simulate(
+        &machine,
+        &plan,
+        &wanted,
+        &scenario,
+        Scheme::Proposed,
+        &zero,
+        &sampling,
+        stream,
+    )
+    .expect("simulate");
+    assert_eq!(taken, solved);
+    // Another controller, another sampling or a moved circle is another realisation.
+    let mut other = zero;
+    other.dl_mm[0] = 0.01;
+    assert!(realised.subset(&all, &wanted, &other, n).is_none());
+    assert!(realised.subset(&all, &wanted, &zero, n / 2).is_none());
+    wanted[1].work_offset_mm = [0.005, 0.0];
+    assert!(realised.subset(&all, &wanted, &zero, n).is_none());
+}

@@ -6,8 +6,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::jig::offset_of;
-use crate::evaluation::metrics::{TraceMetrics, combined_and_single_metrics};
-use crate::measurement::ballbar::{SamplingOptions, SimulationError, simulate};
+use crate::evaluation::metrics::{TraceMetrics, circle_metrics, combined_and_single_metrics};
+use crate::measurement::ballbar::{
+    RealisedCircles, SamplingOptions, SimulationError, measure, simulate,
+};
 use crate::measurement::plan::{ResolvedTest, TestPlan};
 use crate::measurement::scenario::Scenario;
 use crate::measurement::scheme::Scheme;
@@ -97,10 +99,7 @@ fn mean(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-fn position_results(
-    set: &TraceSet,
-    tests: &[ResolvedTest],
-) -> Vec<(String, TraceMetrics, PositionResult)> {
+fn position_results(set: &TraceSet, tests: &[ResolvedTest]) -> Vec<PositionResult> {
     // Positions side by side (in order in the result): the fits are a fair part of the work.
     tests
         .par_iter()
@@ -116,26 +115,40 @@ fn position_results(
                 .iter()
                 .map(|(_, m)| m.circularity_um)
                 .fold(0.0, f64::max);
-            Some((
-                t.name.clone(),
-                all.clone(),
-                PositionResult {
-                    test: t.name.clone(),
-                    center_deviation_um: all.center_deviation_um,
-                    center_deviation_raw_um: all.center_deviation_um,
-                    mean_radial_um: all.mean_radial_um,
-                    circularity_um: circ,
-                    bidirectional_g_um: all.circularity_um,
-                    f_max_um: all.f_max_um,
-                    f_min_um: all.f_min_um,
-                    directions: dirs,
-                },
-            ))
+            Some(PositionResult {
+                test: t.name.clone(),
+                center_deviation_um: all.center_deviation_um,
+                center_deviation_raw_um: all.center_deviation_um,
+                mean_radial_um: all.mean_radial_um,
+                circularity_um: circ,
+                bidirectional_g_um: all.circularity_um,
+                f_max_um: all.f_max_um,
+                f_min_um: all.f_min_um,
+                directions: dirs,
+            })
         })
         .collect()
 }
 
-/// Runs the evaluation with the controller on `model` parameters.
+/// Both directions' metrics together at each position measured in `set`, in plan order (the
+/// positions [`position_results`] gives, without the per-direction fits the first pass has no
+/// use for).
+fn centre_metrics(set: &TraceSet, tests: &[ResolvedTest]) -> Vec<TraceMetrics> {
+    tests
+        .par_iter()
+        .filter_map(|t| {
+            let traces: Vec<_> = set.traces.iter().filter(|tr| tr.test == t.name).collect();
+            circle_metrics(&traces, set.radius_mm)
+        })
+        .collect()
+}
+
+/// Runs the evaluation with the controller on `model` parameters. `calibration` holds what a
+/// calibration measured with realised (its tests and their realisation): the first pass takes
+/// the positions it solved already from it (the uncalibrated machine's, whose controller is the
+/// calibration's).
+// Each argument is an independent input of the experiment; bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_scheme(
     machine: &Machine,
     plan: &TestPlan,
@@ -144,6 +157,7 @@ pub fn evaluate_scheme(
     model: &KinematicParams,
     sampling: &SamplingOptions,
     stream: u64,
+    calibration: Option<(&[ResolvedTest], &RealisedCircles)>,
 ) -> Result<SchemeEvaluation, SimulationError> {
     let mut tests: Vec<ResolvedTest> = plan
         .evaluation
@@ -152,21 +166,34 @@ pub fn evaluate_scheme(
         .filter_map(|n| plan.resolve(n))
         .collect();
     // First pass without a work offset: the raw centre deviations, and the offset at the first position.
-    let raw = simulate(
-        machine,
-        plan,
-        &tests,
-        scenario,
-        Scheme::Proposed,
-        model,
-        sampling,
-        stream,
-    )?;
-    let raw_results = position_results(&raw, &tests);
+    let solved = calibration.and_then(|(realised_tests, realised)| {
+        realised.subset(realised_tests, &tests, model, sampling.samples_per_circle)
+    });
+    let raw = match solved {
+        Some(realised) => measure(
+            machine,
+            plan,
+            &tests,
+            scenario,
+            Scheme::Proposed,
+            &sampling.directions,
+            &realised,
+            stream,
+        ),
+        None => simulate(
+            machine,
+            plan,
+            &tests,
+            scenario,
+            Scheme::Proposed,
+            model,
+            sampling,
+            stream,
+        )?,
+    };
+    let raw_results = centre_metrics(&raw, &tests);
     // Table III's rule (both directions of the first position together), as every jig view.
-    let offset_mm = raw_results
-        .first()
-        .map_or([0.0, 0.0], |(_, m, _)| offset_of(m));
+    let offset_mm = raw_results.first().map_or([0.0, 0.0], offset_of);
     for t in &mut tests {
         t.work_offset_mm = offset_mm;
     }
@@ -182,11 +209,8 @@ pub fn evaluate_scheme(
         sampling,
         stream,
     )?;
-    let mut positions: Vec<PositionResult> = position_results(&set, &tests)
-        .into_iter()
-        .map(|(_, _, p)| p)
-        .collect();
-    for (p, (_, raw_m, _)) in positions.iter_mut().zip(&raw_results) {
+    let mut positions = position_results(&set, &tests);
+    for (p, raw_m) in positions.iter_mut().zip(&raw_results) {
         p.center_deviation_raw_um = raw_m.center_deviation_um;
     }
     let flatness = flatness(machine, plan, scenario, model)?;

@@ -163,6 +163,35 @@ pub struct RealisedCircles {
     tests: Vec<(Pose, Vec<Pose>)>,
 }
 
+impl RealisedCircles {
+    /// The realisations of `wanted`, taken from these of `realised` (the tests they were made
+    /// for, in order) where every wanted test is one of them and the controller and sampling
+    /// are the same: the same circles solved again would give the same poses. `None` otherwise.
+    pub fn subset(
+        &self,
+        realised: &[ResolvedTest],
+        wanted: &[ResolvedTest],
+        controller: &KinematicParams,
+        samples: usize,
+    ) -> Option<Self> {
+        if self.controller != *controller || self.samples != samples {
+            return None;
+        }
+        let tests = wanted
+            .iter()
+            .map(|w| {
+                let i = realised.iter().position(|t| t == w)?;
+                self.tests.get(i).cloned()
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self {
+            controller: self.controller,
+            samples,
+            tests,
+        })
+    }
+}
+
 /// Solves the real machine along every test's circle with the controller running on
 /// `controller` parameters (see [`RealisedCircles`]).
 pub fn realise_circles(

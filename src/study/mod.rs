@@ -223,6 +223,7 @@ impl Study {
                 &model,
                 &options.evaluation_sampling,
                 streams::EVALUATE + k as u64,
+                Some((&tests, &realised)),
             )?;
             progress(&format!("{}: evaluated", scheme.label()));
             Ok(SchemeResult {
