@@ -143,10 +143,10 @@ fn centre_metrics(set: &TraceSet, tests: &[ResolvedTest]) -> Vec<TraceMetrics> {
         .collect()
 }
 
-/// Runs the evaluation with the controller on `model` parameters. `calibration` holds what a
-/// calibration measured with realised (its tests and their realisation): the first pass takes
-/// the positions it solved already from it (the uncalibrated machine's, whose controller is the
-/// calibration's).
+/// Runs the evaluation with the controller on `model` parameters. `calibration` is the tests a
+/// calibration solved the machine along and their realisation: where that realisation was made
+/// with the same controller and sampling (the uncalibrated machine's), the first pass measures
+/// its positions from it instead of solving them again.
 // Each argument is an independent input of the experiment; bundling them would only rename them.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_scheme(
