@@ -169,6 +169,19 @@ pub fn evaluate_scheme(
     let solved = calibration.and_then(|(realised_tests, realised)| {
         realised.subset(realised_tests, &tests, model, sampling.samples_per_circle)
     });
+    // Both passes are the jig re-measured: the same random stream gives the same set-up draws.
+    let run = |tests: &[ResolvedTest]| {
+        simulate(
+            machine,
+            plan,
+            tests,
+            scenario,
+            Scheme::Proposed,
+            model,
+            sampling,
+            stream,
+        )
+    };
     let raw = match solved {
         Some(realised) => measure(
             machine,
@@ -180,16 +193,7 @@ pub fn evaluate_scheme(
             &realised,
             stream,
         ),
-        None => simulate(
-            machine,
-            plan,
-            &tests,
-            scenario,
-            Scheme::Proposed,
-            model,
-            sampling,
-            stream,
-        )?,
+        None => run(&tests)?,
     };
     let raw_results = centre_metrics(&raw, &tests);
     // Table III's rule (both directions of the first position together), as every jig view.
@@ -197,18 +201,8 @@ pub fn evaluate_scheme(
     for t in &mut tests {
         t.work_offset_mm = offset_mm;
     }
-    // Second pass: as Table III, after zeroing the work offset at the first position. The
-    // jig is re-measured, so the same random stream gives the same set-up draws.
-    let set = simulate(
-        machine,
-        plan,
-        &tests,
-        scenario,
-        Scheme::Proposed,
-        model,
-        sampling,
-        stream,
-    )?;
+    // Second pass: as Table III, after zeroing the work offset at the first position.
+    let set = run(&tests)?;
     let mut positions = position_results(&set, &tests);
     for (p, raw_m) in positions.iter_mut().zip(&raw_results) {
         p.center_deviation_raw_um = raw_m.center_deviation_um;
