@@ -180,6 +180,78 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
     h.run_steps(3);
     let before = h.state().study().clone();
     assert!((before.scenario.truth.dl_mm[0] - 0.25).abs() > 1e-9);
+    set_dl1_um(&mut h, 250.0);
+    // One frame: it asks for the study, waits, and is laid out again with the answer. The
+    // schemes the window shows (the selected one and the uncalibrated machine) are computed
+    // first, the others are left to the frames after.
+    h.run_steps(1);
+    let after = h.state().study().clone();
+    assert!((after.scenario.truth.dl_mm[0] - 0.25).abs() < 1e-9);
+    let identified = |s: &Study| {
+        s.result(Scheme::Proposed)
+            .and_then(|r| r.identification.as_ref())
+            .map(|id| id.params.dl_mm[0])
+            .expect("Proposed identification")
+    };
+    let shown = h.state().view().scheme;
+    let pending: Vec<Scheme> = Scheme::ALL
+        .into_iter()
+        .filter(|s| *s != Scheme::Default && *s != shown)
+        .collect();
+    assert_eq!(after.pending(), pending, "{shown:?} shown");
+    assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
+    // The new study is drawn at the moving view's quality while edits may follow, and in
+    // full once they pause.
+    assert_eq!(h.state().picture_in_full(), Some(false));
+    let scene = h.state_mut().scene().expect("scene");
+    // The frame after it starts the rest, which takes the place of the study shown without
+    // changing what is shown.
+    let done = complete_in_frames(&mut h);
+    assert_eq!(
+        serde_json::to_string(&after.results).expect("json"),
+        serde_json::to_string(
+            &done
+                .results
+                .iter()
+                .filter(|r| !pending.contains(&r.scheme))
+                .collect::<Vec<_>>()
+        )
+        .expect("json"),
+        "the schemes shown are the same"
+    );
+    assert!(std::sync::Arc::ptr_eq(
+        &h.state_mut().scene().expect("scene"),
+        &scene
+    ));
+    assert!(
+        (identified(&done) - identified(&before)).abs() > 0.1,
+        "Proposed's ΔL1 follows the edit: {} → {} mm",
+        identified(&before),
+        identified(&done)
+    );
+    assert!(
+        h.query_all_by_label_contains("the other schemes computed")
+            .count()
+            > 0
+    );
+    assert_eq!(
+        h.state().picture_in_full(),
+        Some(false),
+        "not drawn in full straight after the study"
+    );
+    std::thread::sleep(STILL_AFTER);
+    h.run_steps(1);
+    assert_eq!(h.state().picture_in_full(), Some(true));
+    // Reset what-if: back to the scenario the study started from.
+    h.get_by_label("Reset what-if").click();
+    h.run_steps(1);
+    let reset = complete_in_frames(&mut h);
+    assert!((reset.scenario.truth.dl_mm[0] - before.scenario.truth.dl_mm[0]).abs() < 1e-12);
+    assert!((identified(&reset) - identified(&before)).abs() < 1e-12);
+}
+
+/// Types `um` into the what-if panel's dL1 field (the panel open).
+fn set_dl1_um(h: &mut Harness<'static, HexacalApp>, um: f64) {
     // dL1's field: the value box on the label's row, right of it.
     let label = h.get_by_label("dL1").rect();
     let field = h
@@ -190,42 +262,71 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
         })
         .min_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
         .expect("dL1's field");
-    field.set_value_accesskit(250.0);
-    // One frame: it asks for the study, waits, and is laid out again with the answer.
-    h.run_steps(1);
-    let after = h.state().study();
-    assert!((after.scenario.truth.dl_mm[0] - 0.25).abs() < 1e-9);
-    let identified = |s: &Study| {
-        s.result(Scheme::Proposed)
-            .and_then(|r| r.identification.as_ref())
-            .map(|id| id.params.dl_mm[0])
-            .expect("Proposed identification")
+    field.set_value_accesskit(um);
+}
+
+/// A tab that compares every scheme, or another scheme, chosen straight after an edit: its
+/// frame waits for the schemes the edit left pending instead of showing a part of the study.
+#[test]
+fn a_view_chosen_straight_after_an_edit_waits_for_the_schemes_it_shows() {
+    let mut h = harness_with(hexacal::app::AppOptions {
+        study_wait: Some(std::time::Duration::from_secs(120)),
+        ..Default::default()
+    });
+    h.get_by_label("Scenario (what-if)").click();
+    h.run_steps(3);
+    let whole = |dl_mm: f64| {
+        let mut scenario = hexacal::measurement::Scenario::builtin();
+        scenario.truth.dl_mm[0] = dl_mm;
+        hexacal::study::compute_study(&hexacal::study::StudyInputs {
+            scenario_override: Some(scenario),
+            ..Default::default()
+        })
+        .expect("study")
     };
-    assert!(
-        (identified(after) - identified(&before)).abs() > 0.1,
-        "Proposed's ΔL1 follows the edit: {} → {} mm",
-        identified(&before),
-        identified(after)
-    );
-    assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
-    // The new study is drawn at the moving view's quality while edits may follow, and in
-    // full once they pause.
-    assert_eq!(h.state().picture_in_full(), Some(false));
+    let json = |s: &Study| serde_json::to_string(s).expect("json");
+    set_dl1_um(&mut h, 240.0);
     h.run_steps(1);
+    assert!(!h.state().study().is_complete());
+    // The next frame already starts the rest; choosing Table III waits for it.
+    h.get_by_label("Table III").click();
+    h.run_steps(1);
+    assert_eq!(h.state().tab(), PlotTab::Table);
+    assert!(h.state().study().is_complete());
+    assert_eq!(json(h.state().study()), json(&whole(0.24)));
     assert_eq!(
-        h.state().picture_in_full(),
-        Some(false),
-        "drawn in full straight after the study"
+        h.query_all_by_label_contains("computing the other schemes")
+            .count(),
+        0
     );
-    std::thread::sleep(STILL_AFTER);
+    // Back to the polar plot, another edit, and at once another scheme (key 2: Conv-A).
+    h.get_by_label("Polar").click();
+    h.run_steps(2);
+    set_dl1_um(&mut h, 230.0);
     h.run_steps(1);
-    assert_eq!(h.state().picture_in_full(), Some(true));
-    // Reset what-if: back to the scenario the study started from.
-    h.get_by_label("Reset what-if").click();
+    assert!(h.state().study().result(Scheme::ConvA).is_none());
+    h.key_press(egui::Key::Num2);
     h.run_steps(1);
-    let reset = h.state().study();
-    assert!((reset.scenario.truth.dl_mm[0] - before.scenario.truth.dl_mm[0]).abs() < 1e-12);
-    assert!((identified(reset) - identified(&before)).abs() < 1e-12);
+    assert_eq!(h.state().view().scheme, Scheme::ConvA);
+    assert!(h.state().study().result(Scheme::ConvA).is_some());
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+    let done = complete_in_frames(&mut h);
+    assert_eq!(json(&done), json(&whole(0.23)));
+}
+
+/// Runs frames until the study shown has every scheme, and returns it.
+fn complete_in_frames(h: &mut Harness<'static, HexacalApp>) -> Study {
+    let started = std::time::Instant::now();
+    while !h.state().study().is_complete() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the study is never completed"
+        );
+        assert!(h.state().error().is_none(), "{:?}", h.state().error());
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    h.state().study().clone()
 }
 
 /// Key presses that arrive within one frame all count: three quick ↓ are three tests on.

@@ -109,7 +109,8 @@ impl HexacalApp {
                     scenario_override: Some(*scenario),
                     ..self.inputs.clone()
                 };
-                self.worker.submit(inputs, Some(self.study.clone()));
+                self.worker
+                    .submit(inputs, Some(self.study.clone()), &self.schemes_shown());
             }
             Command::ResetWhatIf => {
                 self.scenario_edit = None;
@@ -117,7 +118,8 @@ impl HexacalApp {
                     scenario_override: None,
                     ..self.inputs.clone()
                 };
-                self.worker.submit(inputs, Some(self.study.clone()));
+                self.worker
+                    .submit(inputs, Some(self.study.clone()), &self.schemes_shown());
             }
             Command::DismissError => self.error = None,
         }

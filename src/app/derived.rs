@@ -39,6 +39,36 @@ type SchemeTraces = Vec<(Scheme, scene::TraceView)>;
 /// Ranked diagnostics, or why there are none.
 type DiagnosticsResult = Result<Arc<crate::report::Diagnostics>, String>;
 
+impl Caches {
+    /// Keeps for the study at `to` what was derived for the one at `from`, the same study
+    /// with more schemes computed: what one scheme's views derived stays as it was, what
+    /// compares every scheme is derived again.
+    pub(super) fn carry_over(&mut self, from: usize, to: usize) {
+        let rekey = |k: &mut usize| {
+            if *k == from {
+                *k = to;
+            }
+        };
+        if let (Some((k, _)), _) = &mut self.summary {
+            rekey(k);
+        }
+        if let Some((k, _, _)) = &mut self.scene {
+            rekey(k);
+        }
+        if let Some((k, _, _)) = &mut self.traces {
+            rekey(k);
+        }
+        if let Some((k, _, _)) = &mut self.polar_peak {
+            rekey(k);
+        }
+        if let Some((k, _, _, _)) = &mut self.diagnostics {
+            rekey(k);
+        }
+        self.scheme_traces = None;
+        self.workspace = None;
+    }
+}
+
 impl HexacalApp {
     fn study_key(&self) -> usize {
         Arc::as_ptr(&self.study) as usize

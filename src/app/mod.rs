@@ -170,6 +170,8 @@ pub struct HexacalApp {
     /// A new study arrived: when it was asked for, and its computing time (ms), until the
     /// frame that shows it has been drawn.
     update_pending: Option<(Instant, f64)>,
+    /// The study (its address) whose pending schemes could not be computed: not tried again.
+    completion_failed: Option<usize>,
     /// Until when the 3D picture is drawn at the moving view's quality after a new study: it
     /// then reaches every view in one cheap frame, and is redrawn in full once the edits
     /// pause (see [`STILL_AFTER`]).
@@ -286,6 +288,7 @@ impl HexacalApp {
             dialog: None,
             frame_times: frames::FrameTimes::new(),
             update_pending: None,
+            completion_failed: None,
             preview_until: None,
             scenario_edit: None,
             // Off at start: at its scale the jig test under inspection would read as a circle.
@@ -453,6 +456,9 @@ impl eframe::App for HexacalApp {
         self.show_dialog(&ctx);
         self.apply_commands();
         self.show_asked_study_now(&ctx, generation);
+        self.complete_for_view(&ctx);
+        // After this pass's edits (a study asked for comes first).
+        self.complete_pending();
         self.screenshot_flow(&ctx);
     }
 

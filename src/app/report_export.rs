@@ -309,9 +309,17 @@ impl super::HexacalApp {
         let inputs = self.inputs.clone();
         let scheme = (self.view.scheme != Scheme::Default).then_some(self.view.scheme);
         let job = super::job::Job::spawn(self.worker.context(), move || {
-            sources_of(&inputs)
-                .map_err(|e| e.to_string())
-                .and_then(|sources| {
+            // A report is of every scheme: those the window had not computed yet, now.
+            let study = match study.is_complete() {
+                true => Ok(study),
+                false => study
+                    .complete(&|_| {}, &|| false)
+                    .map_err(|e| e.to_string())
+                    .and_then(|s| s.map(Arc::new).ok_or_else(|| "cancelled".to_string())),
+            };
+            study
+                .and_then(|study| Ok((study, sources_of(&inputs).map_err(|e| e.to_string())?)))
+                .and_then(|(study, sources)| {
                     let options = ReportOptions {
                         scheme,
                         command: "hexacal app: Export report".into(),

@@ -6,16 +6,83 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::{HexacalApp, worker};
+use crate::measurement::Scheme;
 
 impl HexacalApp {
     pub(super) fn take_worker_result(&mut self, ctx: &egui::Context) {
-        if let Some(result) = self.worker.poll() {
-            self.accept(result, ctx);
+        if let Some(answer) = self.worker.poll() {
+            self.accept(answer, ctx);
         }
     }
 
     /// Puts a worker's answer on screen.
-    fn accept(&mut self, result: worker::Outcome, ctx: &egui::Context) {
+    fn accept(&mut self, answer: worker::Answer, ctx: &egui::Context) {
+        match answer {
+            worker::Answer::Study(outcome) => self.accept_study(*outcome, ctx),
+            worker::Answer::Completed { of, study } => {
+                // Only the completion of the study shown (a newer one may have come since).
+                if !Arc::ptr_eq(&of, &self.study) {
+                    return;
+                }
+                match study {
+                    Ok((study, ms)) => {
+                        let before = Arc::as_ptr(&self.study) as usize;
+                        self.study = Arc::new(*study);
+                        // What the views derived from the schemes shown stays as it is.
+                        self.cache
+                            .carry_over(before, Arc::as_ptr(&self.study) as usize);
+                        let total = self.worker.submitted().elapsed().as_secs_f64() * 1e3;
+                        let line = format!(
+                            "the other schemes computed in {ms:.0} ms, {total:.0} ms after the edit"
+                        );
+                        tracing::info!(target: "hexacal", "{line}");
+                        self.status = format!("{}; {line}", self.status);
+                        ctx.request_repaint();
+                    }
+                    Err(e) => {
+                        self.completion_failed = Some(Arc::as_ptr(&self.study) as usize);
+                        self.error = Some(e);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Starts computing the schemes the study shown left pending once the frame that shows
+    /// it has been drawn and nothing else is asked for (see [`worker::Worker::complete`]). A
+    /// completion that failed is not tried again for the same study.
+    pub(super) fn complete_pending(&mut self) {
+        let key = Arc::as_ptr(&self.study) as usize;
+        if self.update_pending.is_none() && self.completion_failed != Some(key) {
+            self.worker.complete(&self.study);
+        }
+    }
+
+    /// When the view shows a scheme the study left pending (a scheme or tab chosen just after
+    /// an edit): waits for it (up to [`AppOptions::study_wait`], else [`super::STUDY_WAIT`])
+    /// and has egui lay out the pass again with it, as [`Self::show_asked_study_now`] does.
+    pub(super) fn complete_for_view(&mut self, ctx: &egui::Context) {
+        let pending = self.study.pending();
+        if !self.schemes_shown().iter().any(|s| pending.contains(s)) {
+            return;
+        }
+        if self.completion_failed == Some(Arc::as_ptr(&self.study) as usize) {
+            return;
+        }
+        self.worker.complete(&self.study);
+        if ctx.current_pass_index() > 0 {
+            ctx.request_repaint();
+            return;
+        }
+        let limit = self.options.study_wait.unwrap_or(super::STUDY_WAIT);
+        if let Some(answer) = self.worker.wait(limit) {
+            self.accept(answer, ctx);
+            ctx.request_discard("the schemes this view shows have arrived");
+        }
+    }
+
+    /// Puts a study the worker computed on screen.
+    fn accept_study(&mut self, result: worker::Outcome, ctx: &egui::Context) {
         match result {
             Ok((study, inputs, ms)) => {
                 self.study = Arc::new(study);
@@ -55,8 +122,8 @@ impl HexacalApp {
         if self.worker.generation() == generation_before || ctx.current_pass_index() > 0 {
             return;
         }
-        if let Some(result) = self.worker.wait(limit) {
-            self.accept(result, ctx);
+        if let Some(answer) = self.worker.wait(limit) {
+            self.accept(answer, ctx);
             ctx.request_discard("the study this pass asked for has arrived");
         }
     }
@@ -101,6 +168,8 @@ impl HexacalApp {
         inputs.scenario = to_path(&self.paths[2]);
         inputs.traces = to_path(&self.paths[3]);
         inputs.scenario_override = None;
-        self.worker.submit(inputs, Some(self.study.clone()));
+        // Files opened are a new study of every scheme (an edit computes what is shown first).
+        self.worker
+            .submit(inputs, Some(self.study.clone()), &Scheme::ALL);
     }
 }

@@ -53,6 +53,9 @@ pub enum JigError {
     /// The jig test cannot be run with this model.
     #[error(transparent)]
     Simulation(#[from] SimulationError),
+    /// The scheme's model is still being computed (a study of some schemes first).
+    #[error("{0} is still being computed")]
+    Pending(crate::measurement::Scheme),
 }
 
 /// The trajectory data of one test under one scheme at one iteration.

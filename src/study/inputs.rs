@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use crate::input::InputError;
-use crate::measurement::{Scenario, TestPlan};
+use crate::measurement::{Scenario, Scheme, TestPlan};
 use crate::model::Machine;
 use crate::study::{Study, StudyError, StudyOptions};
 
@@ -74,6 +74,16 @@ pub fn compute_study_after(
     inputs: &StudyInputs,
     previous: Option<&Study>,
 ) -> Result<Study, LoadError> {
+    compute_schemes_after(inputs, previous, &Scheme::ALL)
+}
+
+/// [`compute_study_after`] for `schemes` only where the study is simulated (see
+/// [`Study::run_schemes_after`]); a measured study is computed whole.
+pub fn compute_schemes_after(
+    inputs: &StudyInputs,
+    previous: Option<&Study>,
+    schemes: &[Scheme],
+) -> Result<Study, LoadError> {
     let machine = inputs.machine()?;
     let plan = inputs.plan()?;
     if let Some(dir) = &inputs.traces {
@@ -89,12 +99,13 @@ pub fn compute_study_after(
     }
     let scenario = inputs.scenario()?;
     let options = StudyOptions::standard(&plan);
-    Ok(Study::run_after(
+    Ok(Study::run_schemes_after(
         machine,
         plan,
         scenario,
         &options,
         &|_| {},
         previous,
+        schemes,
     )?)
 }

@@ -7,7 +7,9 @@ mod measured;
 pub mod montecarlo;
 mod views;
 
-pub use inputs::{LoadError, StudyInputs, compute_study, compute_study_after};
+pub use inputs::{
+    LoadError, StudyInputs, compute_schemes_after, compute_study, compute_study_after,
+};
 pub use measured::Measured;
 
 use std::sync::Arc;
@@ -20,8 +22,10 @@ use crate::calibration::{
 };
 use crate::evaluation::{SchemeEvaluation, evaluate_scheme};
 use crate::measurement::ballbar::{
-    SamplingOptions, SimulationError, check_test_reachable, measure, realise_circles,
+    RealisedCircles, SamplingOptions, SimulationError, check_test_reachable, measure,
+    realise_circles,
 };
+use crate::measurement::plan::ResolvedTest;
 use crate::measurement::scenario::streams;
 use crate::measurement::{Scenario, Scheme, TestPlan, TraceSet};
 use crate::model::{KinematicParams, Machine};
@@ -116,6 +120,30 @@ pub struct Study {
     /// machine: a study after it on the same machine and plan need not check again.
     #[serde(skip)]
     reachable_at: usize,
+    /// What the schemes not computed yet need; `None` once every scheme is.
+    #[serde(skip)]
+    rest: Option<Arc<Rest>>,
+}
+
+/// What a study of some schemes keeps for the others (see [`Study::run_schemes_after`]).
+struct Rest {
+    /// The schemes, in [`Scheme::ALL`] order.
+    schemes: Vec<Scheme>,
+    /// The plan's tests, and the machine realised along them for the calibrations.
+    tests: Vec<ResolvedTest>,
+    realised: RealisedCircles,
+    options: StudyOptions,
+    /// What the study before prepared for these schemes.
+    carried: Vec<(Scheme, Arc<Reuse>)>,
+}
+
+impl std::fmt::Debug for Rest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The realisation is thousands of poses: not for a log line.
+        f.debug_struct("Rest")
+            .field("schemes", &self.schemes)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Study {
@@ -139,6 +167,29 @@ impl Study {
         options: &StudyOptions,
         progress: &(dyn Fn(&str) + Sync),
         previous: Option<&Study>,
+    ) -> Result<Self, StudyError> {
+        Self::run_schemes_after(
+            machine,
+            plan,
+            scenario,
+            options,
+            progress,
+            previous,
+            &Scheme::ALL,
+        )
+    }
+
+    /// [`Self::run_after`] for `schemes` only (the others are [`Self::pending`] until
+    /// [`Self::complete`]): what a view that shows those schemes waits for. Each scheme is
+    /// computed independently of the others, so its result is the full study's, bit for bit.
+    pub fn run_schemes_after(
+        machine: Machine,
+        plan: TestPlan,
+        scenario: Scenario,
+        options: &StudyOptions,
+        progress: &(dyn Fn(&str) + Sync),
+        previous: Option<&Study>,
+        schemes: &[Scheme],
     ) -> Result<Self, StudyError> {
         let tests = plan.resolved_tests();
         let samples = options.sampling.samples_per_circle.min(720);
@@ -166,90 +217,199 @@ impl Study {
             &KinematicParams::zero(),
             &options.sampling,
         )?;
-        // The schemes are independent: computed side by side (each one parallel inside too),
-        // in Scheme::ALL order in the result.
-        let run_scheme = |(k, scheme): (usize, Scheme)| -> Result<SchemeResult, StudyError> {
-            let (traces, identification, model, reuse) = if scheme == Scheme::Default {
-                (None, None, KinematicParams::zero(), None)
-            } else {
-                let set = measure(
-                    &machine,
-                    &plan,
-                    &tests,
-                    &scenario,
-                    scheme,
-                    &options.sampling.directions,
-                    &realised,
-                    streams::MEASURE + k as u64,
-                );
-                progress(&format!(
-                    "{}: measured {} samples",
-                    scheme.label(),
-                    set.sample_count()
-                ));
-                let fail = |reason| StudyError::Calibration { scheme, reason };
-                let earlier = previous
-                    .and_then(|p| p.result(scheme))
-                    .and_then(|r| r.reuse.as_deref());
-                let problem = match earlier.and_then(|r| r.problem.remeasured(&machine, &set)) {
-                    Some(p) => p,
-                    None => Problem::new(&machine, &set).map_err(fail)?,
-                };
-                let earlier = earlier
-                    .map(|r| &r.start)
-                    .filter(|s| s.serves(&problem, &options.solver));
-                let (id, start) =
-                    identify_reusing(&problem, &machine, &options.solver, earlier).map_err(fail)?;
-                progress(&format!(
-                    "{}: identified in {} iterations, rank {}{}",
-                    scheme.label(),
-                    id.iterations(),
-                    id.observability.rank,
-                    if earlier.is_some() {
-                        " (from the previous study's first pass)"
-                    } else {
-                        ""
-                    }
-                ));
-                let model = id.params;
-                let reuse = Arc::new(Reuse { problem, start });
-                (Some(set), Some(id), model, Some(reuse))
-            };
-            let evaluation = evaluate_scheme(
-                &machine,
-                &plan,
-                &scenario,
-                scheme,
-                &model,
-                &options.evaluation_sampling,
-                streams::EVALUATE + k as u64,
-                Some((&tests, &realised)),
-            )?;
-            progress(&format!("{}: evaluated", scheme.label()));
-            Ok(SchemeResult {
-                scheme,
-                traces,
-                identification,
-                model,
-                evaluation,
-                reuse,
+        let (now, later): (Vec<Scheme>, Vec<Scheme>) =
+            Scheme::ALL.into_iter().partition(|s| schemes.contains(s));
+        let carried = previous
+            .map(|p| {
+                Scheme::ALL
+                    .into_iter()
+                    .filter_map(|s| Some((s, p.reuse_of(s)?)))
+                    .collect()
             })
+            .unwrap_or_default();
+        let mut rest = Rest {
+            schemes: now,
+            tests,
+            realised,
+            options: options.clone(),
+            carried,
         };
-        let results = Scheme::ALL
-            .into_iter()
-            .enumerate()
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(run_scheme)
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
+        let mut study = Self {
             machine,
             plan,
             scenario,
-            results,
+            results: Vec::new(),
             measured: None,
             reachable_at: samples,
-        })
+            rest: None,
+        };
+        // Nothing cancels these: every scheme asked for is computed.
+        study.results = study
+            .compute(&rest, progress, &|| false)?
+            .into_iter()
+            .flatten()
+            .collect();
+        if !later.is_empty() {
+            rest.carried.retain(|(s, _)| later.contains(s));
+            rest.schemes = later;
+            study.rest = Some(Arc::new(rest));
+        }
+        Ok(study)
+    }
+
+    /// The schemes not computed yet (see [`Self::run_schemes_after`]), in [`Scheme::ALL`]
+    /// order; none for a study run whole.
+    pub fn pending(&self) -> &[Scheme] {
+        self.rest.as_ref().map_or(&[], |r| &r.schemes)
+    }
+
+    /// Whether every scheme is computed.
+    pub fn is_complete(&self) -> bool {
+        self.rest.is_none()
+    }
+
+    /// This study with its [`Self::pending`] schemes computed: the study [`Self::run_after`]
+    /// gives, bit for bit. `None` when `cancelled` said so between two of a scheme's steps
+    /// (a newer study is wanted instead).
+    pub fn complete(
+        &self,
+        progress: &(dyn Fn(&str) + Sync),
+        cancelled: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Option<Self>, StudyError> {
+        let Some(rest) = &self.rest else {
+            return Ok(Some(self.clone()));
+        };
+        let Some(more) = self
+            .compute(rest, progress, cancelled)?
+            .into_iter()
+            .collect::<Option<Vec<_>>>()
+        else {
+            return Ok(None);
+        };
+        let mut done = self.clone();
+        done.results.extend(more);
+        done.results
+            .sort_by_key(|r| Scheme::ALL.iter().position(|s| *s == r.scheme));
+        done.rest = None;
+        Ok(Some(done))
+    }
+
+    /// What the identification of `scheme` left for the next study of its traces: this
+    /// study's own, or the one it carried over from the study before it.
+    fn reuse_of(&self, scheme: Scheme) -> Option<Arc<Reuse>> {
+        match self.result(scheme) {
+            Some(r) => r.reuse.clone(),
+            None => self.rest.as_ref().and_then(|rest| {
+                rest.carried
+                    .iter()
+                    .find(|(s, _)| *s == scheme)
+                    .map(|(_, r)| r.clone())
+            }),
+        }
+    }
+
+    /// The schemes of `rest`, side by side (each one parallel inside too), in their order;
+    /// `None` for each one cancelled.
+    fn compute(
+        &self,
+        rest: &Rest,
+        progress: &(dyn Fn(&str) + Sync),
+        cancelled: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Vec<Option<SchemeResult>>, StudyError> {
+        rest.schemes
+            .par_iter()
+            .map(|s| self.run_scheme(*s, rest, progress, cancelled))
+            .collect()
+    }
+
+    /// One scheme's measurement, identification and evaluation; `None` when cancelled.
+    fn run_scheme(
+        &self,
+        scheme: Scheme,
+        rest: &Rest,
+        progress: &(dyn Fn(&str) + Sync),
+        cancelled: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Option<SchemeResult>, StudyError> {
+        if cancelled() {
+            return Ok(None);
+        }
+        let (machine, plan, scenario, options) =
+            (&self.machine, &self.plan, &self.scenario, &rest.options);
+        // Each scheme draws from its own streams, numbered by its place in Scheme::ALL.
+        let k = Scheme::ALL.iter().position(|s| *s == scheme).unwrap_or(0) as u64;
+        let (traces, identification, model, reuse) = if scheme == Scheme::Default {
+            (None, None, KinematicParams::zero(), None)
+        } else {
+            let set = measure(
+                machine,
+                plan,
+                &rest.tests,
+                scenario,
+                scheme,
+                &options.sampling.directions,
+                &rest.realised,
+                streams::MEASURE + k,
+            );
+            progress(&format!(
+                "{}: measured {} samples",
+                scheme.label(),
+                set.sample_count()
+            ));
+            if cancelled() {
+                return Ok(None);
+            }
+            let fail = |reason| StudyError::Calibration { scheme, reason };
+            let earlier = rest
+                .carried
+                .iter()
+                .find(|(s, _)| *s == scheme)
+                .map(|(_, r)| r.as_ref());
+            let problem = match earlier.and_then(|r| r.problem.remeasured(machine, &set)) {
+                Some(p) => p,
+                None => Problem::new(machine, &set).map_err(fail)?,
+            };
+            let earlier = earlier
+                .map(|r| &r.start)
+                .filter(|s| s.serves(&problem, &options.solver));
+            let (id, start) =
+                identify_reusing(&problem, machine, &options.solver, earlier).map_err(fail)?;
+            progress(&format!(
+                "{}: identified in {} iterations, rank {}{}",
+                scheme.label(),
+                id.iterations(),
+                id.observability.rank,
+                if earlier.is_some() {
+                    " (from the previous study's first pass)"
+                } else {
+                    ""
+                }
+            ));
+            if cancelled() {
+                return Ok(None);
+            }
+            let model = id.params;
+            let reuse = Arc::new(Reuse { problem, start });
+            (Some(set), Some(id), model, Some(reuse))
+        };
+        let evaluation = evaluate_scheme(
+            machine,
+            plan,
+            scenario,
+            scheme,
+            &model,
+            &options.evaluation_sampling,
+            streams::EVALUATE + k,
+            Some((&rest.tests, &rest.realised)),
+        )?;
+        progress(&format!("{}: evaluated", scheme.label()));
+        Ok(Some(SchemeResult {
+            scheme,
+            traces,
+            identification,
+            model,
+            evaluation,
+            reuse,
+        }))
     }
 
     /// The result of one scheme.

@@ -11,6 +11,14 @@ use crate::model::KinematicParams;
 use crate::study::{SchemeResult, Study};
 
 impl Study {
+    /// An error for a scheme of [`Study::pending`].
+    fn check_computed(&self, scheme: Scheme) -> Result<(), JigError> {
+        match self.pending().contains(&scheme) {
+            true => Err(JigError::Pending(scheme)),
+            false => Ok(()),
+        }
+    }
+
     /// The machine, plan and scenario of the study.
     pub fn experiment(&self) -> Experiment<'_> {
         Experiment {
@@ -29,6 +37,8 @@ impl Study {
         directions: &[Direction],
         iteration: IterationSel,
     ) -> Result<Vec<TraceView>, JigError> {
+        // A scheme not computed yet is not the uncalibrated machine.
+        self.check_computed(scheme)?;
         let calibration = self.result(scheme).and_then(SchemeResult::calibration);
         let mut views = self
             .experiment()
@@ -83,6 +93,7 @@ impl Study {
         &self,
         scheme: Scheme,
     ) -> Result<Vec<(String, Option<TraceMetrics>)>, JigError> {
+        self.check_computed(scheme)?;
         if let Some(m) = self.measured.as_ref().filter(|m| m.table_from_measurement) {
             let set = if scheme == m.scheme {
                 Some(&m.residual)

@@ -98,6 +98,17 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
 
 /// One tab's contents.
 pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
+    // The schemes it shows are computed before its frame is drawn (see
+    // `HexacalApp::complete_for_view`); a pass laid out before that says so.
+    let pending = app.study.pending();
+    if app.schemes_shown().iter().any(|s| pending.contains(s)) {
+        let failed = app.completion_failed == Some(std::sync::Arc::as_ptr(&app.study) as usize);
+        ui.label(match failed {
+            true => "the other schemes could not be computed (see the error above)",
+            false => "computing the other schemes…",
+        });
+        return;
+    }
     match tab {
         PlotTab::Polar => polar::show(app, ui),
         PlotTab::Convergence => convergence::show(app, ui),
@@ -110,6 +121,30 @@ pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
         PlotTab::Workspace => workspace::show(app, ui),
         PlotTab::MonteCarlo => montecarlo::show(app, ui),
         PlotTab::Plan => plan::show(app, ui),
+    }
+}
+
+impl PlotTab {
+    /// Whether the tab compares every scheme (else it shows the selected one).
+    pub(super) fn shows_every_scheme(self) -> bool {
+        matches!(
+            self,
+            PlotTab::Convergence | PlotTab::Table | PlotTab::Flatness | PlotTab::Workspace
+        )
+    }
+}
+
+impl HexacalApp {
+    /// The schemes whose results the window shows now: the selected one and the uncalibrated
+    /// machine (every view's reference), or every scheme where a tab or the polar plot's
+    /// Fig. 6 compares them. A what-if edit computes these first.
+    pub(crate) fn schemes_shown(&self) -> Vec<Scheme> {
+        let every =
+            self.tab.shows_every_scheme() || (self.tab == PlotTab::Polar && self.polar_schemes);
+        Scheme::ALL
+            .into_iter()
+            .filter(|s| every || *s == Scheme::Default || *s == self.view.scheme)
+            .collect()
     }
 }
 
