@@ -182,8 +182,7 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
     assert!((before.scenario.truth.dl_mm[0] - 0.25).abs() > 1e-9);
     set_dl1_um(&mut h, 250.0);
     // One frame: it asks for the study, waits, and is laid out again with the answer. The
-    // schemes the window shows (the selected one and the uncalibrated machine) are computed
-    // first, the others are left to the frames after.
+    // scheme the window shows is computed first, the others are left to the frames after.
     h.run_steps(1);
     let after = h.state().study().clone();
     assert!((after.scenario.truth.dl_mm[0] - 0.25).abs() < 1e-9);
@@ -194,10 +193,7 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
             .expect("Proposed identification")
     };
     let shown = h.state().view().scheme;
-    let pending: Vec<Scheme> = Scheme::ALL
-        .into_iter()
-        .filter(|s| *s != Scheme::Default && *s != shown)
-        .collect();
+    let pending: Vec<Scheme> = Scheme::ALL.into_iter().filter(|s| *s != shown).collect();
     assert_eq!(after.pending(), pending, "{shown:?} shown");
     assert!(h.query_all_by_label_contains("study recomputed").count() > 0);
     // The new study is drawn at the moving view's quality while edits may follow, and in
@@ -229,11 +225,7 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
         identified(&before),
         identified(&done)
     );
-    assert!(
-        h.query_all_by_label_contains("the other schemes computed")
-            .count()
-            > 0
-    );
+    assert!(h.query_all_by_label_contains("every scheme after").count() > 0);
     assert_eq!(
         h.state().picture_in_full(),
         Some(false),
@@ -252,8 +244,13 @@ fn with_a_study_wait_the_edit_frame_already_shows_the_new_study() {
 
 /// Types `um` into the what-if panel's dL1 field (the panel open).
 fn set_dl1_um(h: &mut Harness<'static, HexacalApp>, um: f64) {
-    // dL1's field: the value box on the label's row, right of it.
-    let label = h.get_by_label("dL1").rect();
+    // dL1's field: the value box on the label's row, right of it (the label in the study
+    // panel, leftmost: a tab may name dL1 too).
+    let label = h
+        .get_all_by_label("dL1")
+        .map(|n| n.rect())
+        .min_by(|a, b| a.left().total_cmp(&b.left()))
+        .expect("dL1's label");
     let field = h
         .get_all_by_role(egui::accesskit::Role::SpinButton)
         .filter(|n| {
@@ -312,6 +309,17 @@ fn a_view_chosen_straight_after_an_edit_waits_for_the_schemes_it_shows() {
     assert!(h.state().error().is_none(), "{:?}", h.state().error());
     let done = complete_in_frames(&mut h);
     assert_eq!(json(&done), json(&whole(0.23)));
+    // The uncalibrated machine's ISO tab diagnoses with Proposed's identification: an edit
+    // there computes both first.
+    h.key_press(egui::Key::Num1);
+    h.run_steps(2);
+    h.get_by_label("ISO 230-4 · diagnostics").click();
+    h.run_steps(2);
+    set_dl1_um(&mut h, 220.0);
+    h.run_steps(1);
+    let study = h.state().study();
+    assert_eq!(study.pending(), [Scheme::ConvA, Scheme::ConvB]);
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
 }
 
 /// Runs frames until the study shown has every scheme, and returns it.

@@ -110,6 +110,17 @@ fn a_pending_scheme_is_refused_by_the_views_not_shown_as_the_uncalibrated_machin
         .trace_views(Scheme::Default, test, &[Direction::Ccw], IterationSel::Last)
         .expect("the uncalibrated machine's jig test");
     assert_eq!(default.len(), 1);
+    // The uncalibrated machine's jig views need no result of its own: the same with it pending.
+    let (other, _) = some_schemes(&edited(0.02), None, &[Scheme::Proposed]);
+    assert!(other.pending().contains(&Scheme::Default));
+    let pending_default = other
+        .trace_views(Scheme::Default, test, &[Direction::Ccw], IterationSel::Last)
+        .expect("the uncalibrated machine's jig test");
+    assert_eq!(pending_default, default);
+    assert_eq!(
+        other.test_metrics(Scheme::Default),
+        first.test_metrics(Scheme::Default)
+    );
 }
 
 #[test]

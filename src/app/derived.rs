@@ -40,29 +40,44 @@ type SchemeTraces = Vec<(Scheme, scene::TraceView)>;
 type DiagnosticsResult = Result<Arc<crate::report::Diagnostics>, String>;
 
 impl Caches {
-    /// Keeps for the study at `to` what was derived for the one at `from`, the same study
-    /// with more schemes computed: what one scheme's views derived stays as it was, what
-    /// compares every scheme is derived again.
-    pub(super) fn carry_over(&mut self, from: usize, to: usize) {
-        let rekey = |k: &mut usize| {
-            if *k == from {
+    /// Keeps for the study at `to` what was derived for the one at `from`: the same study
+    /// with its `pending` schemes computed since. What a computed scheme's views derived
+    /// stays as it was; what a pending scheme's views got (refused) and what compares every
+    /// scheme are derived again.
+    pub(super) fn carry_over(&mut self, from: usize, to: usize, pending: &[Scheme]) {
+        // The uncalibrated machine's jig views need no result (see `Study::trace_views`).
+        let kept = |k: &mut usize, scheme: Scheme| {
+            let keep = *k == from && (scheme == Scheme::Default || !pending.contains(&scheme));
+            if keep {
                 *k = to;
             }
+            keep
         };
-        if let (Some((k, _)), _) = &mut self.summary {
-            rekey(k);
+        if let (Some((k, s)), _) = &mut self.summary
+            && !kept(k, *s)
+        {
+            self.summary = (None, Vec::new());
         }
-        if let Some((k, _, _)) = &mut self.scene {
-            rekey(k);
+        if let Some((k, v, _)) = &mut self.scene
+            && !kept(k, v.scheme)
+        {
+            self.scene = None;
         }
-        if let Some((k, _, _)) = &mut self.traces {
-            rekey(k);
+        if let Some((k, v, _)) = &mut self.traces
+            && !kept(k, v.scheme)
+        {
+            self.traces = None;
         }
-        if let Some((k, _, _)) = &mut self.polar_peak {
-            rekey(k);
+        // The uncalibrated machine's.
+        if let Some((k, _, _)) = &mut self.polar_peak
+            && !kept(k, Scheme::Default)
+        {
+            self.polar_peak = None;
         }
-        if let Some((k, _, _, _)) = &mut self.diagnostics {
-            rekey(k);
+        if let Some((k, _, s, _)) = &mut self.diagnostics
+            && !kept(k, *s)
+        {
+            self.diagnostics = None;
         }
         self.scheme_traces = None;
         self.workspace = None;

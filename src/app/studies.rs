@@ -29,14 +29,17 @@ impl HexacalApp {
                         let before = Arc::as_ptr(&self.study) as usize;
                         self.study = Arc::new(*study);
                         // What the views derived from the schemes shown stays as it is.
-                        self.cache
-                            .carry_over(before, Arc::as_ptr(&self.study) as usize);
+                        self.cache.carry_over(
+                            before,
+                            Arc::as_ptr(&self.study) as usize,
+                            of.pending(),
+                        );
                         let total = self.worker.submitted().elapsed().as_secs_f64() * 1e3;
                         let line = format!(
                             "the other schemes computed in {ms:.0} ms, {total:.0} ms after the edit"
                         );
                         tracing::info!(target: "hexacal", "{line}");
-                        self.status = format!("{}; {line}", self.status);
+                        self.status = format!("{}; every scheme after {total:.0} ms", self.status);
                         ctx.request_repaint();
                     }
                     Err(e) => {

@@ -11,9 +11,10 @@ use crate::model::KinematicParams;
 use crate::study::{SchemeResult, Study};
 
 impl Study {
-    /// An error for a scheme of [`Study::pending`].
+    /// An error for a scheme of [`Study::pending`] (but the uncalibrated machine, whose jig
+    /// views need no result: its model is the nominal one).
     fn check_computed(&self, scheme: Scheme) -> Result<(), JigError> {
-        match self.pending().contains(&scheme) {
+        match scheme != Scheme::Default && self.pending().contains(&scheme) {
             true => Err(JigError::Pending(scheme)),
             false => Ok(()),
         }

@@ -135,15 +135,17 @@ impl PlotTab {
 }
 
 impl HexacalApp {
-    /// The schemes whose results the window shows now: the selected one and the uncalibrated
-    /// machine (every view's reference), or every scheme where a tab or the polar plot's
-    /// Fig. 6 compares them. A what-if edit computes these first.
+    /// The schemes whose results the window shows now: the selected one (and the one the
+    /// ISO tab diagnoses with), or every scheme where a tab or the polar plot's Fig. 6
+    /// compares them. The uncalibrated machine's jig views, every view's reference, need no
+    /// result. A what-if edit computes these first.
     pub(crate) fn schemes_shown(&self) -> Vec<Scheme> {
         let every =
             self.tab.shows_every_scheme() || (self.tab == PlotTab::Polar && self.polar_schemes);
+        let diagnosed = (self.tab == PlotTab::Iso).then(|| iso::diagnosing_scheme(self));
         Scheme::ALL
             .into_iter()
-            .filter(|s| every || *s == Scheme::Default || *s == self.view.scheme)
+            .filter(|s| every || *s == self.view.scheme || Some(*s) == diagnosed)
             .collect()
     }
 }
