@@ -119,6 +119,16 @@ fn reproduce(c: &mut Criterion) {
     group.bench_function("what_if_after_an_edit", |b| {
         b.iter(|| hexacal::study::compute_study_after(&inputs, Some(&shown)).expect("study"))
     });
+    // What the window waits for when it shows one scheme: that scheme alone (the rest is
+    // computed after the frame that shows it).
+    for scheme in [Scheme::Default, Scheme::Proposed] {
+        group.bench_function(format!("what_if_{}_shown_first", scheme.label()), |b| {
+            b.iter(|| {
+                hexacal::study::compute_schemes_after(&inputs, Some(&shown), &[scheme])
+                    .expect("study")
+            })
+        });
+    }
     group.finish();
 }
 
