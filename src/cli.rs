@@ -418,8 +418,7 @@ fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         "simulating {} samples",
         tests.len() * sampling.directions.len() * sampling.samples_per_circle
     ));
-    let stream =
-        streams::MEASURE + Scheme::ALL.iter().position(|s| *s == a.scheme).unwrap_or(0) as u64;
+    let stream = streams::MEASURE + a.scheme.index() as u64;
     let set = simulate(
         &machine,
         &plan,
@@ -536,7 +535,7 @@ fn evaluate_cmd(a: EvaluateArgs) -> Result<()> {
         &sampling,
         // The re-measurement drawn as `reproduce` draws it for the same scheme, so that the
         // same model gives the same figures in both.
-        streams::EVALUATE + Scheme::ALL.iter().position(|s| *s == label).unwrap_or(0) as u64,
+        streams::EVALUATE + label.index() as u64,
         None,
     )?;
     report::evaluated(

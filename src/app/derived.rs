@@ -85,7 +85,8 @@ impl Caches {
 }
 
 impl HexacalApp {
-    fn study_key(&self) -> usize {
+    /// The study shown, as the caches know it.
+    pub(super) fn study_key(&self) -> usize {
         Arc::as_ptr(&self.study) as usize
     }
 

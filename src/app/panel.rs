@@ -77,7 +77,7 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
 /// Circularity and centre deviation of every test's jig measurement under a scheme's final
 /// model, computed once per study and scheme.
 fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
-    let key = (std::sync::Arc::as_ptr(&app.study) as usize, app.view.scheme);
+    let key = (app.study_key(), app.view.scheme);
     if app.cache.summary.0 == Some(key) {
         return app.cache.summary.1.clone();
     }

@@ -26,14 +26,11 @@ impl HexacalApp {
                 }
                 match study {
                     Ok((study, ms)) => {
-                        let before = Arc::as_ptr(&self.study) as usize;
+                        let before = self.study_key();
                         self.study = Arc::new(*study);
                         // What the views derived from the schemes shown stays as it is.
-                        self.cache.carry_over(
-                            before,
-                            Arc::as_ptr(&self.study) as usize,
-                            of.pending(),
-                        );
+                        let after = self.study_key();
+                        self.cache.carry_over(before, after, of.pending());
                         let total = self.worker.submitted().elapsed().as_secs_f64() * 1e3;
                         let line = format!(
                             "the other schemes computed in {ms:.0} ms, {total:.0} ms after the edit"
@@ -43,7 +40,7 @@ impl HexacalApp {
                         ctx.request_repaint();
                     }
                     Err(e) => {
-                        self.completion_failed = Some(Arc::as_ptr(&self.study) as usize);
+                        self.completion_failed = Some(self.study_key());
                         self.error = Some(e);
                     }
                 }
@@ -55,21 +52,27 @@ impl HexacalApp {
     /// it has been drawn and nothing else is asked for (see [`worker::Worker::complete`]). A
     /// completion that failed is not tried again for the same study.
     pub(super) fn complete_pending(&mut self) {
-        let key = Arc::as_ptr(&self.study) as usize;
-        if self.update_pending.is_none() && self.completion_failed != Some(key) {
+        if self.update_pending.is_none() && !self.completion_gave_up() {
             self.worker.complete(&self.study);
         }
+    }
+
+    /// Whether the completion of the study shown failed (it is not tried again).
+    pub(super) fn completion_gave_up(&self) -> bool {
+        self.completion_failed == Some(self.study_key())
+    }
+
+    /// Whether the window shows a scheme the study left pending.
+    pub(super) fn shows_pending(&self) -> bool {
+        let pending = self.study.pending();
+        self.schemes_shown().iter().any(|s| pending.contains(s))
     }
 
     /// When the view shows a scheme the study left pending (a scheme or tab chosen just after
     /// an edit): waits for it (up to [`AppOptions::study_wait`], else [`super::STUDY_WAIT`])
     /// and has egui lay out the pass again with it, as [`Self::show_asked_study_now`] does.
     pub(super) fn complete_for_view(&mut self, ctx: &egui::Context) {
-        let pending = self.study.pending();
-        if !self.schemes_shown().iter().any(|s| pending.contains(s)) {
-            return;
-        }
-        if self.completion_failed == Some(Arc::as_ptr(&self.study) as usize) {
+        if !self.shows_pending() || self.completion_gave_up() {
             return;
         }
         self.worker.complete(&self.study);

@@ -27,6 +27,16 @@ impl Scheme {
         Scheme::ConvB,
         Scheme::Proposed,
     ];
+
+    /// Its place in [`Self::ALL`]: Table III's column, and the number of its random streams.
+    pub fn index(self) -> usize {
+        match self {
+            Scheme::Default => 0,
+            Scheme::ConvA => 1,
+            Scheme::ConvB => 2,
+            Scheme::Proposed => 3,
+        }
+    }
     /// The three that measure and identify.
     pub const CALIBRATED: [Scheme; 3] = [Scheme::ConvA, Scheme::ConvB, Scheme::Proposed];
 

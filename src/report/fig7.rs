@@ -37,7 +37,7 @@ pub struct Fig7 {
 pub fn fig7(study: &Study) -> Fig7 {
     let paper = PaperTable3::published();
     let published = |values: &[f64; 4], s: Scheme| {
-        let col = Scheme::ALL.iter().position(|x| *x == s)?;
+        let col = s.index();
         values.get(col).copied().filter(|v| v.is_finite())
     };
     Fig7 {

@@ -165,7 +165,7 @@ pub fn table3(study: &Study) -> Table3 {
 
 /// The paper's column of a scheme.
 fn scheme_column(s: Scheme) -> Option<usize> {
-    Scheme::ALL.iter().position(|x| *x == s)
+    Some(s.index())
 }
 
 /// `row` with its best cells marked: the smallest magnitude at the shown precision (0.1 µm).

@@ -137,6 +137,16 @@ struct Rest {
     carried: Vec<(Scheme, Arc<Reuse>)>,
 }
 
+impl Rest {
+    /// What the study before prepared for `scheme`.
+    fn carried_for(&self, scheme: Scheme) -> Option<&Arc<Reuse>> {
+        self.carried
+            .iter()
+            .find(|(s, _)| *s == scheme)
+            .map(|(_, r)| r)
+    }
+}
+
 impl std::fmt::Debug for Rest {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         // The realisation is thousands of poses: not for a log line.
@@ -288,8 +298,7 @@ impl Study {
         };
         let mut done = self.clone();
         done.results.extend(more);
-        done.results
-            .sort_by_key(|r| Scheme::ALL.iter().position(|s| *s == r.scheme));
+        done.results.sort_by_key(|r| r.scheme.index());
         done.rest = None;
         Ok(Some(done))
     }
@@ -299,12 +308,11 @@ impl Study {
     fn reuse_of(&self, scheme: Scheme) -> Option<Arc<Reuse>> {
         match self.result(scheme) {
             Some(r) => r.reuse.clone(),
-            None => self.rest.as_ref().and_then(|rest| {
-                rest.carried
-                    .iter()
-                    .find(|(s, _)| *s == scheme)
-                    .map(|(_, r)| r.clone())
-            }),
+            None => self
+                .rest
+                .as_ref()
+                .and_then(|rest| rest.carried_for(scheme))
+                .cloned(),
         }
     }
 
@@ -336,7 +344,7 @@ impl Study {
         let (machine, plan, scenario, options) =
             (&self.machine, &self.plan, &self.scenario, &rest.options);
         // Each scheme draws from its own streams, numbered by its place in Scheme::ALL.
-        let k = Scheme::ALL.iter().position(|s| *s == scheme).unwrap_or(0) as u64;
+        let k = scheme.index() as u64;
         let (traces, identification, model, reuse) = if scheme == Scheme::Default {
             (None, None, KinematicParams::zero(), None)
         } else {
@@ -359,11 +367,7 @@ impl Study {
                 return Ok(None);
             }
             let fail = |reason| StudyError::Calibration { scheme, reason };
-            let earlier = rest
-                .carried
-                .iter()
-                .find(|(s, _)| *s == scheme)
-                .map(|(_, r)| r.as_ref());
+            let earlier = rest.carried_for(scheme).map(|r| r.as_ref());
             let problem = match earlier.and_then(|r| r.problem.remeasured(machine, &set)) {
                 Some(p) => p,
                 None => Problem::new(machine, &set).map_err(fail)?,

@@ -100,10 +100,8 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
 pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
     // The schemes it shows are computed before its frame is drawn (see
     // `HexacalApp::complete_for_view`); a pass laid out before that says so.
-    let pending = app.study.pending();
-    if app.schemes_shown().iter().any(|s| pending.contains(s)) {
-        let failed = app.completion_failed == Some(std::sync::Arc::as_ptr(&app.study) as usize);
-        ui.label(match failed {
+    if app.shows_pending() {
+        ui.label(match app.completion_gave_up() {
             true => "the other schemes could not be computed (see the error above)",
             false => "computing the other schemes…",
         });
