@@ -11,8 +11,9 @@ mod common;
 use common::hexacal_ok;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
+use std::os::unix::process::CommandExt;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use hexacal::model::kinematics::inverse;
@@ -105,6 +106,24 @@ impl Shell {
         );
     }
 
+    /// `command`'s numbers once they are within `tolerance` of `expected` (the feedback may
+    /// trail the command by a servo period or two), or the last reading after five seconds.
+    fn settled(&mut self, command: &str, tag: &str, expected: &[f64], tolerance: f64) -> Vec<f64> {
+        let started = Instant::now();
+        loop {
+            let got = self.numbers(command, tag);
+            let near = got.len() >= expected.len()
+                && got
+                    .iter()
+                    .zip(expected)
+                    .all(|(g, e)| (g - e).abs() < tolerance);
+            if near || started.elapsed() > Duration::from_secs(5) {
+                return got;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     fn numbers(&mut self, command: &str, tag: &str) -> Vec<f64> {
         let reply = self.send(command);
         let rest = reply
@@ -168,7 +187,7 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
         }
     }
     let log = std::fs::File::create(d.join("linuxcnc.log")).expect("log");
-    let mut linuxcnc = Command::new("linuxcnc")
+    let linuxcnc = Command::new("linuxcnc")
         .arg("-r")
         .arg("hexapod.ini")
         .current_dir(&config)
@@ -178,8 +197,11 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
         .stdin(Stdio::null())
         .stdout(log.try_clone().expect("log"))
         .stderr(log)
+        // A group of its own, which every process the script starts joins (see `Group`).
+        .process_group(0)
         .spawn()
         .expect("linuxcnc (apt-get install --no-install-recommends linuxcnc-uspace)");
+    let mut linuxcnc = Group(linuxcnc);
     let machine = Machine::builtin();
     let params = KinematicParams::load(&d.join("id.toml")).expect("params");
     let g = params.apply_to(&machine.geometry(machine.workspace.reference_tool_mm));
@@ -199,7 +221,7 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
             std::thread::sleep(Duration::from_millis(200));
         }
         // Homed: each joint at its exported home offset.
-        let at_home = sh.numbers("get joint_pos", "JOINT_POS");
+        let at_home = sh.settled("get joint_pos", "JOINT_POS", &home_offsets, 1e-5);
         for (j, h) in at_home.iter().zip(&home_offsets) {
             assert!((j - h).abs() < 1e-5, "{at_home:?} vs {home_offsets:?}");
         }
@@ -219,8 +241,8 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
                 pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
             ));
             sh.ok("set wait done");
-            let joints = sh.numbers("get joint_pos", "JOINT_POS");
             let expected = inverse(&g, &Pose::from_array(pose));
+            let joints = sh.settled("get joint_pos", "JOINT_POS", &expected, 1e-5);
             for i in 0..6 {
                 assert!(
                     (joints[i] - expected[i]).abs() < 1e-5,
@@ -229,25 +251,30 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
                     expected[i]
                 );
             }
-            let at = sh.numbers("get abs_act_pos", "ABS_ACT_POS");
+            let at = sh.settled("get abs_act_pos", "ABS_ACT_POS", &pose, 1e-5);
             for k in 0..6 {
                 assert!((at[k] - pose[k]).abs() < 1e-5, "{pose:?}: {at:?}");
             }
         }
         sh.send("shutdown");
     }));
-    // LinuxCNC ends itself after `shutdown`; if the session failed, it is stopped here.
+    // LinuxCNC ends itself after `shutdown`; if the session failed, it is stopped at once.
     let started = Instant::now();
     let status = loop {
-        if let Some(s) = linuxcnc.try_wait().expect("wait") {
+        if result.is_err() {
+            break None;
+        }
+        if let Some(s) = linuxcnc.0.try_wait().expect("wait") {
             break Some(s);
         }
         if started.elapsed() > Duration::from_secs(60) {
-            let _ = linuxcnc.kill();
             break None;
         }
         std::thread::sleep(Duration::from_millis(200));
     };
+    // Whatever of it is still running (all of it when the session failed) is stopped before
+    // the verdict, so that no realtime, task or shell outlives the test.
+    linuxcnc.stop();
     let log = std::fs::read_to_string(d.join("linuxcnc.log")).unwrap_or_default();
     if let Err(e) = result {
         panic!("{e:?}\nLinuxCNC's log:\n{log}");
@@ -256,4 +283,41 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
         status.is_some_and(|s| s.success()),
         "LinuxCNC did not end cleanly:\n{log}"
     );
+}
+
+/// The `linuxcnc` script and every process it started (the realtime, the task, the I/O, the
+/// shell), which share the group the script leads. Stopping the script alone would leave them
+/// running, and the next run would talk to their shell. Stopped when dropped too, so that a
+/// panic anywhere leaves nothing behind.
+struct Group(Child);
+
+impl Group {
+    /// Asks the whole group to end (the script cleans up on SIGTERM), waits up to 15 s for
+    /// every member to be gone, then kills what is left.
+    fn stop(&mut self) {
+        let group = self.0.id() as libc::pid_t;
+        // SAFETY: plain system calls on the group this test created (its id is the script's
+        // pid, reserved while any member lives: the script is reaped below, not before).
+        let signal = |sig| unsafe { libc::kill(-group, sig) };
+        signal(libc::SIGTERM);
+        let started = Instant::now();
+        loop {
+            // Reaped as soon as it ends, so that only live members answer the probe.
+            let _ = self.0.try_wait();
+            if signal(0) != 0 || started.elapsed() > Duration::from_secs(15) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        signal(libc::SIGKILL);
+        let _ = self.0.wait();
+    }
+}
+
+impl Drop for Group {
+    fn drop(&mut self) {
+        if self.0.try_wait().ok().flatten().is_none() {
+            self.stop();
+        }
+    }
 }
