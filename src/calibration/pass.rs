@@ -85,7 +85,7 @@ struct MemberPrediction {
     index: usize,
     /// Predicted deviation per sample, mm (for Conv-A compensated as the measurement is).
     predicted_mm: Vec<f64>,
-    /// Its rows (shared with the group's other members but for Conv-A's, projected).
+    /// Its rows, shared with the group's other members (for Conv-A, projected).
     rows: Arc<Vec<ParamVector>>,
     /// For a trace that shares another's rows: that trace's sample for each of its own.
     map: Option<Arc<[usize]>>,
@@ -256,8 +256,10 @@ impl Problem {
     }
 
     /// One group's prediction: the primary trace's poses are solved, every member's
-    /// deviations and rows come from them, and `AᵀA` is one product over the shared rows
-    /// (Conv-A's members have rows of their own, projected).
+    /// deviations and rows come from them, and `AᵀA` is one product over the shared rows. For
+    /// Conv-A the primary's prediction is compensated and its rows projected first: the
+    /// members visit the same angles, so the least-squares circle and the centre-shift
+    /// projection over those samples are theirs too, in another order.
     fn predict_group(
         &self,
         g: &TraceGroup,
@@ -266,7 +268,6 @@ impl Problem {
         keep_factors: bool,
     ) -> Result<(GroupPrediction, TraceWarm), CalibrationError> {
         let primary = &self.traces[g.primary];
-        let compensated = self.scheme.center_compensated();
         let n = primary.theta.len();
         let mut predicted = Vec::with_capacity(n);
         let mut rows = Vec::with_capacity(n);
@@ -274,44 +275,28 @@ impl Problem {
             predicted.push(p);
             rows.push(*row);
         })?;
+        if self.scheme.center_compensated() {
+            // Conv-A: the prediction compensated exactly as the measurement (eq. 6); the
+            // sensitivity is its first-order form, the projection of the centre shift.
+            predicted = compensate_centre(&primary.unit, &predicted, self.radius_mm);
+            project_centre_shift(&primary.unit, &mut rows);
+        }
         let rows = Arc::new(rows);
         let mut gram = Gram::default();
-        // Members whose rows are the primary's (in another order): the same `BᵀB` each.
-        let mut sharing = 0;
-        let mut members = Vec::with_capacity(1 + g.twins.len());
-        let all = std::iter::once((g.primary, None))
-            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))));
-        for (index, map) in all {
-            let mut pred: Vec<f64> = match &map {
-                None => predicted.clone(),
-                Some(m) => m.iter().map(|&j| predicted[j]).collect(),
-            };
-            let (rows, map) = if compensated {
-                // Conv-A: compensate the prediction exactly as the measurement (eq. 6); the
-                // sensitivity is its first-order form, the projection of the centre shift.
-                let t = &self.traces[index];
-                let mut own: Vec<ParamVector> = match &map {
-                    None => rows.to_vec(),
-                    Some(m) => m.iter().map(|&j| rows[j]).collect(),
-                };
-                pred = compensate_centre(&t.unit, &pred, self.radius_mm);
-                project_centre_shift(&t.unit, &mut own);
-                gram.add(&own, 1.0);
-                (Arc::new(own), None)
-            } else {
-                sharing += 1;
-                (rows.clone(), map)
-            };
-            members.push(MemberPrediction {
+        // Every member's rows are the primary's (in another order): the same `BᵀB` each.
+        gram.add(&rows, (1 + g.twins.len()) as f64);
+        let members = std::iter::once((g.primary, None))
+            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))))
+            .map(|(index, map)| MemberPrediction {
                 index,
-                predicted_mm: pred,
-                rows,
+                predicted_mm: match &map {
+                    None => predicted.clone(),
+                    Some(m) => m.iter().map(|&j| predicted[j]).collect(),
+                },
+                rows: rows.clone(),
                 map,
-            });
-        }
-        if sharing > 0 {
-            gram.add(&rows, f64::from(sharing));
-        }
+            })
+            .collect();
         let prediction = GroupPrediction {
             normal: gram.normal(),
             members,
@@ -391,4 +376,63 @@ fn combine(
         out.fits = Some(fits.into_iter().map(|(_, f)| f).collect());
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measurement::scenario::streams;
+    use crate::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
+    use crate::model::Machine;
+
+    /// Conv-A's members share the primary's compensated prediction and projected rows: each
+    /// equals what its own samples give (its own least-squares circle and centre-shift
+    /// projection), to rounding (1e-11 mm, far below the picometre).
+    #[test]
+    fn conv_a_members_share_what_their_own_samples_give() {
+        let machine = Machine::builtin();
+        let plan = TestPlan::builtin();
+        let mut sampling = SamplingOptions::standard(&plan);
+        sampling.samples_per_circle = 90;
+        let set = simulate(
+            &machine,
+            &plan,
+            &plan.resolved_tests(),
+            &Scenario::builtin(),
+            Scheme::ConvA,
+            &KinematicParams::zero(),
+            &sampling,
+            streams::MEASURE,
+        )
+        .expect("simulate");
+        let problem = Problem::new(&machine, &set).expect("problem");
+        assert!(problem.groups.iter().any(|g| !g.twins.is_empty()));
+        // Away from the prior, where the model's poses differ from the commanded ones.
+        let k = ParamVector::from_fn(|i, _| 0.02 * ((i % 5) as f64 - 2.0));
+        let eval = problem.evaluate(&k, None, false).expect("evaluate");
+        let linear = eval.linear.expect("rows kept");
+        let own = problem.predict(&k).expect("predict");
+        let mut members = 0;
+        for (i, (t, (pred, rows))) in problem.traces.iter().zip(own).enumerate() {
+            let compensated = compensate_centre(&t.unit, &pred, problem.radius_mm);
+            let mut projected = rows;
+            project_centre_shift(&t.unit, &mut projected);
+            let l = &linear[i];
+            for s in 0..pred.len() {
+                let residual = problem.measured[i][s] - compensated[s];
+                assert!(
+                    (l.residual_mm[s] - residual).abs() < 1e-11,
+                    "trace {i} sample {s}: {} vs {residual}",
+                    l.residual_mm[s]
+                );
+                let scale = projected[s].amax().max(1e-3);
+                assert!(
+                    (l.row(s) - projected[s]).amax() < 1e-9 * scale,
+                    "trace {i} sample {s}"
+                );
+            }
+            members += usize::from(l.map.is_some());
+        }
+        assert!(members > 0, "no member used another trace's rows");
+    }
 }
