@@ -443,19 +443,28 @@ impl eframe::App for HexacalApp {
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| panel::study_panel(self, ui));
-        egui::Panel::right("plots")
-            .frame(style::panel_frame(ui.style()))
-            .show_separator_line(false)
-            .resizable(true)
-            .default_size(460.0)
-            .show(ui, |ui| tabs::plot_panel(self, ui));
-        // No fill under the 3D picture, which covers it (a software rasteriser pays per layer).
-        egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.inner_margin(4.0))
-            .show(ui, |ui| viewport::show(self, ui));
+        // An edit in that panel (the what-if fields) is waited for here: the rest of this
+        // pass would be thrown away for the one laid out with the study, so it is not laid
+        // out at all (the plots and the 3D picture of the study being replaced).
+        let replaced = self.show_asked_study_now(&ctx, generation);
+        if !replaced {
+            egui::Panel::right("plots")
+                .frame(style::panel_frame(ui.style()))
+                .show_separator_line(false)
+                .resizable(true)
+                .default_size(460.0)
+                .show(ui, |ui| tabs::plot_panel(self, ui));
+            // No fill under the 3D picture, which covers it (a software rasteriser pays per
+            // layer).
+            egui::CentralPanel::default()
+                .frame(egui::Frame::NONE.inner_margin(4.0))
+                .show(ui, |ui| viewport::show(self, ui));
+        }
         self.show_dialog(&ctx);
         self.apply_commands();
-        self.show_asked_study_now(&ctx, generation);
+        if !replaced {
+            self.show_asked_study_now(&ctx, generation);
+        }
         self.complete_for_view(&ctx);
         // After this pass's edits (a study asked for comes first).
         self.complete_pending();

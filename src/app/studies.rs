@@ -120,18 +120,25 @@ impl HexacalApp {
     /// software rasteriser drawing the pass as it is would cost as much as the frame that
     /// shows the study, and come between the study and that frame (the drawing waits for the
     /// study anyway, see [`run`]); the wait costs nothing a frame would not.
-    pub(super) fn show_asked_study_now(&mut self, ctx: &egui::Context, generation_before: u64) {
+    /// Returns whether it did (the pass is then discarded).
+    pub(super) fn show_asked_study_now(
+        &mut self,
+        ctx: &egui::Context,
+        generation_before: u64,
+    ) -> bool {
         let Some(limit) = self.options.study_wait else {
-            return;
+            return false;
         };
         // Only the first pass of a frame may be discarded (egui runs at most two).
         if self.worker.generation() == generation_before || ctx.current_pass_index() > 0 {
-            return;
+            return false;
         }
-        if let Some(answer) = self.worker.wait(limit) {
-            self.accept(answer, ctx);
-            ctx.request_discard("the study this pass asked for has arrived");
-        }
+        let Some(answer) = self.worker.wait(limit) else {
+            return false;
+        };
+        self.accept(answer, ctx);
+        ctx.request_discard("the study this pass asked for has arrived");
+        true
     }
 
     pub(super) fn handle_dropped_files(&mut self, ctx: &egui::Context) {
