@@ -257,9 +257,10 @@ impl Problem {
 
     /// One group's prediction: the primary trace's poses are solved, every member's
     /// deviations and rows come from them, and `AᵀA` is one product over the shared rows. For
-    /// Conv-A the primary's prediction is compensated and its rows projected first: the
-    /// members visit the same angles, so the least-squares circle and the centre-shift
-    /// projection over those samples are theirs too, in another order.
+    /// Conv-A the primary's prediction is compensated and its rows projected first: a member
+    /// that visits the same samples in another order (the CW run of a CCW circle) has the same
+    /// least-squares circle and centre-shift projection, so it shares them; any other (a
+    /// repeated or a missing angle in measured data) compensates and projects its own.
     fn predict_group(
         &self,
         g: &TraceGroup,
@@ -275,19 +276,39 @@ impl Problem {
             predicted.push(p);
             rows.push(*row);
         })?;
-        if self.scheme.center_compensated() {
+        let compensated = self.scheme.center_compensated();
+        let mut gram = Gram::default();
+        let mut members = Vec::with_capacity(1 + g.twins.len());
+        let (sharing, own): (Vec<_>, Vec<_>) = g
+            .twins
+            .iter()
+            .partition(|(_, map)| !compensated || is_reordering(map));
+        for (index, map) in own {
+            let t = &self.traces[*index];
+            let pred: Vec<f64> = map.iter().map(|&j| predicted[j]).collect();
+            let mut own_rows: Vec<ParamVector> = map.iter().map(|&j| rows[j]).collect();
+            project_centre_shift(&t.unit, &mut own_rows);
+            gram.add(&own_rows, 1.0);
+            members.push(MemberPrediction {
+                index: *index,
+                predicted_mm: compensate_centre(&t.unit, &pred, self.radius_mm),
+                rows: Arc::new(own_rows),
+                map: None,
+            });
+        }
+        if compensated {
             // Conv-A: the prediction compensated exactly as the measurement (eq. 6); the
             // sensitivity is its first-order form, the projection of the centre shift.
             predicted = compensate_centre(&primary.unit, &predicted, self.radius_mm);
             project_centre_shift(&primary.unit, &mut rows);
         }
         let rows = Arc::new(rows);
-        let mut gram = Gram::default();
-        // Every member's rows are the primary's (in another order): the same `BᵀB` each.
-        gram.add(&rows, (1 + g.twins.len()) as f64);
-        let members = std::iter::once((g.primary, None))
-            .chain(g.twins.iter().map(|(i, m)| (*i, Some(m.clone()))))
-            .map(|(index, map)| MemberPrediction {
+        // The members sharing the primary's rows (in another order): the same `BᵀB` each.
+        gram.add(&rows, (1 + sharing.len()) as f64);
+        let shared = std::iter::once((g.primary, None))
+            .chain(sharing.into_iter().map(|(i, m)| (*i, Some(m.clone()))));
+        for (index, map) in shared {
+            members.push(MemberPrediction {
                 index,
                 predicted_mm: match &map {
                     None => predicted.clone(),
@@ -295,8 +316,8 @@ impl Problem {
                 },
                 rows: rows.clone(),
                 map,
-            })
-            .collect();
+            });
+        }
         let prediction = GroupPrediction {
             normal: gram.normal(),
             members,
@@ -335,6 +356,14 @@ impl Problem {
         }
         (sums, fits, linear)
     }
+}
+
+/// Whether `map` (a member's primary sample for each of its own, as many as the primary's)
+/// visits every sample of the primary once.
+fn is_reordering(map: &[usize]) -> bool {
+    let mut seen = vec![false; map.len()];
+    map.iter()
+        .all(|&j| j < seen.len() && !std::mem::replace(&mut seen[j], true))
 }
 
 /// A pass's evaluation from its `AᵀA`, its groups' fits (in the problem's order) and its warm
@@ -382,14 +411,13 @@ fn combine(
 mod tests {
     use super::*;
     use crate::measurement::scenario::streams;
-    use crate::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
+    use crate::measurement::{
+        Direction, SamplingOptions, Scenario, Scheme, TestPlan, TraceSet, simulate,
+    };
     use crate::model::Machine;
 
-    /// Conv-A's members share the primary's compensated prediction and projected rows: each
-    /// equals what its own samples give (its own least-squares circle and centre-shift
-    /// projection), to rounding (1e-11 mm, far below the picometre).
-    #[test]
-    fn conv_a_members_share_what_their_own_samples_give() {
+    /// Conv-A traces of the built-in study, 90 samples a circle.
+    fn conv_a_set() -> (Machine, TraceSet) {
         let machine = Machine::builtin();
         let plan = TestPlan::builtin();
         let mut sampling = SamplingOptions::standard(&plan);
@@ -405,14 +433,19 @@ mod tests {
             streams::MEASURE,
         )
         .expect("simulate");
-        let problem = Problem::new(&machine, &set).expect("problem");
+        (machine, set)
+    }
+
+    /// Each member's prediction and rows in a pass at a K away from the prior equal what its
+    /// own samples give (its own least-squares circle and centre-shift projection), to
+    /// rounding (1e-11 mm, far below a picometre). Returns the problem.
+    fn check_members(machine: &Machine, set: &TraceSet) -> Problem {
+        let problem = Problem::new(machine, set).expect("problem");
         assert!(problem.groups.iter().any(|g| !g.twins.is_empty()));
-        // Away from the prior, where the model's poses differ from the commanded ones.
         let k = ParamVector::from_fn(|i, _| 0.02 * ((i % 5) as f64 - 2.0));
         let eval = problem.evaluate(&k, None, false).expect("evaluate");
         let linear = eval.linear.expect("rows kept");
         let own = problem.predict(&k).expect("predict");
-        let mut members = 0;
         for (i, (t, (pred, rows))) in problem.traces.iter().zip(own).enumerate() {
             let compensated = compensate_centre(&t.unit, &pred, problem.radius_mm);
             let mut projected = rows;
@@ -431,8 +464,38 @@ mod tests {
                     "trace {i} sample {s}"
                 );
             }
-            members += usize::from(l.map.is_some());
         }
-        assert!(members > 0, "no member used another trace's rows");
+        problem
+    }
+
+    /// Conv-A's CW runs share their CCW run's compensated prediction and projected rows.
+    #[test]
+    fn conv_a_members_share_what_their_own_samples_give() {
+        let (machine, set) = conv_a_set();
+        let problem = check_members(&machine, &set);
+        let twins = problem.groups.iter().flat_map(|g| &g.twins);
+        assert!(twins.clone().count() > 0 && twins.clone().all(|(_, m)| is_reordering(m)));
+    }
+
+    /// A CW run that repeats one angle and misses another (as measured data may) visits other
+    /// samples than its CCW run: it compensates and projects its own.
+    #[test]
+    fn a_conv_a_member_with_other_samples_compensates_its_own() {
+        let (machine, mut set) = conv_a_set();
+        let cw = set
+            .traces
+            .iter()
+            .position(|t| t.direction == Direction::Cw)
+            .expect("a CW run");
+        let repeated = set.traces[cw].angles_deg[0];
+        set.traces[cw].angles_deg[1] = repeated;
+        let problem = check_members(&machine, &set);
+        let (_, map) = problem
+            .groups
+            .iter()
+            .flat_map(|g| &g.twins)
+            .find(|(i, _)| *i == cw)
+            .expect("the CW run is still a member");
+        assert!(!is_reordering(map));
     }
 }
