@@ -31,3 +31,13 @@ fn fs_background(in: VertexOut) -> @location(0) vec4<f32> {
 fn fs_overlay(in: VertexOut) -> @location(0) vec4<f32> {
     return textureSample(overlay_texture, overlay_sampler, in.uv);
 }
+
+// The same copy into a gamma-space target from an sRGB image read decoded (where the adapter
+// cannot view its bytes as they are): each colour channel encoded to sRGB again.
+@fragment
+fn fs_encode_srgb(in: VertexOut) -> @location(0) vec4<f32> {
+    let c = textureSample(overlay_texture, overlay_sampler, in.uv);
+    let low = c.rgb * 12.92;
+    let high = 1.055 * pow(c.rgb, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return vec4<f32>(select(high, low, c.rgb <= vec3<f32>(0.0031308)), c.a);
+}

@@ -466,28 +466,44 @@ fn a_rectangle_stroke_fills_its_rectangle_with_square_edges() {
 fn the_blit_shows_a_snapshot_unchanged() {
     use hexacal::render::{Blit, COLOR_FORMAT, OffscreenTarget, SceneRenderer};
     let s = shots();
-    let ctx = s.context();
     let scene = scene::build(study(), &view("k", Scheme::Default)).expect("scene");
     let camera = Camera::preset(CameraPreset::Iso, focus("k"));
-    let mut renderer = SceneRenderer::new(ctx, COLOR_FORMAT);
-    let mut source: Option<OffscreenTarget> = None;
-    let original =
-        hexacal::render::render_to_image(ctx, &mut renderer, &mut source, &scene, &camera, SIZE)
-            .expect("render");
-    let source = source.expect("the target drawn into");
-    // An sRGB pass (the image decoded and encoded again) and a gamma-space one (bytes as
-    // they are, as egui's pass is).
-    for format in [COLOR_FORMAT, wgpu::TextureFormat::Rgba8Unorm] {
-        let blit = Blit::new(ctx, format);
-        let bind_group = blit.bind(ctx, &source);
-        let shown = draw_into(ctx, format, SIZE, |pass| blit.draw(pass, &bind_group));
-        let worst = original
-            .pixels()
-            .zip(shown.pixels())
-            .flat_map(|(a, b)| (0..4).map(move |c| a[c].abs_diff(b[c])))
-            .max()
-            .unwrap_or(0);
-        assert!(worst <= 1, "{format:?}: a channel differs by {worst}");
+    // The adapter as it is, and as one that cannot view a texture in another format (the GL
+    // backend's), where a gamma-space pass gets the image decoded and encoded again.
+    let mut without_view_formats = s.context().clone();
+    without_view_formats.view_formats = false;
+    for ctx in [s.context(), &without_view_formats] {
+        let mut renderer = SceneRenderer::new(ctx, COLOR_FORMAT);
+        let mut source: Option<OffscreenTarget> = None;
+        let original = hexacal::render::render_to_image(
+            ctx,
+            &mut renderer,
+            &mut source,
+            &scene,
+            &camera,
+            SIZE,
+        )
+        .expect("render");
+        let source = source.expect("the target drawn into");
+        assert_eq!(source.display_view().is_some(), ctx.view_formats);
+        // An sRGB pass (the image decoded and encoded again) and a gamma-space one (bytes as
+        // they are, as egui's pass is).
+        for format in [COLOR_FORMAT, wgpu::TextureFormat::Rgba8Unorm] {
+            let blit = Blit::new(ctx, format);
+            let bind_group = blit.bind(ctx, &source);
+            let shown = draw_into(ctx, format, SIZE, |pass| blit.draw(pass, &bind_group));
+            let worst = original
+                .pixels()
+                .zip(shown.pixels())
+                .flat_map(|(a, b)| (0..4).map(move |c| a[c].abs_diff(b[c])))
+                .max()
+                .unwrap_or(0);
+            let views = ctx.view_formats;
+            assert!(
+                worst <= 1,
+                "{format:?}, view formats {views}: a channel differs by {worst}"
+            );
+        }
     }
 }
 

@@ -120,8 +120,7 @@ impl Viewport {
     /// Uses the window's device (none in a test without wgpu: the viewport then says so).
     pub fn new(state: Option<eframe::egui_wgpu::RenderState>) -> Self {
         let gpu = state.as_ref().map(|s| {
-            let ctx =
-                RenderContext::from_parts(s.device.clone(), s.queue.clone(), s.adapter.get_info());
+            let ctx = RenderContext::from_parts(s.device.clone(), s.queue.clone(), &s.adapter);
             let mut still = SceneRenderer::new(&ctx, crate::render::COLOR_FORMAT);
             let mut moving = SceneRenderer::with_quality(
                 &ctx,

@@ -9,6 +9,9 @@ use super::{OffscreenTarget, RenderContext, SHADERS};
 /// A pipeline that copies an image into a one-sample colour target of one format.
 pub struct Blit {
     format: wgpu::TextureFormat,
+    /// Whether the shader encodes the decoded sRGB image again (a gamma-space target on an
+    /// adapter that cannot view the image's bytes as they are).
+    encode: bool,
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -18,6 +21,7 @@ impl Blit {
     /// For passes that draw into `format`, with one sample and no depth.
     pub fn new(ctx: &RenderContext, format: wgpu::TextureFormat) -> Self {
         let device = &ctx.device;
+        let encode = !format.is_srgb() && !ctx.view_formats;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(SHADERS[2].0),
             source: wgpu::ShaderSource::Wgsl(SHADERS[2].1.into()),
@@ -42,7 +46,11 @@ impl Blit {
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
-                entry_point: Some("fs_overlay"),
+                entry_point: Some(if encode {
+                    "fs_encode_srgb"
+                } else {
+                    "fs_overlay"
+                }),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
                     format,
@@ -62,6 +70,7 @@ impl Blit {
         });
         Self {
             format,
+            encode,
             pipeline,
             layout,
             sampler,
@@ -69,12 +78,12 @@ impl Blit {
     }
 
     /// The bind group that shows `target`'s image: read as sRGB into an sRGB pass (which
-    /// encodes it again), as raw bytes into a gamma-space pass.
+    /// encodes it again), as raw bytes into a gamma-space pass, or where the adapter cannot
+    /// view them so, decoded and encoded again by the shader.
     pub fn bind(&self, ctx: &RenderContext, target: &OffscreenTarget) -> wgpu::BindGroup {
-        let view = if self.format.is_srgb() {
-            target.color_view()
-        } else {
-            target.display_view()
+        let view = match target.display_view() {
+            Some(raw) if !self.format.is_srgb() && !self.encode => raw,
+            _ => target.color_view(),
         };
         texture_bind_group(&ctx.device, &self.layout, view, &self.sampler, "blit")
     }

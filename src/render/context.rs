@@ -50,6 +50,18 @@ pub struct RenderContext {
     pub queue: wgpu::Queue,
     /// What adapter it runs on.
     pub adapter_info: wgpu::AdapterInfo,
+    /// Whether a texture may be viewed in a format other than its own (not on the GL backend):
+    /// without it, an sRGB image is shown in a gamma-space pass by encoding it again (see
+    /// [`crate::render::Blit`]).
+    pub view_formats: bool,
+}
+
+/// Whether `adapter` can view a texture in another format of the same bytes.
+pub fn views_other_formats(adapter: &wgpu::Adapter) -> bool {
+    adapter
+        .get_downlevel_capabilities()
+        .flags
+        .contains(wgpu::DownlevelFlags::VIEW_FORMATS)
 }
 
 /// The wgpu instance every context starts from.
@@ -110,6 +122,7 @@ impl RenderContext {
             }
         };
         let adapter_info = adapter.get_info();
+        let view_formats = views_other_formats(&adapter);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("hexacal"),
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
@@ -123,19 +136,17 @@ impl RenderContext {
             device,
             queue,
             adapter_info,
+            view_formats,
         })
     }
 
-    /// Wraps a device made elsewhere (the window's).
-    pub fn from_parts(
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-        adapter_info: wgpu::AdapterInfo,
-    ) -> Self {
+    /// Wraps a device made elsewhere (the window's) on `adapter`.
+    pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, adapter: &wgpu::Adapter) -> Self {
         Self {
             device,
             queue,
-            adapter_info,
+            adapter_info: adapter.get_info(),
+            view_formats: views_other_formats(adapter),
         }
     }
 

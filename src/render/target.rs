@@ -12,7 +12,8 @@ pub struct OffscreenTarget {
     depth: wgpu::TextureView,
     resolve_texture: wgpu::Texture,
     resolve: wgpu::TextureView,
-    resolve_gamma: wgpu::TextureView,
+    /// The resolved image viewed without sRGB decoding, where the adapter allows it.
+    resolve_gamma: Option<wgpu::TextureView>,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -76,7 +77,8 @@ impl OffscreenTarget {
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         )
         .create_view(&Default::default());
-        let gamma_formats = if unorm != format {
+        let gamma = unorm != format && ctx.view_formats;
+        let gamma_formats = if gamma {
             std::slice::from_ref(&unorm)
         } else {
             &[]
@@ -93,9 +95,11 @@ impl OffscreenTarget {
         let resolve = resolve_texture.create_view(&Default::default());
         // The same bytes read without sRGB decoding: what a UI that works in gamma space
         // (egui) expects of an image it shows.
-        let resolve_gamma = resolve_texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(unorm),
-            ..Default::default()
+        let resolve_gamma = gamma.then(|| {
+            resolve_texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(unorm),
+                ..Default::default()
+            })
         });
         let padded_row = padded_bytes_per_row(width);
         let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -132,9 +136,11 @@ impl OffscreenTarget {
         &self.resolve
     }
 
-    /// The resolved image viewed without sRGB decoding, for showing in a gamma-space UI.
-    pub fn display_view(&self) -> &wgpu::TextureView {
-        &self.resolve_gamma
+    /// The resolved image viewed without sRGB decoding, for showing in a gamma-space UI;
+    /// `None` where the adapter cannot view a texture in another format (or the target is not
+    /// sRGB).
+    pub fn display_view(&self) -> Option<&wgpu::TextureView> {
+        self.resolve_gamma.as_ref()
     }
 
     /// The views to draw into.
