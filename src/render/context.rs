@@ -67,8 +67,8 @@ pub fn views_other_formats(adapter: &wgpu::Adapter) -> bool {
 /// The wgpu instance every context starts from.
 fn instance() -> wgpu::Instance {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-    // Vulkan covers lavapipe and every Linux GPU; the GL backend is left out because it needs a
-    // display even offscreen.
+    // Vulkan covers lavapipe and every Linux GPU; GL only when asked for (`WGPU_BACKEND=gl`),
+    // as it cannot view a texture in another format (see `RenderContext::view_formats`).
     if desc.backends == wgpu::Backends::all() {
         desc.backends = wgpu::Backends::PRIMARY;
     }
