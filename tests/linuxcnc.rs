@@ -296,8 +296,9 @@ impl Group {
     /// every member to be gone, then kills what is left.
     fn stop(&mut self) {
         let group = self.0.id() as libc::pid_t;
-        // SAFETY: plain system calls on the group this test created (its id is the script's
-        // pid, reserved while any member lives: the script is reaped below, not before).
+        // SAFETY: plain system calls on the group this test created. Its id is the script's
+        // pid, which no other group can take while a member lives; once none does, the calls
+        // find no group and do nothing.
         let signal = |sig| unsafe { libc::kill(-group, sig) };
         signal(libc::SIGTERM);
         let started = Instant::now();
