@@ -158,7 +158,7 @@ fn analytic_jacobian_matches_central_differences() {
 
 #[test]
 fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
-    use hexacal::model::kinematics::forward_with_state;
+    use hexacal::model::kinematics::{SolvedState, forward_with_state};
     use hexacal::model::lu6::Inverse6;
     use nalgebra::Vector6;
     let machine = Machine::builtin();
@@ -177,9 +177,16 @@ fn a_factorisation_from_a_nearby_pose_gives_the_exact_solution_and_adjoint() {
         );
         let (j_near, _, _) = jacobian(&g, &near);
         let mut slot = Inverse6::new(&j_near);
-        let (sol, state) =
-            forward_with_state(&g, &lengths, &near, &mut slot, &ForwardOptions::default())
-                .expect("converges");
+        let mut state = SolvedState::ZERO;
+        let sol = forward_with_state(
+            &g,
+            &lengths,
+            &near,
+            &mut slot,
+            &mut state,
+            &ForwardOptions::default(),
+        )
+        .expect("converges");
         let (dp, dr) = sol.pose.distance_to(&target);
         assert!(dp < 1e-9 && dr < 1e-12, "pose off by {dp:e} mm, {dr:e} rad");
         let b = Vector6::new(0.6, -0.8, 0.0, 0.0, 0.0, 0.0);

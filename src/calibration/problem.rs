@@ -20,7 +20,7 @@ use crate::measurement::ballbar::angle_deg_normalised;
 use crate::measurement::plan::{Direction, circle_poses};
 use crate::measurement::scheme::Scheme;
 use crate::measurement::traces::TraceSet;
-use crate::model::kinematics::forward_with_state;
+use crate::model::kinematics::{SolvedState, forward_with_state};
 use crate::model::lu6::Inverse6;
 use crate::model::params::ParamVector;
 use crate::model::{KinematicParams, KinematicsError, Machine, Pose, STRUTS, StrutModel};
@@ -232,14 +232,19 @@ impl Problem {
             angle_deg: angle_deg_normalised(theta),
             reason,
         };
-        let solve = |lengths: &[f64; STRUTS], start: &Pose, factor: &mut Option<Inverse6>| {
+        // The strut state at each sample's solution, written in place by the solve.
+        let mut state = SolvedState::ZERO;
+        let solve = |lengths: &[f64; STRUTS],
+                     start: &Pose,
+                     factor: &mut Option<Inverse6>,
+                     state: &mut SolvedState| {
             let actual: [f64; STRUTS] = std::array::from_fn(|i| lengths[i] + dl[i]);
-            forward_with_state(&g, &actual, start, factor, &Default::default())
+            forward_with_state(&g, &actual, start, factor, state, &Default::default())
         };
         // Ball set under the spindle: the reference is the model's actual centre position.
         let (ball, ball_sens) = if self.scheme.ball_under_spindle() {
-            let (c, _) =
-                solve(&t.centre_commanded, &t.centre_pose, &mut None).map_err(|e| fail(0.0, e))?;
+            let c = solve(&t.centre_commanded, &t.centre_pose, &mut None, &mut state)
+                .map_err(|e| fail(0.0, e))?;
             let s =
                 tip_sensitivity(&g, &c.pose).ok_or_else(|| fail(0.0, KinematicsError::Singular))?;
             (c.pose.position, Some(s))
@@ -288,8 +293,8 @@ impl Problem {
             } else {
                 &mut factor
             };
-            let (sol, state) =
-                solve(&t.commanded[s], &start, slot).map_err(|e| fail(t.theta[s], e))?;
+            let sol = solve(&t.commanded[s], &start, slot, &mut state)
+                .map_err(|e| fail(t.theta[s], e))?;
             let singular = || fail(t.theta[s], KinematicsError::Singular);
             let lu = slot.as_mut().ok_or_else(singular)?;
             let d = sol.pose.position - ball;

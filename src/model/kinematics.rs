@@ -152,6 +152,13 @@ pub struct SolvedState {
 }
 
 impl SolvedState {
+    /// A place for [`forward_with_state`] to write a state into.
+    pub const ZERO: Self = Self {
+        units: [Vector3::new(0.0, 0.0, 0.0); STRUTS],
+        rotated: [Vector3::new(0.0, 0.0, 0.0); STRUTS],
+        exact: false,
+    };
+
     /// The Jacobian at the solution.
     #[inline]
     pub fn jacobian(&self) -> Matrix6<f64> {
@@ -183,7 +190,10 @@ impl SolvedState {
                 break;
             }
         }
-        *lu = Inverse6::new(&j)?;
+        // In place, from the Jacobian made again (cheaper than copying it in).
+        if !lu.invert_in_place(|a| jacobian_into(&self.units, &self.rotated, a)) {
+            return None;
+        }
         Some(lu.solve_transpose(b))
     }
 }
@@ -206,15 +216,26 @@ fn max_abs(v: &Vector6<f64>) -> f64 {
 #[inline]
 fn jacobian_of(units: &[Vector3<f64>; STRUTS], rotated: &[Vector3<f64>; STRUTS]) -> Matrix6<f64> {
     let mut j = Matrix6::zeros();
+    jacobian_into(units, rotated, &mut j.data.0);
+    j
+}
+
+/// [`jacobian_of`] written by column into `a` (`a[c][r]`, nalgebra's layout), where a
+/// factorisation is made in place.
+#[inline(always)]
+fn jacobian_into(
+    units: &[Vector3<f64>; STRUTS],
+    rotated: &[Vector3<f64>; STRUTS],
+    a: &mut [[f64; 6]; 6],
+) {
     for i in 0..STRUTS {
         let u = units[i];
         let m = rotated[i].cross(&u);
         for k in 0..3 {
-            j[(i, k)] = u[k];
-            j[(i, k + 3)] = m[k];
+            a[k][i] = u[k];
+            a[k + 3][i] = m[k];
         }
     }
-    j
 }
 
 /// Strut state at one pose: what both the residual and the Jacobian need, computed once.
@@ -292,19 +313,28 @@ impl StrutState {
         q
     }
 
-    /// The factorised Jacobian at this pose.
+    /// Factorises the Jacobian at this pose in the place of `slot`'s (a factorisation moved
+    /// by value is a few hundred bytes copied a sample); the slot is emptied when it is
+    /// singular.
     #[inline(always)]
-    fn factorise<F: Factorisation>(&self) -> Result<F, KinematicsError> {
-        F::of(&jacobian_of(&self.units, &self.rotated)).ok_or(KinematicsError::Singular)
+    fn factorise_into<'a, F: Factorisation>(
+        &self,
+        slot: &'a mut Option<F>,
+    ) -> Result<&'a F, KinematicsError> {
+        let fill = |a: &mut [[f64; 6]; 6]| jacobian_into(&self.units, &self.rotated, a);
+        if !slot.get_or_insert(F::UNSET).factor_in_place(fill) {
+            *slot = None;
+            return Err(KinematicsError::Singular);
+        }
+        slot.as_ref().ok_or(KinematicsError::Singular)
     }
 
-    /// The interface form of the state at a solution.
-    fn solved(&self, exact: bool) -> SolvedState {
-        SolvedState {
-            units: self.units,
-            rotated: self.rotated,
-            exact,
-        }
+    /// Writes the interface form of the state at a solution into `out`.
+    #[inline(always)]
+    fn solved_into(&self, exact: bool, out: &mut SolvedState) {
+        out.units = self.units;
+        out.rotated = self.rotated;
+        out.exact = exact;
     }
 }
 
@@ -316,11 +346,12 @@ pub fn forward(
     start: &Pose,
     options: &ForwardOptions,
 ) -> Result<ForwardSolution, KinematicsError> {
-    solve::<Lu6>(g, lengths, start, &mut None, options, false).map(|(s, _)| s)
+    solve::<Lu6>(g, lengths, start, &mut None, options, None)
 }
 
-/// [`forward`], also returning the strut state at the solution, so a caller that needs the
-/// Jacobian there (the sensitivity) does not compute it again. `factor` holds, on entry, a
+/// [`forward`], also writing the strut state at the solution into `state`, so a caller that
+/// needs the Jacobian there (the sensitivity) does not compute it again (written in place: a
+/// state moved by value is a few hundred bytes copied a sample). `factor` holds, on entry, a
 /// factorisation from a nearby pose to start from (the same sample in a previous pass, or the
 /// previous sample) or `None`; on return, the factorisation in use at the end.
 ///
@@ -333,17 +364,15 @@ pub fn forward_with_state(
     lengths: &[f64; STRUTS],
     start: &Pose,
     factor: &mut Option<Inverse6>,
+    state: &mut SolvedState,
     options: &ForwardOptions,
-) -> Result<(ForwardSolution, SolvedState), KinematicsError> {
-    let (solution, state) = solve(g, lengths, start, factor, options, true)?;
-    match state {
-        Some(state) => Ok((solution, state)),
-        None => Err(KinematicsError::Singular),
-    }
+) -> Result<ForwardSolution, KinematicsError> {
+    solve(g, lengths, start, factor, options, Some(state))
 }
 
-/// The Newton–Raphson solve; the state at the solution only when `want_state`. Inlined into
-/// both callers, so that [`forward`] neither builds nor moves a state it does not return.
+/// The Newton–Raphson solve, writing the state at the solution into `state` when asked.
+/// Inlined into both callers, so that [`forward`] neither builds nor moves a state it does not
+/// return.
 #[inline(always)]
 fn solve<F: Factorisation>(
     g: &Geometry,
@@ -351,8 +380,8 @@ fn solve<F: Factorisation>(
     start: &Pose,
     factor: &mut Option<F>,
     options: &ForwardOptions,
-    want_state: bool,
-) -> Result<(ForwardSolution, Option<SolvedState>), KinematicsError> {
+    state: Option<&mut SolvedState>,
+) -> Result<ForwardSolution, KinematicsError> {
     // One sum instead of six tests (it is not finite when any length is not).
     if !((lengths[0] + lengths[1]) + (lengths[2] + lengths[3]) + (lengths[4] + lengths[5]))
         .is_finite()
@@ -387,7 +416,7 @@ fn solve<F: Factorisation>(
             Some(f) if reuse => &*f,
             _ => {
                 lu_here = true;
-                &*factor.insert(current.factorise()?)
+                current.factorise_into(factor)?
             }
         };
         let mut step = lu.solve(&(-current.residual));
@@ -455,26 +484,21 @@ fn solve<F: Factorisation>(
             residual_mm: worst,
         });
     }
-    let solved = if want_state {
+    if let Some(out) = state {
         let exact = match factor {
             Some(_) => lu_here,
             None => {
-                *factor = Some(current.factorise()?);
+                current.factorise_into(factor)?;
                 true
             }
         };
-        Some(current.solved(exact))
-    } else {
-        None
-    };
-    Ok((
-        ForwardSolution {
-            pose,
-            iterations,
-            residual_mm: worst,
-        },
-        solved,
-    ))
+        current.solved_into(exact, out);
+    }
+    Ok(ForwardSolution {
+        pose,
+        iterations,
+        residual_mm: worst,
+    })
 }
 
 #[cfg(test)]
@@ -525,6 +549,37 @@ mod tests {
             b1 / b2
         );
         assert!(b1 < 1e-2 * l1, "the correction leaves {b1:e} of {l1:e}");
+    }
+
+    /// A factorisation made in place matches one made by value, and a singular Jacobian
+    /// (every strut along one line) empties the slot instead of leaving a stale one in it.
+    #[test]
+    fn a_factorisation_in_place_matches_and_a_singular_one_empties_its_slot() {
+        let machine = Machine::builtin();
+        let g = machine.geometry(100.0);
+        let pose = Pose::from_array([120.0, -80.0, 150.0, 12.0, -8.0, 5.0]);
+        let state = StrutState::at_pose(&g, &pose, &inverse(&g, &pose));
+        let j = jacobian_of(&state.units, &state.rotated);
+        let mut slot = Some(Inverse6::new(&Matrix6::identity()).expect("regular"));
+        let b = Vector6::new(0.3, -1.0, 0.2, 0.7, 0.1, -0.4);
+        let x = state.factorise_into(&mut slot).expect("regular").solve(&b);
+        let by_value = Inverse6::new(&j).expect("regular").solve(&b);
+        assert_eq!(x, by_value);
+        let mut lu_slot = None;
+        let y = state
+            .factorise_into::<Lu6>(&mut lu_slot)
+            .expect("regular")
+            .solve(&b);
+        assert_eq!(y, Lu6::new(&j).expect("regular").solve(&b));
+        let mut singular = state;
+        singular.units = [Vector3::new(0.0, 0.0, 1.0); STRUTS];
+        singular.rotated = [Vector3::new(1.0, 0.0, 0.0); STRUTS];
+        assert!(matches!(
+            singular.factorise_into(&mut slot),
+            Err(KinematicsError::Singular)
+        ));
+        assert!(slot.is_none(), "a singular Jacobian left a factorisation");
+        assert!(singular.factorise_into(&mut lu_slot).is_err() && lu_slot.is_none());
     }
 
     /// A solve one 1 kHz sample back along a circle (17 µm) ends in one corrected step.

@@ -16,18 +16,35 @@ pub struct Lu6 {
 }
 
 impl Lu6 {
+    /// A placeholder to factorise into ([`Self::factor_in_place`]).
+    pub const UNSET: Self = Self {
+        lu: [[0.0; 6]; 6],
+        inv_diag: [0.0; 6],
+        perm: [0; 6],
+    };
+
     /// Factorises `j`; `None` when a pivot vanishes (singular) or is not finite.
     #[inline]
     pub fn new(j: &Matrix6<f64>) -> Option<Self> {
-        // nalgebra stores by column, which is the layout the elimination below wants: its
-        // inner loops run down whole columns of fixed length and vectorise.
-        let mut a: [[f64; 6]; 6] = j.data.0;
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let mut inv_diag = [0.0; 6];
+        let mut f = Self::UNSET;
+        f.factor_in_place(|a| *a = j.data.0).then_some(f)
+    }
+
+    /// Factorises, in this one's place, the matrix `fill` writes by column (`a[c][r]`, as
+    /// nalgebra stores it): a solve a sample refactorises, and a factorisation moved by value
+    /// is a few hundred bytes copied each time. `false` when singular; this one is then no
+    /// factorisation of anything and must be dropped.
+    #[inline(always)]
+    pub fn factor_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool {
+        fill(&mut self.lu);
+        let a = &mut self.lu;
+        let perm = &mut self.perm;
+        let inv_diag = &mut self.inv_diag;
+        *perm = [0, 1, 2, 3, 4, 5];
         // The size of J for the singularity test: column sums of |J| in six independent lanes
         // (a max with NaN semantics or one running sum would serialise the loop).
         let mut lanes = [0.0f64; 6];
-        for col in &a {
+        for col in a.iter() {
             for r in 0..6 {
                 lanes[r] += col[r].abs();
             }
@@ -35,20 +52,12 @@ impl Lu6 {
         let tiny = 1e-13 * (lanes[0] + lanes[1] + lanes[2] + lanes[3] + lanes[4] + lanes[5]);
         // One call per column with the column as a constant, so every loop has fixed bounds
         // and unrolls.
-        let ok = eliminate::<0>(&mut a, &mut perm, &mut inv_diag, tiny)
-            && eliminate::<1>(&mut a, &mut perm, &mut inv_diag, tiny)
-            && eliminate::<2>(&mut a, &mut perm, &mut inv_diag, tiny)
-            && eliminate::<3>(&mut a, &mut perm, &mut inv_diag, tiny)
-            && eliminate::<4>(&mut a, &mut perm, &mut inv_diag, tiny)
-            && eliminate::<5>(&mut a, &mut perm, &mut inv_diag, tiny);
-        if !ok {
-            return None;
-        }
-        Some(Self {
-            lu: a,
-            inv_diag,
-            perm,
-        })
+        eliminate::<0>(a, perm, inv_diag, tiny)
+            && eliminate::<1>(a, perm, inv_diag, tiny)
+            && eliminate::<2>(a, perm, inv_diag, tiny)
+            && eliminate::<3>(a, perm, inv_diag, tiny)
+            && eliminate::<4>(a, perm, inv_diag, tiny)
+            && eliminate::<5>(a, perm, inv_diag, tiny)
     }
 
     /// Solves `J·x = b`.
@@ -108,14 +117,33 @@ pub struct Inverse6 {
 }
 
 impl Inverse6 {
+    /// A placeholder to invert into ([`Self::invert_in_place`]).
+    pub const UNSET: Self = Self {
+        rows: [[0.0; 6]; 6],
+    };
+
     /// The inverse of `j`; `None` when it is singular or the inverse is not finite.
     #[inline]
     pub fn new(j: &Matrix6<f64>) -> Option<Self> {
-        let lu = Lu6::new(j)?;
+        let mut f = Self::UNSET;
+        f.invert_in_place(|a| *a = j.data.0).then_some(f)
+    }
+
+    /// Inverts, in this one's place, the matrix `fill` writes by column (see
+    /// [`Lu6::factor_in_place`]). `false` when it is singular (this one is then left as it
+    /// was) or the inverse is not finite (this one then holds it, and every product with it
+    /// is not finite either).
+    #[inline(always)]
+    pub fn invert_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool {
+        let mut lu = Lu6::UNSET;
+        if !lu.factor_in_place(fill) {
+            return false;
+        }
         let a = &lu.lu;
         // J⁻¹ = U⁻¹·L⁻¹·P, row by row: each step updates a whole row of six, so the six
         // right-hand sides run side by side. Row r of P is the unit row perm[r].
-        let mut rows = [[0.0; 6]; 6];
+        let rows = &mut self.rows;
+        *rows = [[0.0; 6]; 6];
         for (r, row) in rows.iter_mut().enumerate() {
             row[lu.perm[r]] = 1.0;
         }
@@ -142,7 +170,7 @@ impl Inverse6 {
                 finite &= rows[r][k].is_finite();
             }
         }
-        finite.then_some(Self { rows })
+        finite
     }
 
     /// `J⁻¹·b`.
@@ -171,8 +199,11 @@ impl Inverse6 {
 /// What forward kinematics asks of a factorised Jacobian: [`Lu6`] for one solve that keeps
 /// nothing, [`Inverse6`] for one whose factorisation serves later solves too.
 pub trait Factorisation: Copy {
-    /// Factorises `j`; `None` when it is singular.
-    fn of(j: &Matrix6<f64>) -> Option<Self>;
+    /// A placeholder to factorise into.
+    const UNSET: Self;
+    /// Factorises in place the matrix `fill` writes by column; `false` when singular (see
+    /// [`Lu6::factor_in_place`], [`Inverse6::invert_in_place`]).
+    fn factor_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool;
     /// `J⁻¹·b`.
     fn solve(&self, b: &Vector6<f64>) -> Vector6<f64>;
     /// `J⁻ᵀ·b`.
@@ -180,9 +211,10 @@ pub trait Factorisation: Copy {
 }
 
 impl Factorisation for Lu6 {
+    const UNSET: Self = Lu6::UNSET;
     #[inline(always)]
-    fn of(j: &Matrix6<f64>) -> Option<Self> {
-        Lu6::new(j)
+    fn factor_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool {
+        Lu6::factor_in_place(self, fill)
     }
     #[inline(always)]
     fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
@@ -195,9 +227,10 @@ impl Factorisation for Lu6 {
 }
 
 impl Factorisation for Inverse6 {
+    const UNSET: Self = Inverse6::UNSET;
     #[inline(always)]
-    fn of(j: &Matrix6<f64>) -> Option<Self> {
-        Inverse6::new(j)
+    fn factor_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool {
+        self.invert_in_place(fill)
     }
     #[inline(always)]
     fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
@@ -286,6 +319,13 @@ mod tests {
         assert!((p * inv.solve(&b) - b).amax() < 1e-12);
         assert!((p.transpose() * inv.solve_transpose(&b) - b).amax() < 1e-12);
         assert!((p.transpose() * lu.solve_transpose(&b) - b).amax() < 1e-12);
+        // In place: a singular matrix leaves an inverse there as it was.
+        let mut kept = inv;
+        assert!(!kept.invert_in_place(|a| *a = [[0.0; 6]; 6]));
+        assert_eq!(kept.solve(&b), inv.solve(&b));
+        let mut lu_again = Lu6::UNSET;
+        assert!(lu_again.factor_in_place(|a| *a = p.data.0));
+        assert_eq!(lu_again.solve(&b), lu.solve(&b));
         let mut nan = j;
         nan[(2, 2)] = f64::NAN;
         assert!(
