@@ -232,24 +232,24 @@ pub fn realise_circles(
                 centre_actual.pose.rotation * centre_cmd.rotation.inverse(),
             );
             let circle = test.circle(radius);
-            let poses = sample_angles(samples, Direction::Ccw)
-                .into_iter()
-                .map(|theta| {
-                    let cmd_pose = circle(theta);
-                    let start = Pose {
-                        position: cmd_pose.position + error.0,
-                        rotation: error.1 * cmd_pose.rotation,
-                    };
-                    let sol = real
-                        .realise(&ctrl.command(&cmd_pose), &start)
-                        .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
-                    error = (
-                        sol.pose.position - cmd_pose.position,
-                        sol.pose.rotation * cmd_pose.rotation.inverse(),
-                    );
-                    Ok(sol.pose)
-                })
-                .collect::<Result<Vec<Pose>, SimulationError>>()?;
+            // Filled in place: collecting results grows the vector by doubling (a realisation
+            // is tens of kilobytes, copied several times).
+            let mut poses = Vec::with_capacity(samples);
+            for theta in sample_angles(samples, Direction::Ccw) {
+                let cmd_pose = circle(theta);
+                let start = Pose {
+                    position: cmd_pose.position + error.0,
+                    rotation: error.1 * cmd_pose.rotation,
+                };
+                let sol = real
+                    .realise(&ctrl.command(&cmd_pose), &start)
+                    .map_err(|e| fail(Some(angle_deg_normalised(theta)), e))?;
+                error = (
+                    sol.pose.position - cmd_pose.position,
+                    sol.pose.rotation * cmd_pose.rotation.inverse(),
+                );
+                poses.push(sol.pose);
+            }
             Ok((centre_actual.pose, poses))
         })
         .collect();
