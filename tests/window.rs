@@ -16,7 +16,32 @@ struct XServer {
 }
 
 impl XServer {
+    /// A server that accepts connections: one that does not within a few seconds (seen once
+    /// in CI, under load: the app then found no X server) is ended and another started.
     fn start() -> Self {
+        for _ in 0..3 {
+            let server = Self::spawn();
+            if server.accepts_connections() {
+                return server;
+            }
+        }
+        panic!("no Xvfb server accepted a connection in three tries");
+    }
+
+    /// Whether the server's socket takes a connection within 5 s.
+    fn accepts_connections(&self) -> bool {
+        let socket = format!("/tmp/.X11-unix/X{}", &self.display[1..]);
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        while std::time::Instant::now() < until {
+            if std::os::unix::net::UnixStream::connect(&socket).is_ok() {
+                return true;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        false
+    }
+
+    fn spawn() -> Self {
         let mut child = Command::new("Xvfb")
             .args([
                 "-displayfd",
@@ -26,6 +51,8 @@ impl XServer {
                 "1400x900x24",
                 "-nolisten",
                 "tcp",
+                // The probe above is a client that leaves: no server reset after it.
+                "-noreset",
             ])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
