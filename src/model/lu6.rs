@@ -36,6 +36,8 @@ impl Lu6 {
     /// factorisation of anything and must be dropped.
     #[inline(always)]
     pub fn factor_in_place(&mut self, fill: impl FnOnce(&mut [[f64; 6]; 6])) -> bool {
+        // By column is the layout the elimination wants: its inner loops run down whole
+        // columns of fixed length and vectorise.
         fill(&mut self.lu);
         let a = &mut self.lu;
         let perm = &mut self.perm;
