@@ -117,3 +117,109 @@ fn another_machines_parameters_a_file_in_the_way_and_unknown_formats_are_refused
     let (ok, _, err) = run(&["export", "--params", "zero.toml", "--format", "fanuc"], d);
     assert!(!ok && err.contains("linuxcnc, machine, json, csv"), "{err}");
 }
+
+/// The `machine` export, run as the controller (`simulate --controller`'s model: commanded
+/// lengths from the exported file for the tool in use), puts the true machine's tool where it
+/// was commanded as closely with a 250 mm tool as with the reference tool, and exactly where
+/// the identified parameters say; `simulate --controller` takes the file and measures with it
+/// what it measures with the parameters themselves.
+#[test]
+fn the_exported_machine_as_controller_puts_the_true_tool_where_commanded_for_every_tool() {
+    use hexacal::measurement::scenario::Scenario;
+    use hexacal::model::{Pose, StrutModel};
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    assert!(run(&["simulate", "--out", "tr", "--samples", "90"], d).0);
+    assert!(
+        run(
+            &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
+            d
+        )
+        .0
+    );
+    let (ok, _, err) = run(
+        &[
+            "export", "--params", "id.toml", "--format", "machine", "--out", "m.toml",
+        ],
+        d,
+    );
+    assert!(ok, "{err}");
+    let nominal = Machine::builtin();
+    let exported = Machine::load(&d.join("m.toml")).expect("exported machine");
+    let identified = KinematicParams::load(&d.join("id.toml")).expect("params");
+    let scenario = Scenario::builtin();
+    let reference = nominal.workspace.reference_tool_mm;
+    let poses = [
+        [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
+        [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
+        [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
+        [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
+        [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
+    ];
+    let mut worst = Vec::new();
+    for tool in [reference, 250.0] {
+        let controller = StrutModel::new(&exported, tool, &KinematicParams::zero());
+        let by_params = StrutModel::new(&nominal, tool, &identified);
+        let truth = StrutModel::real(&nominal, tool, &scenario.truth, &scenario.platform_errors);
+        let mut w: f64 = 0.0;
+        for p in poses {
+            let mut pose = Pose::from_array(p);
+            // The longer tool's tip as far lower as it is longer: the platform goes where it goes.
+            pose.position -= pose.rotation * nalgebra::Vector3::z() * (tool - reference);
+            let lengths = controller.command(&pose);
+            let expected = by_params.command(&pose);
+            for i in 0..6 {
+                assert!(
+                    (lengths[i] - expected[i]).abs() < 1e-6,
+                    "tool {tool}: strut {i}"
+                );
+            }
+            let tip = truth
+                .realise(&lengths, &pose)
+                .expect("reached")
+                .pose
+                .position;
+            w = w.max((tip - pose.position).norm());
+        }
+        worst.push(w);
+    }
+    assert!(worst[0] < 0.5, "reference tool: {:.1} µm", worst[0] * 1e3);
+    assert!(
+        worst[1] <= 1.2 * worst[0],
+        "250 mm tool {:.1} µm against {:.1} µm",
+        worst[1] * 1e3,
+        worst[0] * 1e3
+    );
+    // The CLI takes the file as the controller and measures what the parameters give.
+    for (controller, out) in [("m.toml", "by-file"), ("id.toml", "by-params")] {
+        let (ok, _, err) = run(
+            &[
+                "simulate",
+                "--out",
+                out,
+                "--samples",
+                "90",
+                "--controller",
+                controller,
+            ],
+            d,
+        );
+        assert!(ok, "{err}");
+    }
+    for t in ["k", "o"] {
+        let read = |dir: &str| -> Vec<f64> {
+            let text =
+                std::fs::read_to_string(d.join(dir).join(format!("{t}-ccw.csv"))).expect("trace");
+            text.lines()
+                .filter_map(|l| l.split(',').nth(1)?.trim().parse().ok())
+                .collect()
+        };
+        let (a, b) = (read("by-file"), read("by-params"));
+        assert!(!a.is_empty() && a.len() == b.len());
+        // The same readings, to the bar's 0.1 µm resolution (a nanometre's difference in a
+        // command may tip one reading into the next step).
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 0.1 + 1e-6, "test {t}: {x} vs {y} µm");
+        }
+    }
+}

@@ -1,10 +1,14 @@
-//! The exported geometry run in LinuxCNC itself. LinuxCNC 2.9's `hexapod-sim` sample
-//! configuration (from the `linuxcnc-uspace` package, which CI installs) is set up headless in
-//! mm (`DISPLAY = linuxcncrsh`, the GUI-only lines dropped), with `hexacal export --format
-//! linuxcnc`'s `setp` lines as its kinematics and its home offsets in the joints. Driven over
-//! linuxcncrsh, the controller's joint positions at poses across the workspace equal the
-//! identified model's strut lengths to 1e-5 mm, and after homing each joint sits at its
-//! exported home offset.
+//! The exported geometry run in LinuxCNC itself, judged by where the true machine's tool goes.
+//! LinuxCNC 2.9's `hexapod-sim` sample configuration (from the `linuxcnc-uspace` package, which
+//! CI installs) is set up headless in mm (`DISPLAY = linuxcncrsh`, the GUI-only lines dropped),
+//! with `hexacal export --format linuxcnc --tool T`'s `setp` lines as its kinematics, its home
+//! offsets in the joints and its home pose in `[TRAJ]`, for the reference tool and a 250 mm
+//! one. Driven over linuxcncrsh it homes, then goes to tilted poses across the workspace. Its
+//! motor positions (read from HAL) are then run on the *true* machine of the simulated study
+//! (its strut lengths at the home switches plus the motors' travel): the tip it reaches must be
+//! where the identified model says it would be (to 0.5 µm), and as close to the commanded pose
+//! with the long tool as with the reference tool. The joint positions must also equal the
+//! exported geometry's strut lengths (1e-5 mm).
 
 mod common;
 
@@ -16,14 +20,17 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hexacal::measurement::scenario::Scenario;
 use hexacal::model::kinematics::inverse;
-use hexacal::model::{KinematicParams, Machine, Pose};
+use hexacal::model::{KinematicParams, Machine, Pose, StrutModel};
+use nalgebra::Vector3;
 
 const SAMPLE: &str = "/usr/share/doc/linuxcnc/examples/sample-configs/sim/axis/vismach/hexapod-sim";
 const PORT: u16 = 5007;
 
-/// The sample INI made headless and metric, with each joint homed at `home_offsets`.
-fn headless_ini(sample: &str, home_offsets: &[f64]) -> String {
+/// The sample INI made headless and metric, with each joint homed at `home_offsets` and the
+/// control point there at `home_pose` (`[TRAJ] HOME`).
+fn headless_ini(sample: &str, home_pose: &str, home_offsets: &[f64]) -> String {
     let mut out = String::new();
     let mut joint: Option<usize> = None;
     for line in sample.lines() {
@@ -41,7 +48,7 @@ fn headless_ini(sample: &str, home_offsets: &[f64]) -> String {
             "DISPLAY" => "linuxcncrsh".to_string(),
             "LINEAR_UNITS" => "mm".into(),
             "RS274NGC_STARTUP_CODE" => "G21 G10l2P0 x0 y0 z0 a0 b0 c0".into(),
-            "HOME" if joint.is_none() => "0 0 200 0 0 0".into(),
+            "HOME" if joint.is_none() => home_pose.to_string(),
             "HOME" | "HOME_OFFSET" => match joint.and_then(|j| home_offsets.get(j)) {
                 Some(v) => format!("{v:.6}"),
                 None => continue,
@@ -135,8 +142,26 @@ impl Shell {
     }
 }
 
+/// Tilted poses of the reference tool's tip across the workspace; a longer tool's tip is
+/// commanded as far lower as it is longer, so the platform goes where it goes for these.
+const POSES: [[f64; 6]; 7] = [
+    [0.0, 0.0, 200.0, 0.0, 0.0, 0.0],
+    [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
+    [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
+    [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
+    [-150.0, -150.0, 250.0, -10.0, -10.0, 0.0],
+    [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
+    [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
+];
+
+/// What one LinuxCNC session gave: the motor positions at each commanded pose.
+struct Session {
+    commanded: Vec<[f64; 6]>,
+    motors: Vec<[f64; 6]>,
+}
+
 #[test]
-fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths() {
+fn the_exported_configuration_puts_the_true_machines_tool_where_it_was_commanded_for_every_tool() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
     // An identification to export: simulated traces of the built-in study.
@@ -145,25 +170,93 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
         &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
         d,
     );
-    let hal = hexacal_ok(
-        &["export", "--params", "id.toml", "--format", "linuxcnc"],
-        d,
+    let machine = Machine::builtin();
+    let scenario = Scenario::builtin();
+    let identified = KinematicParams::load(&d.join("id.toml")).expect("params");
+    let reference = machine.workspace.reference_tool_mm;
+    // The true machine's struts at their home switches: what the nominal controller homes them
+    // to (the design length at home), plus how much longer they really are.
+    let design_home = inverse(&machine.geometry(reference), &machine.home);
+    let mut worst = Vec::new();
+    for tool in [reference, 250.0] {
+        let session = run_linuxcnc(d, &machine, &identified, tool);
+        let truth = StrutModel::real(&machine, tool, &scenario.truth, &scenario.platform_errors);
+        let controller = StrutModel::new(&machine, tool, &identified);
+        let mut tool_worst: f64 = 0.0;
+        for (pose, motors) in session.commanded.iter().zip(&session.motors) {
+            let commanded = Pose::from_array(*pose);
+            // `realise` adds the true ΔL to what it is given: the nominal lengths at the switch.
+            let lengths: [f64; 6] = std::array::from_fn(|i| design_home[i] + motors[i]);
+            let tip = truth
+                .realise(&lengths, &commanded)
+                .expect("the true machine reaches it")
+                .pose
+                .position;
+            let predicted = truth
+                .realise(&controller.command(&commanded), &commanded)
+                .expect("predicted")
+                .pose
+                .position;
+            assert!(
+                (tip - predicted).norm() < 5e-4,
+                "tool {tool} mm, {pose:?}: the true machine's tip is {:.4} µm from where the identified model puts it",
+                (tip - predicted).norm() * 1e3
+            );
+            tool_worst = tool_worst.max((tip - commanded.position).norm());
+        }
+        eprintln!(
+            "tool {tool} mm: the true machine's tip is at most {:.1} µm from the commanded pose",
+            tool_worst * 1e3
+        );
+        worst.push(tool_worst);
+    }
+    // The calibration's own error (mostly the blind common Z), about 0.1 mm here, not the
+    // 150 mm that home offsets taken at the long tool's home pose gave.
+    assert!(worst[0] < 0.5, "reference tool: {:.1} µm", worst[0] * 1e3);
+    assert!(
+        worst[1] <= 1.2 * worst[0],
+        "250 mm tool {:.1} µm against the reference tool's {:.1} µm",
+        worst[1] * 1e3,
+        worst[0] * 1e3
     );
-    let home_offsets: Vec<f64> = hal
+}
+
+/// The `[TRAJ] HOME` and `HOME_OFFSET` lines of an export.
+fn homing_of(hal: &str) -> (String, Vec<f64>) {
+    let home = hal
+        .lines()
+        .find_map(|l| l.strip_prefix("# [TRAJ] HOME = "))
+        .unwrap_or_else(|| panic!("no [TRAJ] HOME in\n{hal}"))
+        .to_string();
+    let offsets: Vec<f64> = hal
         .lines()
         .filter_map(|l| l.strip_prefix("# HOME_OFFSET = "))
         .map(|v| v.parse().expect("home offset"))
         .collect();
-    assert_eq!(home_offsets.len(), 6, "{hal}");
+    assert_eq!(offsets.len(), 6, "{hal}");
+    (home, offsets)
+}
+
+/// Exports the identification for `tool`, runs it in LinuxCNC, homes, and commands [`POSES`]
+/// (lowered by the tool's extra length), checking the joints against the exported geometry.
+fn run_linuxcnc(d: &Path, machine: &Machine, identified: &KinematicParams, tool: f64) -> Session {
+    let tool_arg = format!("{tool}");
+    let hal = hexacal_ok(
+        &[
+            "export", "--params", "id.toml", "--format", "linuxcnc", "--tool", &tool_arg,
+        ],
+        d,
+    );
+    let (home_pose, home_offsets) = homing_of(&hal);
     // The configuration.
-    let config = d.join("config");
+    let config = d.join(format!("config-{tool}"));
     std::fs::create_dir_all(config.join("remap_subs")).expect("mkdir");
     let sample = std::fs::read_to_string(Path::new(SAMPLE).join("hexapod.ini")).expect(
         "LinuxCNC's hexapod-sim sample (apt-get install --no-install-recommends linuxcnc-uspace)",
     );
     std::fs::write(
         config.join("hexapod.ini"),
-        headless_ini(&sample, &home_offsets),
+        headless_ini(&sample, &home_pose, &home_offsets),
     )
     .expect("ini");
     std::fs::write(
@@ -186,7 +279,8 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
             std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o777)).expect("chmod");
         }
     }
-    let log = std::fs::File::create(d.join("linuxcnc.log")).expect("log");
+    let log_path = d.join(format!("linuxcnc-{tool}.log"));
+    let log = std::fs::File::create(&log_path).expect("log");
     let linuxcnc = Command::new("linuxcnc")
         .arg("-r")
         .arg("hexapod.ini")
@@ -202,9 +296,8 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
         .spawn()
         .expect("linuxcnc (apt-get install --no-install-recommends linuxcnc-uspace)");
     let mut linuxcnc = Group(linuxcnc);
-    let machine = Machine::builtin();
-    let params = KinematicParams::load(&d.join("id.toml")).expect("params");
-    let g = params.apply_to(&machine.geometry(machine.workspace.reference_tool_mm));
+    let g = identified.apply_to(&machine.geometry(tool));
+    let lower = tool - machine.workspace.reference_tool_mm;
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut sh = Shell::connect();
         assert!(sh.send("hello EMC hexacal 1.0").starts_with("HELLO ACK"));
@@ -226,16 +319,15 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
             assert!((j - h).abs() < 1e-5, "{at_home:?} vs {home_offsets:?}");
         }
         sh.ok("set mode mdi");
-        let poses = [
-            [0.0, 0.0, 200.0, 0.0, 0.0, 0.0],
-            [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
-            [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
-            [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
-            [-150.0, -150.0, 250.0, -10.0, -10.0, 0.0],
-            [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
-            [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
-        ];
-        for pose in poses {
+        let mut session = Session {
+            commanded: Vec::new(),
+            motors: Vec::new(),
+        };
+        for reference_pose in POSES {
+            let mut pose = reference_pose;
+            let commanded = Pose::from_array(pose);
+            let tip = commanded.position - commanded.rotation * Vector3::z() * lower;
+            pose[..3].copy_from_slice(tip.as_slice());
             sh.ok(&format!(
                 "set mdi G0 X{} Y{} Z{} A{} B{} C{}",
                 pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
@@ -246,7 +338,7 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
             for i in 0..6 {
                 assert!(
                     (joints[i] - expected[i]).abs() < 1e-5,
-                    "{pose:?}: joint {i} {} vs {}",
+                    "tool {tool}, {pose:?}: joint {i} {} vs {}",
                     joints[i],
                     expected[i]
                 );
@@ -255,8 +347,13 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
             for k in 0..6 {
                 assert!((at[k] - pose[k]).abs() < 1e-5, "{pose:?}: {at:?}");
             }
+            session.commanded.push(pose);
+            session.motors.push(std::array::from_fn(|i| {
+                hal_float(&fifo, &format!("joint.{i}.motor-pos-fb"))
+            }));
         }
         sh.send("shutdown");
+        session
     }));
     // LinuxCNC ends itself after `shutdown`; if the session failed, it is stopped at once.
     let started = Instant::now();
@@ -275,14 +372,32 @@ fn the_exported_geometry_runs_in_linuxcnc_and_gives_the_identified_strut_lengths
     // Whatever of it is still running (all of it when the session failed) is stopped before
     // the verdict, so that no realtime, task or shell outlives the test.
     linuxcnc.stop();
-    let log = std::fs::read_to_string(d.join("linuxcnc.log")).unwrap_or_default();
-    if let Err(e) = result {
-        panic!("{e:?}\nLinuxCNC's log:\n{log}");
-    }
+    let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    let session = match result {
+        Ok(s) => s,
+        Err(e) => panic!("{e:?}\nLinuxCNC's log:\n{log}"),
+    };
     assert!(
         status.is_some_and(|s| s.success()),
         "LinuxCNC did not end cleanly:\n{log}"
     );
+    session
+}
+
+/// A HAL pin's value, read with `halcmd` from the running session.
+fn hal_float(fifo: &Path, pin: &str) -> f64 {
+    let out = Command::new("halcmd")
+        .args(["-s", "getp", pin])
+        .env("RTAPI_FIFO_PATH", fifo.join("rtapi"))
+        .output()
+        .expect("halcmd");
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.trim().parse().unwrap_or_else(|_| {
+        panic!(
+            "halcmd getp {pin}: {text} {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
 }
 
 /// The `linuxcnc` script and every process it started (the realtime, the task, the I/O, the

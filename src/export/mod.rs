@@ -63,6 +63,9 @@ pub enum ExportError {
     /// The tool length is not a length.
     #[error("--tool: expected a finite tool length in mm, found {0}")]
     Tool(f64),
+    /// The identified model cannot place the tool at the home switches' strut lengths.
+    #[error("the identified model cannot reach its home pose with this tool: {0}")]
+    Home(String),
 }
 
 /// The export of `input` in `format`.
@@ -78,7 +81,7 @@ pub fn export(input: &ExportInput<'_>, format: Format) -> Result<String, ExportE
         return Err(ExportError::Tool(input.tool_length_mm));
     }
     Ok(match format {
-        Format::LinuxCnc => linuxcnc::write(input),
+        Format::LinuxCnc => linuxcnc::write(input)?,
         Format::Machine => machine::write(input),
         Format::Json => json::write(input),
         Format::Csv => csv::write(input),
