@@ -89,8 +89,15 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
         );
         assert!(c.feed_error_pct.abs() <= 1.0);
         assert_eq!(f.dropped, 150, "{}", c.test);
+        // Exactly the burst, in the first circle only (it sits inside its kept arc).
+        let drops: Vec<&String> = f
+            .warnings
+            .iter()
+            .filter(|w| w.contains("dropped"))
+            .collect();
+        let first = plan.directions[0].as_str().to_uppercase();
         assert!(
-            f.warnings.iter().any(|w| w.contains("dropped")),
+            drops.len() == 1 && drops[0].starts_with(&format!("{first} circle: 150 of ")),
             "{}: {:?}",
             c.test,
             f.warnings
@@ -105,6 +112,67 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
         error_mm * 1e3
     );
     assert_eq!(id.observability.rank, 23);
+}
+
+/// Captures with nothing dropped say nothing is: the count of the samples a circle should hold
+/// is the instrument's clock over its kept arc, whatever the phase of the samples against it
+/// (rounding the arc's duration instead said "1 of 55887 dropped" in about a quarter of them).
+#[test]
+fn captures_with_nothing_dropped_warn_of_no_drop() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    // The built-in scenario's noise: the feed is then estimated a little off, and the arc's
+    // duration with it, as on a real capture.
+    let scenario = Scenario::builtin();
+    let tests = plan.resolved_tests();
+    let captures = simulate_captures(
+        &machine,
+        &plan,
+        &tests,
+        &scenario,
+        Scheme::Proposed,
+        &KinematicParams::zero(),
+        &CaptureOptions::default(),
+    )
+    .expect("simulate");
+    let dir = tempfile::tempdir().expect("tmp");
+    write(dir.path(), &plan, &machine, &captures);
+    let set = read_capture_set(dir.path()).expect("read");
+    let (traces, findings) = import_captures(&set, &plan, &machine).expect("import");
+    assert_eq!(findings.len(), tests.len());
+    for f in &findings {
+        assert_eq!(f.dropped, 0, "{}", f.test);
+        assert!(
+            !f.warnings.iter().any(|w| w.contains("dropped")),
+            "{}: {:?}",
+            f.test,
+            f.warnings
+        );
+    }
+    // The measured study's σ holds too: with 56,000 samples a circle the noise-only σ is
+    // 1/√150 of the sampled study's, but the set-up errors' part is not, and the error's χ²
+    // under the stated covariance stays within dof + 5√(2·dof).
+    let options = SolverOptions {
+        sources: hexacal::calibration::ErrorSources::of(&plan, &machine),
+        ..SolverOptions::default()
+    };
+    let problem = Problem::new(&machine, &traces).expect("problem");
+    let id = identify(&problem, &machine, &options).expect("identify");
+    let u = &id.uncertainty;
+    assert!(u.missing.is_empty() && u.warning().is_none(), "{u:?}");
+    let check = id.error_check(&scenario.truth).expect("error check");
+    let dof = check.dof() as f64;
+    assert!(
+        check.chi2 <= dof + 5.0 * (2.0 * dof).sqrt(),
+        "χ² {:.1} for {dof} dof",
+        check.chi2
+    );
+    for (s, n) in u.std_um.iter().zip(&u.noise_only_std_um) {
+        assert!(
+            *s == 0.0 || *s > 20.0 * n,
+            "σ {s} µm against noise-only {n} µm"
+        );
+    }
 }
 
 /// One capture of test `a`, noise-free, to be broken in various ways.

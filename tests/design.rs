@@ -32,8 +32,9 @@ fn ten_designed_tests_see_every_observable_parameter_better_than_table_ii() {
 
 #[test]
 fn the_predicted_sigma_of_table_ii_is_the_identifications() {
-    // The identification's σ is the residual σ times the same √diag((AᵀA)⁺) at 360 samples a
-    // circle; the designer's at 48, scaled: they agree within a few per cent.
+    // The identification's noise-only σ is its estimated reading noise times the same
+    // √diag((AᵀA)⁺) at 360 samples a circle; the designer's at 48, scaled: they agree within a
+    // few per cent. (The set-up errors' part of the budget is not the designer's.)
     let study = common::builtin_study();
     let id = study
         .result(Scheme::Proposed)
@@ -50,10 +51,10 @@ fn the_predicted_sigma_of_table_ii_is_the_identifications() {
     for (i, (p, s)) in d
         .reference_sigma_um
         .iter()
-        .zip(&id.uncertainty.std_um)
+        .zip(&id.uncertainty.noise_only_std_um)
         .enumerate()
     {
-        let predicted = p * id.uncertainty.residual_sigma_um;
+        let predicted = p * id.uncertainty.noise_sigma_um;
         assert!(
             (predicted - s).abs() < 0.05 * s,
             "parameter {i}: predicted {predicted} µm, identified {s} µm"

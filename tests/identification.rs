@@ -374,3 +374,42 @@ fn a_small_step_predicted_on_the_linear_model_matches_a_solved_pass() {
         assert!(large > 1e-8, "{scheme}: {large:e} mm at a 0.1 mm step");
     }
 }
+
+/// The built-in study's identification (real set-up errors, ΔP, noise) states a σ its error
+/// fits: the error's χ² in the observable subspace is within dof + 5√(2·dof), its budget names
+/// every source and misses none, and the residual is what the budget explains (χ²/dof near 1,
+/// no warning). The noise-only σ, as if every sample were independent, is far smaller.
+#[test]
+fn the_builtin_studys_sigma_fits_its_error_and_its_residual() {
+    let study = common::builtin_study();
+    for r in study.results.iter().filter(|r| r.identification.is_some()) {
+        let id = r.identification.as_ref().expect("identified");
+        let u = &id.uncertainty;
+        assert!(u.missing.is_empty(), "{:?}: {:?}", r.scheme, u.missing);
+        assert_eq!(u.budget.len(), 5, "{:?}", u.budget);
+        assert!(
+            (0.5..2.0).contains(&u.chi2_per_dof) && u.warning().is_none(),
+            "{:?}: χ²/dof {}",
+            r.scheme,
+            u.chi2_per_dof
+        );
+        assert!(
+            (u.noise_sigma_um - 0.3).abs() < 0.05,
+            "{}",
+            u.noise_sigma_um
+        );
+        let check = id
+            .error_check(&study.scenario.truth)
+            .expect("an error check");
+        let dof = check.dof() as f64;
+        assert!(
+            check.chi2 <= dof + 5.0 * (2.0 * dof).sqrt(),
+            "{:?}: χ² {:.1} for {dof} dof",
+            r.scheme,
+            check.chi2
+        );
+        for (s, n) in u.std_um.iter().zip(&u.noise_only_std_um) {
+            assert!(*s >= *n);
+        }
+    }
+}

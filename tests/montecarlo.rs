@@ -180,3 +180,35 @@ fn the_app_runs_a_monte_carlo_off_the_ui_thread_and_shows_its_box_plots() {
     h.run_steps(2);
     h.get_by_label_contains("20 runs from seed 1");
 }
+
+/// The stated σ hold: over 200 random truths, set-ups and noise draws, the 95 % interval of
+/// each principal observable combination of the stated covariance holds the truth in 90–98 %
+/// of the combinations, and the error's χ² per degree of freedom averages near 1, for every
+/// calibrated scheme. (`σ²(AᵀA)⁺` from the residual alone held it in a few per cent: the
+/// per-test set-up errors do not average out.)
+#[test]
+fn the_stated_sigma_covers_the_truth_in_95_per_cent_of_200_runs() {
+    let mc = run(200, 1);
+    assert_eq!(mc.coverage.len(), 3, "{:?}", mc.coverage);
+    for c in &mc.coverage {
+        assert_eq!(c.runs, 200, "{c:?}");
+        assert!(
+            (0.90..=0.98).contains(&c.covered_95),
+            "{:?}: {:.1} % covered",
+            c.scheme,
+            c.covered_95 * 100.0
+        );
+        assert!(
+            (0.8..=1.25).contains(&c.mean_chi2_per_dof),
+            "{:?}: mean χ²/dof {:.2}",
+            c.scheme,
+            c.mean_chi2_per_dof
+        );
+    }
+    let proposed = mc
+        .coverage
+        .iter()
+        .find(|c| c.scheme == hexacal::measurement::Scheme::Proposed)
+        .expect("Proposed");
+    assert_eq!(proposed.dof, 23);
+}

@@ -1,7 +1,9 @@
 //! Calibration: exact sensitivities, rank analysis with named blind directions, and the
 //! Gauss–Newton / Levenberg–Marquardt identification with its iteration history.
 
+pub mod budget;
 pub mod centre;
+pub mod coverage;
 mod groups;
 pub mod normal;
 pub mod observability;
@@ -14,6 +16,8 @@ pub mod sensitivity;
 pub mod solver;
 pub mod validation;
 
+pub use budget::{ErrorSources, SourceTerm};
+pub use coverage::ErrorCheck;
 pub use observability::{BlindDirection, Observability};
 pub use problem::{CalibrationError, Problem, TraceFit};
 pub use solver::{

@@ -16,6 +16,8 @@ pub struct PreparedTrace {
     pub test: String,
     /// Direction.
     pub direction: Direction,
+    /// The fixed ball's holder (its repeatability is a term of the uncertainty budget).
+    pub holder: String,
     /// Nominal joints of the tool used.
     pub nominal: Geometry,
     /// Known fixed-ball position, mm.

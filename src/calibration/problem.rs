@@ -175,6 +175,7 @@ impl Problem {
                 let prepared = PreparedTrace {
                     test: t.test.clone(),
                     direction: t.direction,
+                    holder: t.holder.clone(),
                     nominal,
                     fixed_ball: Vector3::from(t.fixed_ball_mm),
                     strut_offsets_mm: machine.strut_offsets_mm,

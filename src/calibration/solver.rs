@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use crate::calibration::budget::{CHI2_WARNING, ErrorSources, SourceTerm, budget};
 use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
 use crate::calibration::problem::{CalibrationError, Evaluation, Prediction, Problem, TraceFit};
 use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector};
@@ -28,6 +29,8 @@ pub struct SolverOptions {
     pub damping: f64,
     /// Keep the per-sample prediction of every iteration (what the app steps through).
     pub record_traces: bool,
+    /// What is known of the measurement's errors: the uncertainty budget's inputs.
+    pub sources: ErrorSources,
 }
 
 impl Default for SolverOptions {
@@ -40,6 +43,7 @@ impl Default for SolverOptions {
             rank_threshold: 1e-6,
             damping: 0.0,
             record_traces: true,
+            sources: ErrorSources::default(),
         }
     }
 }
@@ -63,15 +67,70 @@ pub struct IterationRecord {
     pub traces: Option<Vec<TraceFit>>,
 }
 
-/// Standard deviations and correlations from the residual.
+/// The parameters' uncertainty from the budget of every error source (see
+/// [`crate::calibration::budget`]), and how well that budget explains the residual.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Uncertainty {
     /// Residual standard deviation `√(rᵀr / (m − rank))`, µm.
     pub residual_sigma_um: f64,
-    /// Standard deviation of each parameter, µm (0 for fixed and blind ones).
+    /// Standard deviation of each parameter from the whole budget, µm (0 for fixed and blind
+    /// ones). A lower bound where [`Self::missing`] names sources.
     pub std_um: Vec<f64>,
     /// Correlation matrix, 24 × 24 (0 where a deviation is 0).
     pub correlation: Vec<Vec<f64>>,
+    /// The readings' white noise, estimated from them, µm.
+    #[serde(default)]
+    pub noise_sigma_um: f64,
+    /// Each parameter's σ from the reading noise alone (`σ²(AᵀA)⁺`, as if every sample were
+    /// independent): the lower bound, µm.
+    #[serde(default)]
+    pub noise_only_std_um: Vec<f64>,
+    /// Each source's σ and its part of each parameter's σ (the parts add in quadrature).
+    #[serde(default)]
+    pub budget: Vec<SourceTerm>,
+    /// The sources the inputs did not state, with where to state them.
+    #[serde(default)]
+    pub missing: Vec<String>,
+    /// σ of the residual that the budget explains, µm.
+    #[serde(default)]
+    pub explained_sigma_um: f64,
+    /// `rᵀr / E[rᵀr]`, the residual's χ²/dof against the budget: about 1 when the budget
+    /// explains it.
+    #[serde(default)]
+    pub chi2_per_dof: f64,
+}
+
+impl Uncertainty {
+    /// A plain warning when the residual is much larger than the budget explains.
+    pub fn warning(&self) -> Option<String> {
+        (self.chi2_per_dof > CHI2_WARNING).then(|| {
+            format!(
+                "the residual (σ {:.2} µm) is {:.1}× what the uncertainty budget explains ({:.2} µm): an error the model does not have (a loose holder, drift, thermal growth, unmodelled geometry) or a budget input set too small; the stated σ do not cover it",
+                self.residual_sigma_um,
+                self.chi2_per_dof.sqrt(),
+                self.explained_sigma_um
+            )
+        })
+    }
+
+    /// Whether σ is a lower bound (some source was not stated).
+    pub fn is_lower_bound(&self) -> bool {
+        !self.missing.is_empty()
+    }
+
+    /// The parameters' covariance, mm², from σ and the correlations (`None` when the sizes
+    /// are not the parameters').
+    pub fn covariance_mm2(&self) -> Option<nalgebra::SMatrix<f64, PARAM_COUNT, PARAM_COUNT>> {
+        if self.std_um.len() != PARAM_COUNT || self.correlation.len() != PARAM_COUNT {
+            return None;
+        }
+        Some(nalgebra::SMatrix::from_fn(|i, j| {
+            self.correlation[i].get(j).copied().unwrap_or(0.0)
+                * self.std_um[i]
+                * self.std_um[j]
+                * 1e-6
+        }))
+    }
 }
 
 /// The result of one identification.
@@ -276,7 +335,16 @@ fn iterate(
     }
     let dof = samples.saturating_sub(observability.rank).max(1);
     let sigma2 = eval.residual_sq / dof as f64;
-    let cov = reduced_inverse(&observability.basis, &eval.normal).map(|c| c * sigma2);
+    let inverse = reduced_inverse(&observability.basis, &eval.normal);
+    let b = budget(
+        problem,
+        &k,
+        &eval,
+        inverse.as_ref(),
+        observability.rank,
+        &options.sources,
+    );
+    let cov = inverse.is_some().then_some(b.covariance_mm2);
     let std_um: Vec<f64> = (0..PARAM_COUNT)
         .map(|i| {
             cov.as_ref()
@@ -296,6 +364,11 @@ fn iterate(
                 .collect()
         })
         .collect();
+    let noise_only_std_um = b
+        .terms
+        .first()
+        .map(|t| t.std_um.clone())
+        .unwrap_or_else(|| vec![0.0; PARAM_COUNT]);
     Ok(Identification {
         params: KinematicParams::from_vector(&k),
         converged,
@@ -305,6 +378,16 @@ fn iterate(
             residual_sigma_um: sigma2.sqrt() * 1e3,
             std_um,
             correlation,
+            noise_sigma_um: b.noise_sigma_um,
+            noise_only_std_um,
+            budget: b.terms,
+            missing: b.missing,
+            explained_sigma_um: (b.expected_residual_sq / dof as f64).sqrt() * 1e3,
+            chi2_per_dof: if b.expected_residual_sq > 0.0 {
+                eval.residual_sq / b.expected_residual_sq
+            } else {
+                0.0
+            },
         },
         samples,
     })

@@ -113,7 +113,9 @@ pub fn run(c: PlanCommand) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" ")
     );
-    println!("predicted σ per µm of reading noise, µm: designed | starting plan");
+    println!(
+        "predicted σ per µm of reading noise (the noise's part only; the set-up errors add theirs, see calibrate's uncertainty budget), µm: designed | starting plan"
+    );
     let mut worse = 0;
     for i in 0..PARAM_COUNT {
         let (s, r) = (d.sigma_um[i], d.reference_sigma_um[i]);

@@ -86,6 +86,24 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
             d.figure, d.median, d.p5, d.p95
         );
     }
+    println!(
+        "\nthe stated σ against the truth (the error's observable combinations; honest σ: 95 % covered, χ²/dof 1)"
+    );
+    println!(
+        "{:<10} {:>6} {:>5} {:>22} {:>14} {:>14}",
+        "scheme", "runs", "dof", "95 % intervals holding", "mean χ²/dof", "median χ²"
+    );
+    for c in &mc.coverage {
+        println!(
+            "{:<10} {:>6} {:>5} {:>21.1} % {:>14.2} {:>14.1}",
+            c.scheme.label(),
+            c.runs,
+            c.dof,
+            c.covered_95 * 100.0,
+            c.mean_chi2_per_dof,
+            c.median_chi2
+        );
+    }
     Ok(())
 }
 

@@ -97,12 +97,23 @@ fn identification_text(
         .map(|h| format!("{:.3}", h.rms_um))
         .collect();
     let _ = writeln!(out, "  RMS residual per iteration, µm: {}", rms.join(" → "));
+    let u = &id.uncertainty;
+    let _ = writeln!(out, "  {}", hexacal::report::budget_summary(u));
+    if let Some(w) = u.warning() {
+        let _ = writeln!(out, "  WARNING: {w}");
+    }
     let _ = writeln!(
         out,
-        "  {:<7} {:>11} {:>9} {}",
+        "  {:<7} {:>11} {:>9} {:>12}  {:<26}{}",
         "param",
         "value µm",
-        "± µm",
+        if u.is_lower_bound() {
+            "± µm (≥)"
+        } else {
+            "± µm"
+        },
+        "noise-only ±",
+        "largest source (share)",
         if truth.is_some() { "     true µm" } else { "" }
     );
     let table = hexacal::report::parameter_table(id, id.iterations(), truth);
@@ -111,10 +122,15 @@ fn identification_text(
             .true_um
             .map(|t| format!(" {t:>11.3}"))
             .unwrap_or_default();
+        let main = row
+            .main_source()
+            .filter(|_| row.std_um > 0.0)
+            .map(|(n, s)| format!("{n} ({:.0} %)", s * 100.0))
+            .unwrap_or_else(|| "—".into());
         let _ = writeln!(
             out,
-            "  {:<7} {:>11.3} {:>9.3}{t}",
-            row.name, row.value_um, row.std_um
+            "  {:<7} {:>11.3} {:>9.3} {:>12.3}  {main:<26}{t}",
+            row.name, row.value_um, row.std_um, row.noise_only_std_um
         );
     }
     if let Some(t) = truth {

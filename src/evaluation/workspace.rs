@@ -4,13 +4,13 @@
 //! error is against the truth; for any identification the ±1σ of the tip position follows from
 //! the parameters' covariance (`σ_p = √trace(J C Jᵀ)`, `J = ∂p/∂K` at the point).
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 use serde::Serialize;
 
 use crate::calibration::Uncertainty;
 use crate::calibration::sensitivity::tip_sensitivity;
 use crate::model::controller::StrutModel;
-use crate::model::params::{KinematicParams, PARAM_COUNT, PlatformErrors};
+use crate::model::params::{KinematicParams, PlatformErrors};
 use crate::model::{Machine, Pose};
 
 /// Grid points per side of each plane (those outside the workspace radius are left out).
@@ -123,7 +123,7 @@ pub fn workspace_map(
     let controller = StrutModel::new(machine, tool, model);
     let real = truth.map(|t| StrutModel::real(machine, tool, t.params, t.platform));
     let model_geometry = model.apply_to(&machine.geometry(tool));
-    let covariance = uncertainty.and_then(covariance_mm2);
+    let covariance = uncertainty.and_then(Uncertainty::covariance_mm2);
     let (planes_z_mm, grid_points) = grid(machine);
     let points: Vec<WorkspacePoint> = grid_points
         .iter()
@@ -167,15 +167,4 @@ pub fn workspace_map(
         worst_sigma_um: worst(|p| p.sigma_um),
         points,
     }
-}
-
-/// The parameters' covariance, mm², from their σ (µm) and correlations.
-fn covariance_mm2(u: &Uncertainty) -> Option<SMatrix<f64, PARAM_COUNT, PARAM_COUNT>> {
-    if u.std_um.len() != PARAM_COUNT || u.correlation.len() != PARAM_COUNT {
-        return None;
-    }
-    let s = SVector::<f64, PARAM_COUNT>::from_iterator(u.std_um.iter().map(|v| v * 1e-3));
-    Some(SMatrix::from_fn(|i, j| {
-        u.correlation[i].get(j).copied().unwrap_or(0.0) * s[i] * s[j]
-    }))
 }

@@ -252,12 +252,20 @@ fn import_one(
         let mut angles = Vec::new();
         let mut devs = Vec::new();
         let mut expected = 0usize;
+        let arc_at =
+            |t: f64| (move_position_mm(t - start, tl.arc_mm, v, tl.a_mm_s2) / r).to_degrees();
+        let kept = |t: f64| (trim..=360.0 - trim).contains(&arc_at(t));
+        // The first and last samples kept: the instrument's clock between them, and its slots
+        // still in the kept arc either side, are the samples the circle should hold.
+        let mut first_kept: Option<f64> = None;
+        let mut last_kept = 0.0;
         for j in from..to {
-            let arc_deg =
-                (move_position_mm(s.time_s[j] - start, tl.arc_mm, v, tl.a_mm_s2) / r).to_degrees();
+            let arc_deg = arc_at(s.time_s[j]);
             if arc_deg < trim || arc_deg > 360.0 - trim {
                 continue;
             }
+            first_kept.get_or_insert(s.time_s[j]);
+            last_kept = s.time_s[j];
             expected += 1;
             let d = s.deviation_um[j];
             if !d.is_finite() || d.abs() > MAX_DEVIATION_UM {
@@ -281,7 +289,18 @@ fn import_one(
         // Samples the circle should hold at the capture's rate against those it holds.
         // Past the trim the machine is at its cruise feed.
         let kept_s = tl.arc_mm * (360.0 - 2.0 * trim) / 360.0 / v;
-        let should = (kept_s / period).round() as usize;
+        let should = match first_kept {
+            Some(a) => {
+                let between = ((last_kept - a) / period).round() as usize + 1;
+                let slots = |from: f64, sign: f64| {
+                    (1..=between)
+                        .take_while(|m| kept(from + sign * *m as f64 * period))
+                        .count()
+                };
+                between + slots(a, -1.0) + slots(last_kept, 1.0)
+            }
+            None => (kept_s / period).round() as usize,
+        };
         let missing = should.saturating_sub(expected);
         if missing as f64 > MAX_DROPPED_SHARE * should as f64 {
             return Err(err(format!(

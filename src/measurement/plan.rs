@@ -68,6 +68,32 @@ pub struct Bore {
 pub struct Holder {
     /// Height of the fixed ball centre above the plate top (machine Z), mm.
     pub ball_height_mm: f64,
+    /// Mean distance by which the fixed ball's centre misses its place when the holder is set
+    /// in a bore again (CMM, repeated insertions), µm: a term of the uncertainty budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeatability_um: Option<f64>,
+}
+
+/// The plan's `[uncertainty]`: σ (per axis, µm) of the measurement's errors that are the same
+/// for every sample of a test (or of the whole measurement), which the uncertainty budget
+/// propagates. The bar's white noise is estimated from the readings; the fixed ball's seating
+/// is each holder's `repeatability_um`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanUncertainty {
+    /// The ball bar's calibrated length (common to every reading), µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bar_length_um: Option<f64>,
+    /// A set-up error that is measured and removed: the moving ball's offset from the spindle
+    /// axis, and (Conv-B) the shift of a fixed ball set under the spindle, µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured_setup_um: Option<f64>,
+    /// Conv-A: the shift of a fixed ball set under the spindle, not measured, µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conv_a_ball_shift_um: Option<f64>,
+    /// Conv-A: the moving ball's offset from the spindle axis, not measured, µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conv_a_moving_ball_offset_um: Option<f64>,
 }
 
 /// The jig plate: bores and holders.
@@ -189,6 +215,20 @@ pub struct TestPlan {
     /// How each test's capture is run (the part program's timing, which the importer reads).
     #[serde(default)]
     pub capture: CaptureSpec,
+    /// What the uncertainty budget takes for the errors of each test's set-up.
+    #[serde(default)]
+    pub uncertainty: PlanUncertainty,
+}
+
+/// Refuses a σ that is not one: negative, not finite, or above 10 mm (a value in another unit).
+fn check_sigma(path: &Path, field: &str, v: Option<f64>) -> Result<(), InputError> {
+    match v {
+        Some(v) if !(v.is_finite() && (0.0..=10_000.0).contains(&v)) => Err(InputError::new(
+            path,
+            format!("{field}: expected a σ of 0 to 10000 µm, found {v}"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// The built-in plan: the 15 tests of Table II.
@@ -346,6 +386,23 @@ impl TestPlan {
                 &format!("jig.holders.{name}.ball_height_mm"),
                 &[h.ball_height_mm],
             )?;
+            check_sigma(
+                path,
+                &format!("jig.holders.{name}.repeatability_um"),
+                h.repeatability_um,
+            )?;
+        }
+        let u = &self.uncertainty;
+        for (field, v) in [
+            ("bar_length_um", u.bar_length_um),
+            ("measured_setup_um", u.measured_setup_um),
+            ("conv_a_ball_shift_um", u.conv_a_ball_shift_um),
+            (
+                "conv_a_moving_ball_offset_um",
+                u.conv_a_moving_ball_offset_um,
+            ),
+        ] {
+            check_sigma(path, &format!("uncertainty.{field}"), v)?;
         }
         for z in &self.z_levels {
             if !self.jig.holders.contains_key(&z.holder) {

@@ -53,6 +53,9 @@ impl Machine {
             "\n[workspace]\nradius_mm = {}\nz_min_mm = {}\nz_max_mm = {}\nmax_tilt_deg = {}\nreference_tool_mm = {}",
             ws.radius_mm, ws.z_min_mm, ws.z_max_mm, ws.max_tilt_deg, ws.reference_tool_mm
         );
+        if let Some(v) = self.platform_joint_sigma_um {
+            let _ = writeln!(t, "\n[uncertainty]\nplatform_joints_um = {v}");
+        }
         t
     }
 

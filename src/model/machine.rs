@@ -38,6 +38,10 @@ pub struct Machine {
     /// length plus this (zero for a design machine; a calibrated model exported by hexacal
     /// carries the identified ΔL here). Identified ΔL are on top of them.
     pub strut_offsets_mm: [f64; STRUTS],
+    /// σ of each component of the platform joints' errors ΔP that the calibration does not
+    /// identify (how well the CMM located them), µm: a term of the identification's
+    /// uncertainty budget. `None` when the file does not say.
+    pub platform_joint_sigma_um: Option<f64>,
 }
 
 /// Strut length range.
@@ -106,6 +110,16 @@ struct MachineFile {
     home_pose: [f64; 6],
     #[serde(default)]
     strut_length_offsets_um: Option<Vec<f64>>,
+    #[serde(default)]
+    uncertainty: MachineUncertainty,
+}
+
+/// The machine file's `[uncertainty]`: what is known of what the calibration does not identify.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct MachineUncertainty {
+    /// σ of each component of ΔP, µm.
+    platform_joints_um: Option<f64>,
 }
 
 /// The built-in representative machine (not Okuma's dimensions, which are not public).
@@ -216,6 +230,17 @@ impl Machine {
         check_distinct(path, "platform_joints_mm", &platform)?;
         let home = Pose::from_array(f.home_pose);
         let _ = f.description;
+        let platform_joint_sigma_um = f.uncertainty.platform_joints_um;
+        if let Some(v) = platform_joint_sigma_um
+            && !(v.is_finite() && (0.0..=10_000.0).contains(&v))
+        {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "uncertainty.platform_joints_um: expected a σ of 0 to 10000 µm per component, found {v}"
+                ),
+            ));
+        }
         let mut machine = Machine {
             name: f.name,
             base_joints: base,
@@ -227,6 +252,7 @@ impl Machine {
             base_axes: [Vector3::z(); STRUTS],
             platform_axes: [Vector3::z(); STRUTS],
             strut_offsets_mm,
+            platform_joint_sigma_um,
         };
         let geometry = machine.geometry(ws.reference_tool_mm);
         for i in 0..STRUTS {

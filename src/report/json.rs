@@ -51,6 +51,7 @@ pub fn identification_json(
         "identified_um": params_um(&id.params),
         "std_um": Value::Object((0..PARAM_COUNT).map(|i| (param_name(i), json!(id.uncertainty.std_um[i]))).collect()),
         "correlation": id.uncertainty.correlation,
+        "uncertainty_budget": budget_json(&id.uncertainty),
     });
     if let (Some(t), Some(map)) = (truth, v.as_object_mut()) {
         map.insert("true_um".into(), params_um(t));
@@ -60,6 +61,32 @@ pub fn identification_json(
         );
     }
     v
+}
+
+/// The uncertainty budget behind `std_um`: each source's σ and its part of each parameter's σ,
+/// the noise-only lower bound, and how well the budget explains the residual.
+fn budget_json(u: &crate::calibration::Uncertainty) -> Value {
+    let per_param = |v: &[f64]| {
+        Value::Object(
+            (0..PARAM_COUNT)
+                .map(|i| (param_name(i), json!(v.get(i).copied().unwrap_or(0.0))))
+                .collect(),
+        )
+    };
+    json!({
+        "noise_sigma_um": u.noise_sigma_um,
+        "explained_sigma_um": u.explained_sigma_um,
+        "chi2_per_dof": u.chi2_per_dof,
+        "lower_bound": u.is_lower_bound(),
+        "missing": u.missing,
+        "warning": u.warning(),
+        "noise_only_std_um": per_param(&u.noise_only_std_um),
+        "sources": u.budget.iter().map(|t| json!({
+            "source": t.source,
+            "sigma_um": t.sigma_um,
+            "std_um": per_param(&t.std_um),
+        })).collect::<Vec<_>>(),
+    })
 }
 
 /// One scheme's Section IV evaluation.

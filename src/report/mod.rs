@@ -23,7 +23,7 @@ pub use fig7::{Fig7, fig7};
 pub use html::{ReportImage, ReportInputs, TestImages, document, report_scheme};
 pub use html_parts::blind_sentence;
 pub use iso::{IsoDirection, IsoField, IsoFigures, iso_230_4};
-pub use parameters::{ParameterRow, ParameterTable, parameter_table};
+pub use parameters::{ParameterRow, ParameterTable, budget_summary, parameter_table};
 pub use scale::{round_1_2_5, round_up_1_2_5};
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};
 pub use verify::{Figures, VerifyReport, VerifyRow, verify};

@@ -66,7 +66,11 @@ pub fn directions(study: &Study, scheme: Scheme) -> Vec<ShownDirection> {
         out.push(ShownDirection {
             name: "the weakest direction it sees".into(),
             vector: *w,
-            sigma_um: Some(id.uncertainty.residual_sigma_um / o.min_singular_value),
+            // Its σ from the stated covariance (the whole uncertainty budget).
+            sigma_um: id
+                .uncertainty
+                .covariance_mm2()
+                .map(|c| (w.transpose() * c * w)[(0, 0)].max(0.0).sqrt() * 1e3),
         });
     }
     out

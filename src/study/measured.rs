@@ -105,8 +105,9 @@ impl Study {
         let scheme = set.scheme;
         let fail = |reason| StudyError::Calibration { scheme, reason };
         let problem = Problem::new(&machine, &set).map_err(fail)?;
-        let id = identify(&problem, &machine, &options.solver).map_err(fail)?;
-        let validation = leave_one_test_out(&machine, &set, &options.solver);
+        let solver = super::solver_for(&options.solver, &plan, &machine);
+        let id = identify(&problem, &machine, &solver).map_err(fail)?;
+        let validation = leave_one_test_out(&machine, &set, &solver);
         let residual = residual_traces(&machine, &set, &id.params).map_err(fail)?;
         // Per test, both directions together.
         let mut residual_rms_um: Vec<(String, f64)> = Vec::new();

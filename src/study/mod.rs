@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::calibration::{
-    CalibrationError, Identification, Problem, SolverOptions, Start, identify_reusing,
+    CalibrationError, ErrorSources, Identification, Problem, SolverOptions, Start, identify_reusing,
 };
 use crate::evaluation::{SchemeEvaluation, evaluate_scheme};
 use crate::measurement::ballbar::{
@@ -76,6 +76,15 @@ impl std::fmt::Debug for Reuse {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         // The prepared traces are thousands of samples: not for a log line.
         f.write_str("Reuse")
+    }
+}
+
+/// `solver` with the uncertainty budget's inputs that `plan` and `machine` state: a study's
+/// identification always takes them from its own files.
+pub fn solver_for(solver: &SolverOptions, plan: &TestPlan, machine: &Machine) -> SolverOptions {
+    SolverOptions {
+        sources: ErrorSources::of(plan, machine),
+        ..solver.clone()
     }
 }
 
@@ -372,11 +381,12 @@ impl Study {
                 Some(p) => p,
                 None => Problem::new(machine, &set).map_err(fail)?,
             };
+            let solver = solver_for(&options.solver, plan, machine);
             let earlier = earlier
                 .map(|r| &r.start)
-                .filter(|s| s.serves(&problem, &options.solver));
+                .filter(|s| s.serves(&problem, &solver));
             let (id, start) =
-                identify_reusing(&problem, machine, &options.solver, earlier).map_err(fail)?;
+                identify_reusing(&problem, machine, &solver, earlier).map_err(fail)?;
             progress(&format!(
                 "{}: identified in {} iterations, rank {}{}",
                 scheme.label(),

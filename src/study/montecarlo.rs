@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{Study, StudyError, StudyOptions};
+use crate::calibration::ErrorCheck;
 use crate::measurement::rng::Rng;
 use crate::measurement::scenario::streams;
 use crate::measurement::{Scenario, Scheme, TestPlan};
@@ -35,6 +36,9 @@ pub struct SchemeFigures {
     pub flatness_um: f64,
     /// Fig. 7(b).
     pub parallelity_um: f64,
+    /// The identification's error against the run's truth in its stated σ (`None` for the
+    /// uncalibrated machine).
+    pub error_check: Option<ErrorCheck>,
 }
 
 /// One run.
@@ -78,6 +82,27 @@ pub struct MonteCarlo {
     pub runs: Vec<Run>,
     /// Every figure's distribution.
     pub distributions: Vec<Distribution>,
+    /// Per calibrated scheme: how the stated σ held against the truths.
+    pub coverage: Vec<Coverage>,
+}
+
+/// How a scheme's stated σ held over the runs: how often each observable combination's 95 %
+/// interval held the truth (honest σ: about 95 %), and the error's χ² per degree of freedom
+/// (honest σ: about 1).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Coverage {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Runs with an error check.
+    pub runs: usize,
+    /// Observable combinations per run.
+    pub dof: usize,
+    /// The fraction of all combinations of all runs whose 95 % interval held the truth.
+    pub covered_95: f64,
+    /// The mean of χ²/dof over the runs.
+    pub mean_chi2_per_dof: f64,
+    /// The median of χ² over the runs.
+    pub median_chi2: f64,
 }
 
 impl MonteCarlo {
@@ -177,7 +202,11 @@ pub fn monte_carlo(
         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
         let run = Run {
             seed,
-            schemes: study.results.iter().map(figures_of).collect(),
+            schemes: study
+                .results
+                .iter()
+                .map(|r| figures_of(r, Some(&study.scenario.truth)))
+                .collect(),
         };
         Ok((run, study))
     };
@@ -189,11 +218,13 @@ pub fn monte_carlo(
         .collect();
     let runs: Vec<Run> = std::iter::once(first_run).chain(rest?).collect();
     let distributions = distributions(&runs);
+    let coverage = coverage(&runs);
     Ok(MonteCarlo {
         seed,
         sigma_um: [s.dl, s.dq, s.dp],
         runs,
         distributions,
+        coverage,
     })
 }
 
@@ -213,7 +244,7 @@ pub fn monte_carlo_of_study(
     )
 }
 
-fn figures_of(r: &super::SchemeResult) -> SchemeFigures {
+fn figures_of(r: &super::SchemeResult, truth: Option<&KinematicParams>) -> SchemeFigures {
     let e = &r.evaluation;
     SchemeFigures {
         scheme: r.scheme,
@@ -227,7 +258,38 @@ fn figures_of(r: &super::SchemeResult) -> SchemeFigures {
         mean_circularity_um: e.mean_circularity_um(),
         flatness_um: e.flatness.flatness_um,
         parallelity_um: e.parallelity.parallelity_um,
+        error_check: truth.and_then(|t| r.identification.as_ref()?.error_check(t)),
     }
+}
+
+/// Each calibrated scheme's [`Coverage`] over `runs`.
+fn coverage(runs: &[Run]) -> Vec<Coverage> {
+    Scheme::CALIBRATED
+        .into_iter()
+        .filter_map(|scheme| {
+            let checks: Vec<&ErrorCheck> = runs
+                .iter()
+                .filter_map(|r| r.schemes.iter().find(|f| f.scheme == scheme))
+                .filter_map(|f| f.error_check.as_ref())
+                .collect();
+            let first = checks.first()?;
+            let combinations: usize = checks.iter().map(|c| c.dof()).sum();
+            let covered: usize = checks.iter().map(|c| c.covered_95()).sum();
+            let chi2 = distribution(String::new(), checks.iter().map(|c| c.chi2).collect())?;
+            Some(Coverage {
+                scheme,
+                runs: checks.len(),
+                dof: first.dof(),
+                covered_95: covered as f64 / combinations.max(1) as f64,
+                mean_chi2_per_dof: checks
+                    .iter()
+                    .map(|c| c.chi2 / c.dof().max(1) as f64)
+                    .sum::<f64>()
+                    / checks.len() as f64,
+                median_chi2: chi2.median,
+            })
+        })
+        .collect()
 }
 
 /// A figure read from one scheme's figures.

@@ -33,6 +33,10 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             "; measured data: no truth to show"
         }
     ));
+    ui.label(crate::report::budget_summary(&id.uncertainty));
+    if let Some(w) = &table.warning {
+        ui.colored_label(ui.visuals().warn_fg_color, format!("⚠ {w}"));
+    }
     if truth.is_some() && !id.observability.blind_directions.is_empty() {
         ui.label(
             "The identified values converge to the diamonds, not the dots: the difference is the truth's component along the blind directions, which no measurement of this scheme sees.",
