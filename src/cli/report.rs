@@ -122,11 +122,7 @@ fn identification_text(
             .true_um
             .map(|t| format!(" {t:>11.3}"))
             .unwrap_or_default();
-        let main = row
-            .main_source()
-            .filter(|_| row.std_um > 0.0)
-            .map(|(n, s)| format!("{n} ({:.0} %)", s * 100.0))
-            .unwrap_or_else(|| "—".into());
+        let main = row.main_source_label();
         let _ = writeln!(
             out,
             "  {:<7} {:>11.3} {:>9.3} {:>12.3}  {main:<26}{t}",

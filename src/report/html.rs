@@ -444,7 +444,15 @@ fn identification_part(h: &mut String, study: &Study, inputs: &ReportInputs, sch
     }
     let truth = study.measured.is_none().then_some(&study.scenario.truth);
     let table = crate::report::parameter_table(id, id.iterations(), truth);
-    h.push_str("<h3>Parameters ± σ</h3>\n<table class=\"num params\"><tr><th>parameter</th><th>identified µm</th><th>± σ µm</th>");
+    let _ = write!(
+        h,
+        "<h3>Parameters ± σ</h3>\n<p>{}</p>\n",
+        esc(&crate::report::budget_summary(&id.uncertainty))
+    );
+    if let Some(w) = &table.warning {
+        let _ = writeln!(h, "<p><strong>Warning:</strong> {}</p>", esc(w));
+    }
+    h.push_str("<table class=\"num params\"><tr><th>parameter</th><th>identified µm</th><th>± σ µm</th><th>noise only ± µm</th><th>largest source</th>");
     if truth.is_some() {
         h.push_str("<th>truth µm</th><th>its observable part µm</th>");
     }
@@ -452,10 +460,12 @@ fn identification_part(h: &mut String, study: &Study, inputs: &ReportInputs, sch
     for r in &table.rows {
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td>",
             esc(&r.name),
             fmt_1(r.value_um),
-            fmt_1(r.std_um)
+            fmt_1(r.std_um),
+            r.noise_only_std_um,
+            esc(&r.main_source_label())
         );
         if let (Some(t), Some(o)) = (r.true_um, r.observable_true_um) {
             let _ = write!(h, "<td>{}</td><td>{}</td>", fmt_1(t), fmt_1(o));

@@ -46,6 +46,14 @@ pub struct ParameterTable {
 }
 
 impl ParameterRow {
+    /// "fixed ball (49 %)": the largest source and its share, or "—" for a parameter held fixed.
+    pub fn main_source_label(&self) -> String {
+        self.main_source()
+            .filter(|_| self.std_um > 0.0)
+            .map(|(n, s)| format!("{n} ({:.0} %)", s * 100.0))
+            .unwrap_or_else(|| "—".into())
+    }
+
     /// The source with the largest share, and that share.
     pub fn main_source(&self) -> Option<(&str, f64)> {
         self.shares
