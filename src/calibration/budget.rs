@@ -20,6 +20,7 @@
 use std::collections::BTreeMap;
 
 use nalgebra::{DMatrix, Matrix3, SMatrix};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::centre::project_centre_shift;
@@ -344,7 +345,7 @@ fn group_sums(
     let scheme = problem.scheme;
     problem
         .groups
-        .iter()
+        .par_iter()
         .enumerate()
         .filter_map(|(gi, g)| {
             let primary = &problem.traces[g.primary];
