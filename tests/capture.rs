@@ -53,31 +53,47 @@ fn write(dir: &Path, plan: &TestPlan, machine: &Machine, captures: &[SimulatedCa
     .expect("write captures");
 }
 
-#[test]
-fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
+/// Every test of the built-in plan captured on the built-in machine under `scenario` with
+/// `options`, written to a folder in the documented format and read back: the captures as
+/// simulated, and the set as read (with the folder, which must outlive it).
+fn captured(
+    scenario: &Scenario,
+    options: &CaptureOptions,
+) -> (
+    Machine,
+    TestPlan,
+    Vec<SimulatedCapture>,
+    hexacal::measurement::capture::CaptureSet,
+    tempfile::TempDir,
+) {
     let machine = Machine::builtin();
     let plan = TestPlan::builtin();
-    let scenario = Scenario::noise_free("captures", truth());
-    let options = CaptureOptions {
-        dropped_burst: 150,
-        ..Default::default()
-    };
-    let tests = plan.resolved_tests();
     let captures = simulate_captures(
         &machine,
         &plan,
-        &tests,
-        &scenario,
+        &plan.resolved_tests(),
+        scenario,
         Scheme::Proposed,
         &KinematicParams::zero(),
-        &options,
+        options,
     )
     .expect("simulate");
     let dir = tempfile::tempdir().expect("tmp");
     write(dir.path(), &plan, &machine, &captures);
     let set = read_capture_set(dir.path()).expect("read");
+    (machine, plan, captures, set, dir)
+}
+
+#[test]
+fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
+    let options = CaptureOptions {
+        dropped_burst: 150,
+        ..Default::default()
+    };
+    let scenario = Scenario::noise_free("captures", truth());
+    let (machine, plan, captures, set, _dir) = captured(&scenario, &options);
     let (traces, findings) = import_captures(&set, &plan, &machine).expect("import");
-    assert_eq!(traces.traces.len(), 2 * tests.len());
+    assert_eq!(traces.traces.len(), 2 * captures.len());
     for (c, f) in captures.iter().zip(&findings) {
         // The feed from the timing, to far better than the per cent it is off.
         assert!(
@@ -119,27 +135,12 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
 /// (rounding the arc's duration instead said "1 of 55887 dropped" in about a quarter of them).
 #[test]
 fn captures_with_nothing_dropped_warn_of_no_drop() {
-    let machine = Machine::builtin();
-    let plan = TestPlan::builtin();
     // The built-in scenario's noise: the feed is then estimated a little off, and the arc's
     // duration with it, as on a real capture.
     let scenario = Scenario::builtin();
-    let tests = plan.resolved_tests();
-    let captures = simulate_captures(
-        &machine,
-        &plan,
-        &tests,
-        &scenario,
-        Scheme::Proposed,
-        &KinematicParams::zero(),
-        &CaptureOptions::default(),
-    )
-    .expect("simulate");
-    let dir = tempfile::tempdir().expect("tmp");
-    write(dir.path(), &plan, &machine, &captures);
-    let set = read_capture_set(dir.path()).expect("read");
+    let (machine, plan, captures, set, _dir) = captured(&scenario, &CaptureOptions::default());
     let (traces, findings) = import_captures(&set, &plan, &machine).expect("import");
-    assert_eq!(findings.len(), tests.len());
+    assert_eq!(findings.len(), captures.len());
     for f in &findings {
         assert_eq!(f.dropped, 0, "{}", f.test);
         assert!(

@@ -3,6 +3,8 @@
 //! with their SHA-256) heads every format; parameters of another machine, a file in the way
 //! and an unknown format are refused.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -25,14 +27,7 @@ fn run(args: &[&str], dir: &Path) -> (bool, String, String) {
 fn every_format_carries_the_identified_model_and_its_provenance() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
-    assert!(run(&["simulate", "--out", "tr", "--samples", "90"], d).0);
-    assert!(
-        run(
-            &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
-            d
-        )
-        .0
-    );
+    common::identification_to_export(d);
     let params = KinematicParams::load(&d.join("id.toml")).expect("params");
     let manifest_hash = hexacal::input::sha256_hex(&d.join("tr/manifest.toml")).expect("hash");
     // The machine file: a model of the built-in machine, the parameters folded in.
@@ -126,17 +121,10 @@ fn another_machines_parameters_a_file_in_the_way_and_unknown_formats_are_refused
 #[test]
 fn the_exported_machine_as_controller_puts_the_true_tool_where_commanded_for_every_tool() {
     use hexacal::measurement::scenario::Scenario;
-    use hexacal::model::{Pose, StrutModel};
+    use hexacal::model::StrutModel;
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
-    assert!(run(&["simulate", "--out", "tr", "--samples", "90"], d).0);
-    assert!(
-        run(
-            &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
-            d
-        )
-        .0
-    );
+    common::identification_to_export(d);
     let (ok, _, err) = run(
         &[
             "export", "--params", "id.toml", "--format", "machine", "--out", "m.toml",
@@ -149,23 +137,14 @@ fn the_exported_machine_as_controller_puts_the_true_tool_where_commanded_for_eve
     let identified = KinematicParams::load(&d.join("id.toml")).expect("params");
     let scenario = Scenario::builtin();
     let reference = nominal.workspace.reference_tool_mm;
-    let poses = [
-        [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
-        [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
-        [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
-        [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
-        [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
-    ];
     let mut worst = Vec::new();
     for tool in [reference, 250.0] {
         let controller = StrutModel::new(&exported, tool, &KinematicParams::zero());
         let by_params = StrutModel::new(&nominal, tool, &identified);
         let truth = StrutModel::real(&nominal, tool, &scenario.truth, &scenario.platform_errors);
         let mut w: f64 = 0.0;
-        for p in poses {
-            let mut pose = Pose::from_array(p);
-            // The longer tool's tip as far lower as it is longer: the platform goes where it goes.
-            pose.position -= pose.rotation * nalgebra::Vector3::z() * (tool - reference);
+        for p in common::REFERENCE_TOOL_POSES {
+            let pose = common::for_longer_tool(p, tool - reference);
             let lengths = controller.command(&pose);
             let expected = by_params.command(&pose);
             for i in 0..6 {

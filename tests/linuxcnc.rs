@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::hexacal_ok;
+use common::{REFERENCE_TOOL_POSES, for_longer_tool, hexacal_ok, identification_to_export};
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::os::unix::process::CommandExt;
@@ -23,7 +23,6 @@ use std::time::{Duration, Instant};
 use hexacal::measurement::scenario::Scenario;
 use hexacal::model::kinematics::inverse;
 use hexacal::model::{KinematicParams, Machine, Pose, StrutModel};
-use nalgebra::Vector3;
 
 const SAMPLE: &str = "/usr/share/doc/linuxcnc/examples/sample-configs/sim/axis/vismach/hexapod-sim";
 const PORT: u16 = 5007;
@@ -142,18 +141,6 @@ impl Shell {
     }
 }
 
-/// Tilted poses of the reference tool's tip across the workspace; a longer tool's tip is
-/// commanded as far lower as it is longer, so the platform goes where it goes for these.
-const POSES: [[f64; 6]; 7] = [
-    [0.0, 0.0, 200.0, 0.0, 0.0, 0.0],
-    [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
-    [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
-    [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
-    [-150.0, -150.0, 250.0, -10.0, -10.0, 0.0],
-    [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
-    [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
-];
-
 /// What one LinuxCNC session gave: the motor positions at each commanded pose.
 struct Session {
     commanded: Vec<[f64; 6]>,
@@ -164,12 +151,7 @@ struct Session {
 fn the_exported_configuration_puts_the_true_machines_tool_where_it_was_commanded_for_every_tool() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
-    // An identification to export: simulated traces of the built-in study.
-    hexacal_ok(&["simulate", "--out", "tr", "--samples", "90"], d);
-    hexacal_ok(
-        &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
-        d,
-    );
+    identification_to_export(d);
     let machine = Machine::builtin();
     let scenario = Scenario::builtin();
     let identified = KinematicParams::load(&d.join("id.toml")).expect("params");
@@ -237,8 +219,8 @@ fn homing_of(hal: &str) -> (String, Vec<f64>) {
     (home, offsets)
 }
 
-/// Exports the identification for `tool`, runs it in LinuxCNC, homes, and commands [`POSES`]
-/// (lowered by the tool's extra length), checking the joints against the exported geometry.
+/// Exports the identification for `tool`, runs it in LinuxCNC, homes, and commands the
+/// reference tool's poses (lowered by the tool's extra length), checking the joints against the exported geometry.
 fn run_linuxcnc(d: &Path, machine: &Machine, identified: &KinematicParams, tool: f64) -> Session {
     let tool_arg = format!("{tool}");
     let hal = hexacal_ok(
@@ -323,11 +305,8 @@ fn run_linuxcnc(d: &Path, machine: &Machine, identified: &KinematicParams, tool:
             commanded: Vec::new(),
             motors: Vec::new(),
         };
-        for reference_pose in POSES {
-            let mut pose = reference_pose;
-            let commanded = Pose::from_array(pose);
-            let tip = commanded.position - commanded.rotation * Vector3::z() * lower;
-            pose[..3].copy_from_slice(tip.as_slice());
+        for reference_pose in REFERENCE_TOOL_POSES {
+            let pose = for_longer_tool(reference_pose, lower).to_array();
             sh.ok(&format!(
                 "set mdi G0 X{} Y{} Z{} A{} B{} C{}",
                 pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]

@@ -158,3 +158,33 @@ pub fn fails_with(args: &[&str], dir: &Path, fragments: &[&str]) {
         assert!(err.contains(f), "{args:?}: expected `{f}` in: {err}");
     }
 }
+
+/// An identification to export: simulated traces of the built-in study (90 samples a circle)
+/// in `dir/tr`, identified and saved to `dir/id.toml`.
+pub fn identification_to_export(dir: &Path) {
+    hexacal_ok(&["simulate", "--out", "tr", "--samples", "90"], dir);
+    hexacal_ok(
+        &["calibrate", "tr", "--no-validation", "--save", "id.toml"],
+        dir,
+    );
+}
+
+/// Poses of the reference tool's tip across the workspace, most of them tilted: X, Y, Z mm and
+/// A, B, C degrees.
+pub const REFERENCE_TOOL_POSES: [[f64; 6]; 7] = [
+    [0.0, 0.0, 200.0, 0.0, 0.0, 0.0],
+    [150.0, -100.0, 100.0, 10.0, -10.0, 0.0],
+    [-200.0, 150.0, 300.0, -15.0, 5.0, 10.0],
+    [100.0, 200.0, 50.0, 5.0, 15.0, -5.0],
+    [-150.0, -150.0, 250.0, -10.0, -10.0, 0.0],
+    [250.0, 0.0, 150.0, 0.0, 20.0, 0.0],
+    [0.0, -280.0, 380.0, 25.0, 0.0, 0.0],
+];
+
+/// `pose` of the reference tool's tip, for a tool `extra_mm` longer: the tip as far lower
+/// along the tool axis, so that the platform goes where it goes for the reference tool.
+pub fn for_longer_tool(pose: [f64; 6], extra_mm: f64) -> hexacal::model::Pose {
+    let mut p = hexacal::model::Pose::from_array(pose);
+    p.position -= p.rotation * nalgebra::Vector3::z() * extra_mm;
+    p
+}
