@@ -452,21 +452,6 @@ fn load_controller(path: &Path, machine: &Machine) -> Result<KinematicParams> {
     })
 }
 
-/// The uncertainty budget's inputs: from `--plan` when given, else from the built-in plan
-/// when the traces name it, else only the machine file's (the plan's terms are then missing,
-/// and the σ a lower bound that says so).
-fn error_sources(plan: Option<&TestPlan>, traces_plan: &str, machine: &Machine) -> ErrorSources {
-    let builtin = TestPlan::builtin();
-    match plan {
-        Some(p) => ErrorSources::of(p, machine),
-        None if traces_plan == builtin.name => ErrorSources::of(&builtin, machine),
-        None => ErrorSources {
-            platform_joints_um: machine.platform_joint_sigma_um,
-            ..ErrorSources::default()
-        },
-    }
-}
-
 fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     if let Some(p) = &a.save
         && p.exists()
@@ -478,7 +463,7 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let set = capture::load_traces(&a.traces, &machine, a.machine.is_some(), plan.as_ref())?;
     let mut options = a.solver.options()?;
-    options.sources = error_sources(plan.as_ref(), &set.plan, &machine);
+    options.sources = ErrorSources::for_traces(plan.as_ref(), &set.plan, &machine);
     let pb = spinner(&format!("identifying from {} samples", set.sample_count()));
     let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));
     pb.finish_and_clear();

@@ -24,6 +24,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::centre::project_centre_shift;
+use crate::calibration::normal::Gram;
 use crate::calibration::pass::Evaluation;
 use crate::calibration::prepared::PreparedTrace;
 use crate::calibration::problem::{Problem, TraceWarm};
@@ -75,6 +76,26 @@ impl ErrorSources {
             conv_a_ball_shift_um: u.conv_a_ball_shift_um,
             conv_a_moving_ball_offset_um: u.conv_a_moving_ball_offset_um,
             platform_joints_um: machine.platform_joint_sigma_um,
+        }
+    }
+
+    /// The sources for traces whose manifest names the plan `traces_plan`: `plan`'s when one
+    /// is given, else the built-in plan's when the traces name it, else only the machine
+    /// file's (the plan's terms are then missing, and the σ a lower bound that says so).
+    pub fn for_traces(plan: Option<&TestPlan>, traces_plan: &str, machine: &Machine) -> Self {
+        match plan {
+            Some(p) => Self::of(p, machine),
+            None => {
+                let builtin = TestPlan::builtin();
+                if traces_plan == builtin.name {
+                    Self::of(&builtin, machine)
+                } else {
+                    Self {
+                        platform_joints_um: machine.platform_joint_sigma_um,
+                        ..Self::default()
+                    }
+                }
+            }
         }
     }
 }
@@ -361,18 +382,25 @@ fn group_sums(
             let stride = n.div_ceil(BUDGET_SAMPLES).max(1);
             let picked: Vec<usize> = (0..n).step_by(stride).collect();
             let sub = subsample(primary, &picked);
+            // The last pass's poses, and its factorisations where it kept them: each picked
+            // sample then solves in place of where it was solved last (micrometres at most).
+            let last = eval.warm.get(gi);
             let warm = TraceWarm {
-                poses: eval
-                    .warm
-                    .get(gi)
+                poses: last
                     .filter(|w| w.poses.len() == n)
-                    .map(|w| picked.iter().map(|&s| w.poses[s]).collect())
+                    .map(|w| pick(&w.poses, &picked))
                     .unwrap_or_default(),
-                factors: Vec::new(),
+                factors: last
+                    .filter(|w| w.factors.len() == n)
+                    .map(|w| pick(&w.factors, &picked))
+                    .unwrap_or_default(),
             };
+            let keep_factors = !warm.factors.is_empty();
             let mut rows = Vec::with_capacity(picked.len());
             problem
-                .predict_trace(&sub, &params, warm, false, |_, _, row| rows.push(*row))
+                .predict_trace(&sub, &params, warm, keep_factors, |_, _, row| {
+                    rows.push(*row)
+                })
                 .ok()?;
             let ball = if scheme.ball_under_spindle() {
                 sub.centre_pose.position
@@ -418,15 +446,30 @@ fn group_sums(
                     ball_under_spindle_um.map(|s| s * 1e-3)
                 },
             };
+            // `AᵀA` as the passes take it (one matrix product); the set-up's few columns by hand
+            // (nalgebra's products of 24-row temporaries, a sample at a time, cost ten times more).
+            let mut gram = Gram::default();
+            gram.add(&rows, w);
+            sums.gram = gram.normal();
             for (a, b) in rows.iter().zip(&setup) {
-                let b6 = SMatrix::<f64, 6, 1>::from_fn(|i, _| b[i]);
-                sums.gram += a * a.transpose() * w;
-                sums.cross += a * b6.transpose() * w;
-                sums.setup_gram += b6 * b6.transpose() * w;
+                for j in 0..6 {
+                    let bj = b[j] * w;
+                    for i in 0..PARAM_COUNT {
+                        sums.cross[(i, j)] += a[i] * bj;
+                    }
+                    for i in 0..6 {
+                        sums.setup_gram[(i, j)] += b[i] * bj;
+                    }
+                }
             }
             Some((primary.test.clone(), sums))
         })
         .collect()
+}
+
+/// The entries of `v` at `picked`.
+fn pick<T: Clone>(v: &[T], picked: &[usize]) -> Vec<T> {
+    picked.iter().map(|&s| v[s].clone()).collect()
 }
 
 /// `t` at the samples `picked` only.
@@ -438,10 +481,10 @@ fn subsample(t: &PreparedTrace, picked: &[usize]) -> PreparedTrace {
         nominal: t.nominal,
         fixed_ball: t.fixed_ball,
         strut_offsets_mm: t.strut_offsets_mm,
-        theta: picked.iter().map(|&s| t.theta[s]).collect(),
-        unit: picked.iter().map(|&s| t.unit[s]).collect(),
-        commanded: picked.iter().map(|&s| t.commanded[s]).collect(),
-        commanded_poses: picked.iter().map(|&s| t.commanded_poses[s]).collect(),
+        theta: pick(&t.theta, picked),
+        unit: pick(&t.unit, picked),
+        commanded: pick(&t.commanded, picked),
+        commanded_poses: pick(&t.commanded_poses, picked),
         centre_commanded: t.centre_commanded,
         centre_pose: t.centre_pose,
     }
