@@ -184,7 +184,9 @@ fn the_app_runs_a_monte_carlo_off_the_ui_thread_and_shows_its_box_plots() {
 /// The stated σ hold: over 200 random truths, set-ups and noise draws, the 95 % interval of
 /// each principal observable combination of the stated covariance holds the truth in 90–98 %
 /// of the combinations, and the error's χ² per degree of freedom averages near 1, for every
-/// calibrated scheme. (`σ²(AᵀA)⁺` from the residual alone held it in a few per cent: the
+/// calibrated scheme; and for Proposed the tool tip's error at the plan's test centres. (The
+/// conventional schemes' tip σ do not cover their blind directions, which no work offset
+/// removes. `σ²(AᵀA)⁺` from the residual alone held the parameters in a few per cent: the
 /// per-test set-up errors do not average out.)
 #[test]
 fn the_stated_sigma_covers_the_truth_in_95_per_cent_of_200_runs() {
@@ -211,4 +213,17 @@ fn the_stated_sigma_covers_the_truth_in_95_per_cent_of_200_runs() {
         .find(|c| c.scheme == hexacal::measurement::Scheme::Proposed)
         .expect("Proposed");
     assert_eq!(proposed.dof, 23);
+    // What it means for the machine: where the true machine's tool goes at the plan's test
+    // centres (tilted, both tools), work offset zeroed per tool, against the σ of that
+    // prediction (the parameters' and the platform joints' ΔP, which move the tip too).
+    let tip = mc
+        .tip_coverage
+        .iter()
+        .find(|c| c.scheme == hexacal::measurement::Scheme::Proposed)
+        .expect("Proposed's tip");
+    assert_eq!(tip.runs, 200, "{tip:?}");
+    assert!(
+        (0.90..=0.98).contains(&tip.covered_95) && (0.8..=1.25).contains(&tip.mean_chi2_per_dof),
+        "{tip:?}"
+    );
 }

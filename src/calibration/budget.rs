@@ -135,6 +135,9 @@ pub(crate) struct Budget {
     pub missing: Vec<String>,
     /// `E[rᵀr]` under the budget, mm².
     pub expected_residual_sq: f64,
+    /// The covariance of the estimate with the platform joints' errors ΔP (24 × 18), mm²,
+    /// when the budget has them: what a prediction of the tool tip, which ΔP moves too, needs.
+    pub platform_cross_mm2: Option<DMatrix<f64>>,
 }
 
 type Cov = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
@@ -178,6 +181,7 @@ pub(crate) fn budget(
         _ => (None, sources.measured_setup_um),
     };
     let tests = test_sums(problem, k, eval, sources, ball_um);
+    let mut platform_cross = None;
     let mut missing = Vec::new();
     let mut terms = Vec::new();
     let mut covariance = m * noise_mm * noise_mm;
@@ -295,6 +299,9 @@ pub(crate) fn budget(
                 cols += &g * &rot;
                 gram += rot.transpose() * &g * &rot;
             }
+            let s2 = (s * 1e-3).powi(2);
+            platform_cross =
+                Some(DMatrix::from_fn(PARAM_COUNT, PARAM_COUNT, |i, j| m[(i, j)]) * &cols * s2);
             add(
                 source::PLATFORM_JOINTS,
                 s,
@@ -310,6 +317,7 @@ pub(crate) fn budget(
         terms,
         missing,
         expected_residual_sq: expected,
+        platform_cross_mm2: platform_cross,
     }
 }
 

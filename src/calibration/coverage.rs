@@ -4,12 +4,15 @@
 //! truths and set-ups checks the σ by how often `|z| ≤ 1.96` (the 95 % interval holds the
 //! truth) and by the error's χ² (`Σ z²`, with as many degrees of freedom as combinations).
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 
 use crate::calibration::Identification;
-use crate::model::KinematicParams;
-use crate::model::params::PARAM_COUNT;
+use crate::calibration::budget::source;
+use crate::calibration::sensitivity::tip_sensitivity;
+use crate::measurement::plan::ResolvedTest;
+use crate::model::params::{PARAM_COUNT, PlatformErrors, dq_index};
+use crate::model::{KinematicParams, Machine, STRUTS, StrutModel};
 
 /// The two-sided 95 % point of a standard normal.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -36,6 +39,26 @@ impl ErrorCheck {
     }
 }
 
+impl ErrorCheck {
+    /// The check of an `error` whose stated covariance is `cov`, in the principal combinations
+    /// of `cov` with a variance above 1e-8 of the largest (a σ above 1e-4 of the largest): in
+    /// the others the statement holds the error to nanometres, and what is left there is the
+    /// model's second order, not its σ. `None` when `cov` has no variance.
+    fn of(error: &DVector<f64>, cov: &DMatrix<f64>) -> Option<Self> {
+        let eig = cov.clone().symmetric_eigen();
+        let largest = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+        if largest.is_nan() || largest <= 0.0 {
+            return None;
+        }
+        let z: Vec<f64> = (0..eig.eigenvalues.len())
+            .filter(|&j| eig.eigenvalues[j] > 1e-6 * largest)
+            .map(|j| eig.eigenvectors.column(j).dot(error) / eig.eigenvalues[j].sqrt())
+            .collect();
+        let chi2 = z.iter().map(|z| z * z).sum();
+        Some(Self { z, chi2 })
+    }
+}
+
 impl Identification {
     /// The error of this identification against `truth`, in its stated σ (see the module).
     /// `None` when it has no observable subspace or no covariance there.
@@ -50,17 +73,95 @@ impl Identification {
         let c = DMatrix::from_fn(PARAM_COUNT, PARAM_COUNT, |i, j| cov[(i, j)]);
         let reduced = v.transpose() * c * &v;
         let e = self.params.to_vector() - truth.to_vector();
-        let e = v.transpose() * DMatrix::from_fn(PARAM_COUNT, 1, |i, _| e[i]);
-        let eig = reduced.symmetric_eigen();
-        let mut z = Vec::with_capacity(r);
-        for j in 0..r {
-            let var = eig.eigenvalues[j];
-            if var.is_nan() || var <= 0.0 {
-                return None;
+        let e = v.transpose() * DVector::from_iterator(PARAM_COUNT, e.iter().copied());
+        ErrorCheck::of(&e, &reduced)
+    }
+
+    /// Where the true machine's tool goes at the centre poses of `tests` with this model in the
+    /// controller, against where it was commanded, with the work offset zeroed at the first
+    /// test of each tool (touching off removes that constant, the blind common Z among it), in
+    /// the stated σ of the prediction: the parameters' covariance and the platform joints'
+    /// errors ΔP, which move the tip too (with their covariance with the estimate). `None`
+    /// without a covariance, with fewer than two tests of a tool, or where the machine cannot
+    /// reach a pose.
+    pub fn tip_error_check(
+        &self,
+        machine: &Machine,
+        tests: &[ResolvedTest],
+        truth: &KinematicParams,
+        platform: &PlatformErrors,
+    ) -> Option<ErrorCheck> {
+        const P: usize = 3 * STRUTS;
+        let cov = self.uncertainty.covariance_mm2()?;
+        let cross = &self.uncertainty.platform_cross_mm2;
+        let sigma_p_mm = self
+            .uncertainty
+            .budget
+            .iter()
+            .find(|t| t.source == source::PLATFORM_JOINTS)
+            .map_or(0.0, |t| t.sigma_um * 1e-3);
+        // The joint covariance of y = [K̂ − K; ΔP].
+        let n = PARAM_COUNT + P;
+        let mut sy = DMatrix::zeros(n, n);
+        for i in 0..PARAM_COUNT {
+            for j in 0..PARAM_COUNT {
+                sy[(i, j)] = cov[(i, j)];
             }
-            z.push(eig.eigenvectors.column(j).dot(&e.column(0)) / var.sqrt());
+            for j in 0..P {
+                let x = cross.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+                sy[(i, PARAM_COUNT + j)] = x;
+                sy[(PARAM_COUNT + j, i)] = x;
+            }
         }
-        let chi2 = z.iter().map(|z| z * z).sum();
-        Some(ErrorCheck { z, chi2 })
+        for j in 0..P {
+            sy[(PARAM_COUNT + j, PARAM_COUNT + j)] = sigma_p_mm * sigma_p_mm;
+        }
+        // Each pose's tip error and its first-order map `[−∂p/∂K, ∂p/∂ΔP]` from y.
+        let mut rows: Vec<(f64, Vector3<f64>, DMatrix<f64>)> = Vec::new();
+        for t in tests {
+            let pose = t.center_pose();
+            let controller = StrutModel::new(machine, t.tool_length_mm, &self.params);
+            let real = StrutModel::real(machine, t.tool_length_mm, truth, platform);
+            let actual = real.realise(&controller.command(&pose), &pose).ok()?.pose;
+            let j = tip_sensitivity(&controller.geometry, &pose)?;
+            let r = pose.rotation.matrix();
+            let mut f = DMatrix::zeros(3, n);
+            for a in 0..3 {
+                for k in 0..PARAM_COUNT {
+                    f[(a, k)] = -j[(a, k)];
+                }
+                for i in 0..STRUTS {
+                    for c in 0..3 {
+                        // ∂p/∂ΔP_i = −(∂p/∂ΔQ_i)·R.
+                        let v: f64 = (0..3).map(|b| j[(a, dq_index(i, b))] * r[(b, c)]).sum();
+                        f[(a, PARAM_COUNT + 3 * i + c)] = -v;
+                    }
+                }
+            }
+            rows.push((t.tool_length_mm, actual.position - pose.position, f));
+        }
+        // Zeroed at the first test of each tool.
+        let mut errors = Vec::new();
+        let mut maps = Vec::new();
+        for (k, (tool, e, f)) in rows.iter().enumerate() {
+            let Some(first) = rows.iter().position(|(t, _, _)| t == tool) else {
+                continue;
+            };
+            if first == k {
+                continue;
+            }
+            let (_, e0, f0) = &rows[first];
+            errors.extend((e - e0).iter().copied());
+            maps.push(f - f0);
+        }
+        if maps.is_empty() {
+            return None;
+        }
+        let mut f = DMatrix::zeros(3 * maps.len(), n);
+        for (k, m) in maps.iter().enumerate() {
+            f.view_mut((3 * k, 0), (3, n)).copy_from(m);
+        }
+        let cov = &f * sy * f.transpose();
+        ErrorCheck::of(&DVector::from_vec(errors), &cov)
     }
 }

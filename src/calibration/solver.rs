@@ -98,6 +98,10 @@ pub struct Uncertainty {
     /// explains it.
     #[serde(default)]
     pub chi2_per_dof: f64,
+    /// The estimate's covariance with the platform joints' errors ΔP, 24 rows of 18 (ΔP_i's x,
+    /// y, z in turn), mm²; empty when the budget has no ΔP.
+    #[serde(default)]
+    pub platform_cross_mm2: Vec<Vec<f64>>,
 }
 
 impl Uncertainty {
@@ -383,6 +387,12 @@ fn iterate(
             budget: b.terms,
             missing: b.missing,
             explained_sigma_um: (b.expected_residual_sq / dof as f64).sqrt() * 1e3,
+            platform_cross_mm2: b
+                .platform_cross_mm2
+                .as_ref()
+                .filter(|_| cov.is_some())
+                .map(|c| c.row_iter().map(|r| r.iter().copied().collect()).collect())
+                .unwrap_or_default(),
             chi2_per_dof: if b.expected_residual_sq > 0.0 {
                 eval.residual_sq / b.expected_residual_sq
             } else {

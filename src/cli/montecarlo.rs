@@ -87,15 +87,21 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         );
     }
     println!(
-        "\nthe stated σ against the truth (the error's observable combinations; honest σ: 95 % covered, χ²/dof 1)"
+        "\nthe stated σ against the truth (the parameters' observable combinations; the tool tip at the plan's test centres, work offset zeroed per tool; honest σ: 95 % covered, χ²/dof 1)"
     );
     println!(
-        "{:<10} {:>6} {:>5} {:>22} {:>14} {:>14}",
-        "scheme", "runs", "dof", "95 % intervals holding", "mean χ²/dof", "median χ²"
+        "{:<11} {:<10} {:>6} {:>5} {:>22} {:>14} {:>14}",
+        "of", "scheme", "runs", "dof", "95 % intervals holding", "mean χ²/dof", "median χ²"
     );
-    for c in &mc.coverage {
+    let rows = mc
+        .coverage
+        .iter()
+        .map(|c| ("parameters", c))
+        .chain(mc.tip_coverage.iter().map(|c| ("tool tip", c)));
+    for (what, c) in rows {
         println!(
-            "{:<10} {:>6} {:>5} {:>21.1} % {:>14.2} {:>14.1}",
+            "{:<11} {:<10} {:>6} {:>5} {:>21.1} % {:>14.2} {:>14.1}",
+            what,
             c.scheme.label(),
             c.runs,
             c.dof,

@@ -39,6 +39,10 @@ pub struct SchemeFigures {
     /// The identification's error against the run's truth in its stated σ (`None` for the
     /// uncalibrated machine).
     pub error_check: Option<ErrorCheck>,
+    /// The true machine's tip error at the plan's test centres with this model in the
+    /// controller, work offset zeroed per tool, in its stated σ (`None` for the uncalibrated
+    /// machine).
+    pub tip_check: Option<ErrorCheck>,
 }
 
 /// One run.
@@ -82,8 +86,11 @@ pub struct MonteCarlo {
     pub runs: Vec<Run>,
     /// Every figure's distribution.
     pub distributions: Vec<Distribution>,
-    /// Per calibrated scheme: how the stated σ held against the truths.
+    /// Per calibrated scheme: how the stated σ of the parameters held against the truths.
     pub coverage: Vec<Coverage>,
+    /// Per calibrated scheme: how the stated σ of the tool tip's error at the plan's test
+    /// centres (work offset zeroed per tool) held against where the true machine put it.
+    pub tip_coverage: Vec<Coverage>,
 }
 
 /// How a scheme's stated σ held over the runs: how often each observable combination's 95 %
@@ -205,7 +212,7 @@ pub fn monte_carlo(
             schemes: study
                 .results
                 .iter()
-                .map(|r| figures_of(r, Some(&study.scenario.truth)))
+                .map(|r| figures_of(r, &study))
                 .collect(),
         };
         Ok((run, study))
@@ -218,13 +225,15 @@ pub fn monte_carlo(
         .collect();
     let runs: Vec<Run> = std::iter::once(first_run).chain(rest?).collect();
     let distributions = distributions(&runs);
-    let coverage = coverage(&runs);
+    let coverage_of_parameters = coverage(&runs, |f| f.error_check.as_ref());
+    let coverage_of_tip = coverage(&runs, |f| f.tip_check.as_ref());
     Ok(MonteCarlo {
         seed,
         sigma_um: [s.dl, s.dq, s.dp],
         runs,
         distributions,
-        coverage,
+        coverage: coverage_of_parameters,
+        tip_coverage: coverage_of_tip,
     })
 }
 
@@ -244,7 +253,7 @@ pub fn monte_carlo_of_study(
     )
 }
 
-fn figures_of(r: &super::SchemeResult, truth: Option<&KinematicParams>) -> SchemeFigures {
+fn figures_of(r: &super::SchemeResult, study: &Study) -> SchemeFigures {
     let e = &r.evaluation;
     SchemeFigures {
         scheme: r.scheme,
@@ -258,19 +267,30 @@ fn figures_of(r: &super::SchemeResult, truth: Option<&KinematicParams>) -> Schem
         mean_circularity_um: e.mean_circularity_um(),
         flatness_um: e.flatness.flatness_um,
         parallelity_um: e.parallelity.parallelity_um,
-        error_check: truth.and_then(|t| r.identification.as_ref()?.error_check(t)),
+        error_check: r
+            .identification
+            .as_ref()
+            .and_then(|id| id.error_check(&study.scenario.truth)),
+        tip_check: r.identification.as_ref().and_then(|id| {
+            id.tip_error_check(
+                &study.machine,
+                &study.plan.resolved_tests(),
+                &study.scenario.truth,
+                &study.scenario.platform_errors,
+            )
+        }),
     }
 }
 
-/// Each calibrated scheme's [`Coverage`] over `runs`.
-fn coverage(runs: &[Run]) -> Vec<Coverage> {
+/// Each calibrated scheme's [`Coverage`] over `runs` of the check `check` gets.
+fn coverage(runs: &[Run], check: fn(&SchemeFigures) -> Option<&ErrorCheck>) -> Vec<Coverage> {
     Scheme::CALIBRATED
         .into_iter()
         .filter_map(|scheme| {
             let checks: Vec<&ErrorCheck> = runs
                 .iter()
                 .filter_map(|r| r.schemes.iter().find(|f| f.scheme == scheme))
-                .filter_map(|f| f.error_check.as_ref())
+                .filter_map(check)
                 .collect();
             let first = checks.first()?;
             let combinations: usize = checks.iter().map(|c| c.dof()).sum();
