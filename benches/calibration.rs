@@ -149,12 +149,16 @@ fn leave_one_out(c: &mut Criterion) {
     )
     .expect("simulate");
     let options = SolverOptions::default();
+    let problem = Problem::new(&machine, &set).expect("problem");
+    let id = identify(&problem, &machine, &options).expect("identify");
     let mut group = c.benchmark_group("validation");
     group
         .sample_size(20)
         .measurement_time(Duration::from_secs(10));
     group.bench_function("leave_one_test_out_15_tests", |b| {
-        b.iter(|| hexacal::calibration::leave_one_test_out(&machine, black_box(&set), &options))
+        b.iter(|| {
+            hexacal::calibration::leave_one_test_out(black_box(&problem), &machine, &id, &options)
+        })
     });
     group.finish();
 }

@@ -464,10 +464,26 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let set = capture::load_traces(&a.traces, &machine, a.machine.is_some(), plan.as_ref())?;
     let mut options = a.solver.options()?;
     options.sources = ErrorSources::for_traces(plan.as_ref(), &set.plan, &machine);
-    let pb = spinner(&format!("identifying from {} samples", set.sample_count()));
-    let result = Problem::new(&machine, &set).and_then(|p| identify(&p, &machine, &options));
+    let pb = spinner(&format!(
+        "identifying from {} samples{}",
+        set.sample_count(),
+        if a.no_validation {
+            ""
+        } else {
+            ", then leaving each test out"
+        }
+    ));
+    let result = Problem::new(&machine, &set).and_then(|p| {
+        if a.no_validation {
+            identify(&p, &machine, &options).map(|id| (id, None))
+        } else {
+            hexacal::calibration::identify_validated(&p, &machine, &options)
+                .map(|(id, v)| (id, Some(v)))
+        }
+    });
     pb.finish_and_clear();
-    let id = result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
+    let (id, validation) =
+        result.with_context(|| format!("calibrating from {}", a.traces.display()))?;
     if !id.converged {
         // The figures are shown, but nothing unfinished is saved or passed on as a result.
         report::calibrated(
@@ -498,12 +514,6 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         };
         id.params.save(p, &provenance)?;
     }
-    let validation = (!a.no_validation).then(|| {
-        let pb = spinner("leave-one-test-out validation");
-        let v = hexacal::calibration::leave_one_test_out(&machine, &set, &options);
-        pb.finish_and_clear();
-        v
-    });
     report::calibrated(
         set.scheme,
         &id,

@@ -7,7 +7,9 @@
 
 use std::path::Path;
 
-use hexacal::calibration::{Problem, SolverOptions, identify};
+mod common;
+
+use hexacal::calibration::{Problem, SolverOptions, identify, identify_validated};
 use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
 use hexacal::measurement::capture_import::import_captures;
 use hexacal::measurement::capture_sim::{CaptureOptions, SimulatedCapture, simulate_captures};
@@ -158,9 +160,28 @@ fn captures_with_nothing_dropped_warn_of_no_drop() {
         ..SolverOptions::default()
     };
     let problem = Problem::new(&machine, &traces).expect("problem");
-    let id = identify(&problem, &machine, &options).expect("identify");
+    let (id, validation) = identify_validated(&problem, &machine, &options).expect("identify");
     let u = &id.uncertainty;
     assert!(u.missing.is_empty() && u.warning().is_none(), "{u:?}");
+    // The validation downdated from this identification predicts a held-out test as an
+    // identification from scratch on the other tests does (two of the fifteen: each from
+    // scratch is a whole identification from 1.6 million samples).
+    for name in ["a", "k"] {
+        let t = validation
+            .tests
+            .iter()
+            .find(|t| t.test == name)
+            .expect("held out");
+        let (rank, rms, max) = common::held_out_from_scratch(&machine, &traces, &options, name);
+        assert!(t.failed.is_none() && t.rank == rank, "{name}: {t:?}");
+        assert!(
+            (t.rms_um - rms).abs() <= 1e-3 * (1.0 + rms)
+                && (t.max_um - max).abs() <= 2e-3 * (1.0 + max),
+            "{name}: {} / {} µm against {rms} / {max} µm from scratch",
+            t.rms_um,
+            t.max_um
+        );
+    }
     let check = id.error_check(&scenario.truth).expect("error check");
     let dof = check.dof() as f64;
     assert!(

@@ -5,9 +5,64 @@
 
 mod common;
 
-use hexacal::calibration::{Problem, SolverOptions, identify, leave_one_test_out};
-use hexacal::measurement::{Scenario, Scheme, TestPlan};
+use hexacal::calibration::{Identification, Problem, SolverOptions, identify, leave_one_test_out};
+use hexacal::measurement::{Scenario, Scheme, TestPlan, TraceSet};
 use hexacal::model::{KinematicParams, Machine};
+
+/// The problem of `set` and its identification from every test.
+fn identified(
+    machine: &Machine,
+    set: &TraceSet,
+    options: &SolverOptions,
+) -> (Problem, Identification) {
+    let problem = Problem::new(machine, set).expect("problem");
+    let id = identify(&problem, machine, options).expect("identify");
+    (problem, id)
+}
+
+/// The validation from the full identification's downdated normal equations predicts each
+/// held-out test as an identification from scratch on the other tests does (both schemes that
+/// identify from the raw deviations and the centre-compensated one; noise and set-up errors as
+/// the built-in scenario has them, so the held-out solutions move by micrometres), to the
+/// nanometres that the step's second order leaves.
+#[test]
+fn downdated_validation_agrees_with_identifications_from_scratch() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    for scheme in [Scheme::Proposed, Scheme::ConvA, Scheme::ConvB] {
+        let set = common::measure_plan(
+            &machine,
+            &Scenario::builtin(),
+            scheme,
+            90,
+            plan.directions.clone(),
+        );
+        let options = SolverOptions {
+            record_traces: false,
+            ..SolverOptions::default()
+        };
+        let (problem, id) = identified(&machine, &set, &options);
+        let v = leave_one_test_out(&problem, &machine, &id, &options);
+        assert_eq!(v.tests.len(), plan.tests.len(), "{scheme:?}");
+        for t in &v.tests {
+            assert!(t.failed.is_none(), "{scheme:?} {}: {:?}", t.test, t.failed);
+            let (rank, rms, max) = common::held_out_from_scratch(&machine, &set, &options, &t.test);
+            assert_eq!(t.rank, rank, "{scheme:?} {}", t.test);
+            assert!(
+                (t.rms_um - rms).abs() <= 1e-3 * (1.0 + rms),
+                "{scheme:?} {}: RMS {} vs {rms} µm from scratch",
+                t.test,
+                t.rms_um
+            );
+            assert!(
+                (t.max_um - max).abs() <= 2e-3 * (1.0 + max),
+                "{scheme:?} {}: max {} vs {max} µm from scratch",
+                t.test,
+                t.max_um
+            );
+        }
+    }
+}
 
 #[test]
 fn noise_free_every_held_out_test_is_predicted_exactly() {
@@ -25,7 +80,9 @@ fn noise_free_every_held_out_test_is_predicted_exactly() {
         90,
         plan.directions.clone(),
     );
-    let v = leave_one_test_out(&machine, &set, &SolverOptions::default());
+    let options = SolverOptions::default();
+    let (problem, id) = identified(&machine, &set, &options);
+    let v = leave_one_test_out(&problem, &machine, &id, &options);
     assert_eq!(v.tests.len(), plan.tests.len());
     for t in &v.tests {
         assert!(t.failed.is_none(), "{}: {:?}", t.test, t.failed);
@@ -47,13 +104,8 @@ fn with_noise_held_out_tests_are_predicted_worse_than_the_fit() {
         plan.directions.clone(),
     );
     let options = SolverOptions::default();
-    let id = identify(
-        &Problem::new(&machine, &set).expect("problem"),
-        &machine,
-        &options,
-    )
-    .expect("id");
-    let v = leave_one_test_out(&machine, &set, &options);
+    let (problem, id) = identified(&machine, &set, &options);
+    let v = leave_one_test_out(&problem, &machine, &id, &options);
     assert!(
         v.tests
             .iter()

@@ -406,7 +406,7 @@ fn group_sums(
             let keep_factors = !warm.factors.is_empty();
             let mut rows = Vec::with_capacity(picked.len());
             problem
-                .predict_trace(&sub, &params, warm, keep_factors, |_, _, row| {
+                .predict_trace(&sub, &params, warm, keep_factors, true, |_, _, row| {
                     rows.push(*row)
                 })
                 .ok()?;
@@ -418,10 +418,9 @@ fn group_sums(
             let rotation = *sub.centre_pose.rotation.matrix();
             // The set-up's columns, packed in a row's place so that Conv-A's projection of the
             // centre shift treats them as it treats the rows.
-            let mut setup: Vec<ParamVector> = sub
-                .commanded_poses
-                .iter()
-                .map(|p| {
+            let mut setup: Vec<ParamVector> = (0..sub.unit.len())
+                .map(|s| {
+                    let p = sub.commanded_pose(s, problem.radius_mm);
                     let d = p.position - ball;
                     let nrm = d / d.norm();
                     let tool = rotation.transpose() * nrm;
@@ -492,7 +491,6 @@ fn subsample(t: &PreparedTrace, picked: &[usize]) -> PreparedTrace {
         theta: pick(&t.theta, picked),
         unit: pick(&t.unit, picked),
         commanded: pick(&t.commanded, picked),
-        commanded_poses: pick(&t.commanded_poses, picked),
         centre_commanded: t.centre_commanded,
         centre_pose: t.centre_pose,
     }

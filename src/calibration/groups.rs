@@ -39,9 +39,11 @@ pub(crate) fn group_traces(traces: &[PreparedTrace]) -> Vec<TraceGroup> {
 }
 
 /// For each sample of `t`, the sample of `primary` with the same command, when the two traces
-/// share the test's geometry and ball and every sample has its match.
+/// belong to one test (leave-one-test-out drops a test's groups whole), share its geometry and
+/// ball, and every sample has its match.
 fn sample_map(primary: &PreparedTrace, t: &PreparedTrace) -> Option<Vec<usize>> {
-    let same_test = primary.nominal == t.nominal
+    let same_test = primary.test == t.test
+        && primary.nominal == t.nominal
         && primary.fixed_ball == t.fixed_ball
         && primary.centre_commanded == t.centre_commanded
         && primary.theta.len() == t.theta.len();

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::TraceGroup;
 use crate::calibration::normal::{Gram, NormalMatrix};
+use crate::calibration::prepared::PreparedTrace;
 use crate::calibration::problem::{
     CalibrationError, FACTOR_CACHE_SAMPLES, Problem, TraceFit, TraceWarm,
 };
@@ -36,6 +37,8 @@ pub struct Evaluation {
     /// Per trace, in the set's order, each sample's residual and row (kept when the problem
     /// is small enough, as the factorisations are): what [`Problem::linear_step`] needs.
     pub linear: Option<Vec<LinearTrace>>,
+    /// The pass's sums per trace, in the set's order (what leave-one-test-out downdates).
+    pub(super) traces: Vec<TraceSums>,
 }
 
 /// One trace's residuals (mm) and sensitivity rows at the evaluated K.
@@ -58,44 +61,66 @@ impl LinearTrace {
         }
     }
 
-    /// Adds this trace's `Aᵀr`, `rᵀr` and largest |r| to `sums`.
-    fn accumulate(&self, sums: &mut ResidualSums) {
+    /// This trace's sums: its `AᵀA` is `normal`, and `Aᵀr` (zero without rows), `rᵀr` and the
+    /// largest |r| are summed over its samples.
+    fn sums(&self, index: usize, normal: NormalMatrix) -> TraceSums {
+        let mut sums = TraceSums {
+            index,
+            normal,
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: self.residual_mm.len(),
+        };
+        let rows = !self.rows.is_empty();
         for (s, r) in self.residual_mm.iter().enumerate() {
-            sums.gradient += self.row(s) * *r;
+            if rows {
+                sums.gradient += self.row(s) * *r;
+            }
             sums.residual_sq += r * r;
             sums.residual_max = sums.residual_max.max(r.abs());
         }
-        sums.samples += self.residual_mm.len();
+        sums
     }
-}
-
-/// What a pass sums over the samples besides `AᵀA`.
-#[derive(Clone, Debug, Default)]
-struct ResidualSums {
-    gradient: ParamVector,
-    residual_sq: f64,
-    residual_max: f64,
-    samples: usize,
 }
 
 /// One member trace's prediction.
 #[derive(Clone, Debug)]
-struct MemberPrediction {
+pub(super) struct MemberPrediction {
     /// The trace, in the set's order.
-    index: usize,
+    pub(super) index: usize,
     /// Predicted deviation per sample, mm (for Conv-A compensated as the measurement is).
-    predicted_mm: Vec<f64>,
+    pub(super) predicted_mm: Vec<f64>,
+    /// Its own `AᵀA`.
+    pub(super) normal: NormalMatrix,
     /// Its rows, shared with the group's other members (for Conv-A, projected).
     rows: Arc<Vec<ParamVector>>,
     /// For a trace that shares another's rows: that trace's sample for each of its own.
     map: Option<Arc<[usize]>>,
 }
 
+/// One trace's part of a pass.
+#[derive(Clone, Debug)]
+pub(super) struct TraceSums {
+    /// The trace, in the set's order.
+    pub(super) index: usize,
+    /// `AᵀA`.
+    pub(super) normal: NormalMatrix,
+    /// `Aᵀr`.
+    pub(super) gradient: ParamVector,
+    /// `rᵀr`, mm².
+    pub(super) residual_sq: f64,
+    /// Largest |r|, mm.
+    pub(super) residual_max: f64,
+    /// Samples.
+    pub(super) samples: usize,
+}
+
 /// One group's prediction: each member's, and their `AᵀA`.
 #[derive(Clone, Debug)]
-struct GroupPrediction {
-    normal: NormalMatrix,
-    members: Vec<MemberPrediction>,
+pub(super) struct GroupPrediction {
+    pub(super) normal: NormalMatrix,
+    pub(super) members: Vec<MemberPrediction>,
 }
 
 /// A pass's prediction at one K, before the measured values enter.
@@ -114,9 +139,9 @@ pub struct Prediction {
     keep_rows: bool,
 }
 
-/// What the fit of one group gives.
+/// What the fit of one group gives: each member's sums, and (when asked) fits and rows.
 type GroupFit = (
-    ResidualSums,
+    Vec<TraceSums>,
     Vec<(usize, TraceFit)>,
     Vec<(usize, LinearTrace)>,
 );
@@ -141,7 +166,7 @@ impl Problem {
             .par_iter()
             .zip(warm)
             .map(|(g, w)| {
-                let (p, w) = self.predict_group(g, &params, w, keep_factors)?;
+                let (p, w) = self.predict_group(g, &params, w, keep_factors, true)?;
                 let fit = self.fit_group(&p, keep_factors, want_fits);
                 Ok((p.normal, fit, w))
             })
@@ -171,7 +196,7 @@ impl Problem {
             .groups
             .par_iter()
             .zip(warm)
-            .map(|(g, w)| self.predict_group(g, &params, w, keep_factors))
+            .map(|(g, w)| self.predict_group(g, &params, w, keep_factors, true))
             .collect::<Result<_, _>>()?;
         let mut normal = NormalMatrix::zeros();
         let mut groups = Vec::with_capacity(parts.len());
@@ -220,10 +245,16 @@ impl Problem {
         want_fits: bool,
     ) -> Option<Evaluation> {
         let linear = eval.linear.as_ref()?;
-        let mut sums = ResidualSums::default();
+        let mut traces = Vec::with_capacity(linear.len());
         let mut fits = want_fits.then(Vec::new);
         let mut next = Vec::with_capacity(linear.len());
-        for ((t, measured), l) in self.traces.iter().zip(&self.measured).zip(linear) {
+        for (i, ((t, measured), l)) in self
+            .traces
+            .iter()
+            .zip(&self.measured)
+            .zip(linear)
+            .enumerate()
+        {
             let moved = LinearTrace {
                 residual_mm: l
                     .residual_mm
@@ -234,7 +265,11 @@ impl Problem {
                 rows: l.rows.clone(),
                 map: l.map.clone(),
             };
-            moved.accumulate(&mut sums);
+            let normal = eval
+                .traces
+                .get(i)
+                .map_or_else(NormalMatrix::zeros, |t| t.normal);
+            traces.push(moved.sums(i, normal));
             if let Some(f) = fits.as_mut() {
                 let predicted = measured.iter().zip(&moved.residual_mm).map(|(m, r)| m - r);
                 f.push(TraceFit::of(t, measured, predicted));
@@ -243,41 +278,63 @@ impl Problem {
         }
         let mut out = Evaluation {
             normal: eval.normal,
-            gradient: sums.gradient,
-            residual_sq: sums.residual_sq,
-            residual_max: sums.residual_max,
-            samples: sums.samples,
+            gradient: ParamVector::zeros(),
+            residual_sq: 0.0,
+            residual_max: 0.0,
+            samples: 0,
             fits,
             warm: Vec::new(),
             linear: None,
+            traces: Vec::new(),
         };
+        out.add_sums(traces);
         out.linear = Some(next);
         Some(out)
     }
 
     /// One group's prediction: the primary trace's poses are solved, every member's
-    /// deviations and rows come from them, and `AᵀA` is one product over the shared rows. For
-    /// Conv-A the primary's prediction is compensated and its rows projected first: a member
-    /// that visits the same samples in another order (the CW run of a CCW circle) has the same
+    /// deviations and rows come from them, and `AᵀA` is summed over the members. For Conv-A
+    /// the primary's prediction is compensated and its rows projected first: a member that
+    /// visits the same samples in another order (the CW run of a CCW circle) has the same
     /// least-squares circle and centre-shift projection, so it shares them; any other (a
-    /// repeated or a missing angle in measured data) compensates and projects its own.
-    fn predict_group(
+    /// repeated or a missing angle in measured data) compensates and projects its own. A
+    /// member that visits the same samples in another order has the primary's `BᵀB`; one
+    /// that repeats a sample sums its own rows. Without `want_rows`, a prediction alone: no
+    /// rows, and each `AᵀA` zero.
+    pub(super) fn predict_group(
         &self,
         g: &TraceGroup,
         params: &KinematicParams,
         warm: TraceWarm,
         keep_factors: bool,
+        want_rows: bool,
     ) -> Result<(GroupPrediction, TraceWarm), CalibrationError> {
         let primary = &self.traces[g.primary];
         let n = primary.theta.len();
         let mut predicted = Vec::with_capacity(n);
-        let mut rows = Vec::with_capacity(n);
-        let warm = self.predict_trace(primary, params, warm, keep_factors, |_, p, row| {
-            predicted.push(p);
-            rows.push(*row);
-        })?;
+        let mut rows = Vec::with_capacity(if want_rows { n } else { 0 });
+        let warm = self.predict_trace(
+            primary,
+            params,
+            warm,
+            keep_factors,
+            want_rows,
+            |_, p, row| {
+                predicted.push(p);
+                if want_rows {
+                    rows.push(*row);
+                }
+            },
+        )?;
         let compensated = self.scheme.center_compensated();
-        let mut gram = Gram::default();
+        let gram_of = |rows: &[ParamVector]| {
+            if rows.is_empty() {
+                return NormalMatrix::zeros();
+            }
+            let mut gram = Gram::default();
+            gram.add(rows, 1.0);
+            gram.normal()
+        };
         let mut members = Vec::with_capacity(1 + g.twins.len());
         let (sharing, own): (Vec<_>, Vec<_>) = g
             .twins
@@ -286,12 +343,15 @@ impl Problem {
         for (index, map) in own {
             let t = &self.traces[*index];
             let pred: Vec<f64> = map.iter().map(|&j| predicted[j]).collect();
-            let mut own_rows: Vec<ParamVector> = map.iter().map(|&j| rows[j]).collect();
-            project_centre_shift(&t.unit, &mut own_rows);
-            gram.add(&own_rows, 1.0);
+            let mut own_rows: Vec<ParamVector> = Vec::new();
+            if want_rows {
+                own_rows = map.iter().map(|&j| rows[j]).collect();
+                project_centre_shift(&t.unit, &mut own_rows);
+            }
             members.push(MemberPrediction {
                 index: *index,
                 predicted_mm: compensate_centre(&t.unit, &pred, self.radius_mm),
+                normal: gram_of(&own_rows),
                 rows: Arc::new(own_rows),
                 map: None,
             });
@@ -300,35 +360,67 @@ impl Problem {
             // Conv-A: the prediction compensated exactly as the measurement (eq. 6); the
             // sensitivity is its first-order form, the projection of the centre shift.
             predicted = compensate_centre(&primary.unit, &predicted, self.radius_mm);
-            project_centre_shift(&primary.unit, &mut rows);
+            if want_rows {
+                project_centre_shift(&primary.unit, &mut rows);
+            }
         }
         let rows = Arc::new(rows);
-        // The members sharing the primary's rows (in another order): the same `BᵀB` each.
-        gram.add(&rows, (1 + sharing.len()) as f64);
+        let primary_normal = gram_of(&rows);
         let shared = std::iter::once((g.primary, None))
             .chain(sharing.into_iter().map(|(i, m)| (*i, Some(m.clone()))));
         for (index, map) in shared {
+            let (predicted_mm, normal) = match &map {
+                None => (predicted.clone(), primary_normal),
+                Some(m) => {
+                    let normal = if is_reordering(m) || !want_rows {
+                        primary_normal
+                    } else {
+                        gram_of(&m.iter().map(|&j| rows[j]).collect::<Vec<_>>())
+                    };
+                    (m.iter().map(|&j| predicted[j]).collect(), normal)
+                }
+            };
             members.push(MemberPrediction {
                 index,
-                predicted_mm: match &map {
-                    None => predicted.clone(),
-                    Some(m) => m.iter().map(|&j| predicted[j]).collect(),
-                },
+                predicted_mm,
+                normal,
                 rows: rows.clone(),
                 map,
             });
         }
         let prediction = GroupPrediction {
-            normal: gram.normal(),
+            normal: members.iter().map(|m| m.normal).sum(),
             members,
         };
         Ok((prediction, warm))
     }
 
+    /// A pass at `k` over the groups whose primary trace `keep` selects, summed per member
+    /// trace (in no particular order), keeping no warm start: what leave-one-test-out
+    /// downdates and (without `rows`, residuals alone) predicts with.
+    pub(super) fn pass_by_trace(
+        &self,
+        k: &ParamVector,
+        rows: bool,
+        keep: &(dyn Fn(&PreparedTrace) -> bool + Sync),
+    ) -> Result<Vec<TraceSums>, CalibrationError> {
+        let params = KinematicParams::from_vector(k);
+        let parts: Vec<Vec<TraceSums>> = self
+            .groups
+            .par_iter()
+            .filter(|g| keep(&self.traces[g.primary]))
+            .map(|g| {
+                let (p, _) = self.predict_group(g, &params, TraceWarm::default(), false, rows)?;
+                Ok(self.fit_group(&p, false, false).0)
+            })
+            .collect::<Result<_, CalibrationError>>()?;
+        Ok(parts.into_iter().flatten().collect())
+    }
+
     /// One group's members fitted: residuals, their sums, and (when asked) the fits and the
     /// rows for a linear step.
     fn fit_group(&self, g: &GroupPrediction, keep_rows: bool, want_fits: bool) -> GroupFit {
-        let mut sums = ResidualSums::default();
+        let mut sums = Vec::with_capacity(g.members.len());
         let mut fits = Vec::new();
         let mut linear = Vec::new();
         for m in &g.members {
@@ -343,7 +435,7 @@ impl Problem {
                 rows: m.rows.clone(),
                 map: m.map.clone(),
             };
-            member.accumulate(&mut sums);
+            sums.push(member.sums(m.index, m.normal));
             if want_fits {
                 fits.push((
                     m.index,
@@ -355,6 +447,21 @@ impl Problem {
             }
         }
         (sums, fits, linear)
+    }
+}
+
+impl Evaluation {
+    /// Adds the traces' sums (`AᵀA` aside, which the pass sums as it predicts) and keeps
+    /// them, in the set's order.
+    fn add_sums(&mut self, mut traces: Vec<TraceSums>) {
+        traces.sort_by_key(|t| t.index);
+        for t in &traces {
+            self.gradient += t.gradient;
+            self.residual_sq += t.residual_sq;
+            self.residual_max = self.residual_max.max(t.residual_max);
+            self.samples += t.samples;
+        }
+        self.traces = traces;
     }
 }
 
@@ -384,17 +491,17 @@ fn combine(
         fits: None,
         warm,
         linear: None,
+        traces: Vec::new(),
     };
     let mut fits: Vec<(usize, TraceFit)> = Vec::new();
     let mut linear: Vec<(usize, LinearTrace)> = Vec::new();
+    let mut traces = Vec::new();
     for (sums, f, l) in parts {
-        out.gradient += sums.gradient;
-        out.residual_sq += sums.residual_sq;
-        out.residual_max = out.residual_max.max(sums.residual_max);
-        out.samples += sums.samples;
+        traces.extend(sums);
         fits.extend(f);
         linear.extend(l);
     }
+    out.add_sums(traces);
     if keep_rows {
         linear.sort_by_key(|(i, _)| *i);
         out.linear = Some(linear.into_iter().map(|(_, l)| l).collect());

@@ -30,12 +30,24 @@ pub struct PreparedTrace {
     pub unit: Vec<[f64; 2]>,
     /// Strut lengths the controller commanded at each sample, mm.
     pub commanded: Vec<[f64; STRUTS]>,
-    /// Commanded poses (warm starts for the first prediction).
-    pub commanded_poses: Vec<Pose>,
     /// Commanded strut lengths at the circle centre (where a ball set under the spindle sits).
     pub centre_commanded: [f64; STRUTS],
     /// Commanded centre pose.
     pub centre_pose: Pose,
+}
+
+impl PreparedTrace {
+    /// The commanded pose of sample `s` on a circle of `radius_mm` (the warm start of a
+    /// first prediction): the centre pose moved along the circle, its orientation kept. Made
+    /// when needed rather than stored, as a raw capture has millions of samples.
+    pub fn commanded_pose(&self, s: usize, radius_mm: f64) -> Pose {
+        let [c, d] = self.unit[s];
+        let p = self.centre_pose.position;
+        Pose {
+            position: Vector3::new(p.x + radius_mm * c, p.y + radius_mm * d, p.z),
+            rotation: self.centre_pose.rotation,
+        }
+    }
 }
 
 /// The measurement a fit uses from a trace's deviations (µm) at the angles whose `(cos θ,

@@ -168,8 +168,7 @@ impl Problem {
                 let unit: Vec<[f64; 2]> = theta.iter().map(|th| [th.cos(), th.sin()]).collect();
                 let abc = [t.orientation_deg[0], t.orientation_deg[1], 0.0];
                 let circle = circle_poses(t.center_mm, abc, radius);
-                let commanded_poses: Vec<Pose> = theta.iter().map(|&th| circle(th)).collect();
-                let commanded = commanded_poses.iter().map(|p| ctrl.command(p)).collect();
+                let commanded = theta.iter().map(|&th| ctrl.command(&circle(th))).collect();
                 let centre_pose = Pose::from_xyz_abc_deg(t.center_mm, abc);
                 let measured_mm = measured_of(set.scheme, &unit, &t.deviation_um, radius);
                 let prepared = PreparedTrace {
@@ -182,7 +181,6 @@ impl Problem {
                     theta,
                     unit,
                     commanded,
-                    commanded_poses,
                     centre_commanded: ctrl.command(&centre_pose),
                     centre_pose,
                 };
@@ -216,13 +214,15 @@ impl Problem {
     }
 
     /// Predicts one trace at `params`: calls `visit(sample, predicted deviation mm, ∂R/∂K)`
-    /// for every sample, in order, and returns what the next pass starts from.
+    /// for every sample, in order, and returns what the next pass starts from. Without
+    /// `rows` the row is not computed (a prediction alone) and `visit` sees zeros.
     pub(super) fn predict_trace(
         &self,
         t: &PreparedTrace,
         params: &KinematicParams,
         mut warm: TraceWarm,
         keep_factors: bool,
+        rows: bool,
         mut visit: impl FnMut(usize, f64, &ParamVector),
     ) -> Result<TraceWarm, CalibrationError> {
         let g = params.apply_to(&t.nominal);
@@ -243,6 +243,7 @@ impl Problem {
             forward_with_state(&g, &actual, start, factor, state, &Default::default())
         };
         // Ball set under the spindle: the reference is the model's actual centre position.
+        let zero = ParamVector::zeros();
         let (ball, ball_sens) = if self.scheme.ball_under_spindle() {
             let c = solve(&t.centre_commanded, &t.centre_pose, &mut None, &mut state)
                 .map_err(|e| fail(0.0, e))?;
@@ -254,9 +255,14 @@ impl Problem {
         };
         let n = t.theta.len();
         // What a previous pass left for this trace, if it matches; overwritten as we go.
-        let have_poses = warm.poses.len() == n;
+        // Without kept factorisations (a raw capture's millions of samples) the poses are not
+        // kept either: the previous sample's error carried to this one's command starts it as
+        // close, and the problem's memory stays that of its traces.
+        let have_poses = keep_factors && warm.poses.len() == n;
         let have_factors = warm.factors.len() == n;
-        if !have_poses {
+        if !keep_factors {
+            warm.poses = Vec::new();
+        } else if !have_poses {
             warm.poses.clear();
             warm.poses.reserve(n);
         }
@@ -273,7 +279,7 @@ impl Problem {
         for s in 0..n {
             // Warm start: this sample's pose from the previous pass; else its commanded pose
             // carrying the previous sample's error, which is micrometres from the answer.
-            let cmd = &t.commanded_poses[s];
+            let cmd = &t.commanded_pose(s, self.radius_mm);
             let start = match (have_poses, prev_error) {
                 (true, _) => warm.poses[s],
                 (false, Some((dp, dr))) => Pose {
@@ -301,14 +307,18 @@ impl Problem {
             let d = sol.pose.position - ball;
             let r = d.norm();
             let nrm = d / r;
-            let mut row = radial_row_solved(&state, lu, &nrm).ok_or_else(singular)?;
-            if let Some(bs) = &ball_sens {
-                row -= bs.transpose() * nrm;
+            if rows {
+                let mut row = radial_row_solved(&state, lu, &nrm).ok_or_else(singular)?;
+                if let Some(bs) = &ball_sens {
+                    row -= bs.transpose() * nrm;
+                }
+                visit(s, r - self.radius_mm, &row);
+            } else {
+                visit(s, r - self.radius_mm, &zero);
             }
-            visit(s, r - self.radius_mm, &row);
             if have_poses {
                 warm.poses[s] = sol.pose;
-            } else {
+            } else if keep_factors {
                 warm.poses.push(sol.pose);
             }
             prev_error = Some((
@@ -328,10 +338,17 @@ impl Problem {
             .map(|t| {
                 let mut pred = Vec::with_capacity(t.theta.len());
                 let mut rows = Vec::with_capacity(t.theta.len());
-                self.predict_trace(t, &params, TraceWarm::default(), false, |_, p, row| {
-                    pred.push(p);
-                    rows.push(*row);
-                })?;
+                self.predict_trace(
+                    t,
+                    &params,
+                    TraceWarm::default(),
+                    false,
+                    true,
+                    |_, p, row| {
+                        pred.push(p);
+                        rows.push(*row);
+                    },
+                )?;
                 Ok((pred, rows))
             })
             .collect()

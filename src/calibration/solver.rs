@@ -193,6 +193,18 @@ pub fn identify(
     check_size(problem, options)?;
     let eval = problem.evaluate(&options.prior.to_vector(), None, options.record_traces)?;
     let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
+    Ok(iterate(problem, options, eval, observability)?.0)
+}
+
+/// [`identify`], with its last pass (at the identified parameters).
+pub(crate) fn identify_with_last_pass(
+    problem: &Problem,
+    machine: &Machine,
+    options: &SolverOptions,
+) -> Result<(Identification, Evaluation), CalibrationError> {
+    check_size(problem, options)?;
+    let eval = problem.evaluate(&options.prior.to_vector(), None, options.record_traces)?;
+    let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
     iterate(problem, options, eval, observability)
 }
 
@@ -225,7 +237,7 @@ pub fn identify_reusing(
         }
     };
     let eval = problem.fit(&start.prediction, options.record_traces);
-    let id = iterate(problem, options, eval, start.observability.clone())?;
+    let (id, _) = iterate(problem, options, eval, start.observability.clone())?;
     Ok((id, start))
 }
 
@@ -242,13 +254,13 @@ fn check_size(problem: &Problem, options: &SolverOptions) -> Result<(), Calibrat
     Ok(())
 }
 
-/// The iteration from the first pass's evaluation `eval` at the prior.
+/// The iteration from the first pass's evaluation `eval` at the prior, and its last pass.
 fn iterate(
     problem: &Problem,
     options: &SolverOptions,
     mut eval: Evaluation,
     observability: Observability,
-) -> Result<Identification, CalibrationError> {
+) -> Result<(Identification, Evaluation), CalibrationError> {
     let free = options.free.count();
     let samples = problem.sample_count();
     let mut k = options.prior.to_vector();
@@ -373,7 +385,7 @@ fn iterate(
         .first()
         .map(|t| t.std_um.clone())
         .unwrap_or_else(|| vec![0.0; PARAM_COUNT]);
-    Ok(Identification {
+    let id = Identification {
         params: KinematicParams::from_vector(&k),
         converged,
         history,
@@ -400,7 +412,8 @@ fn iterate(
             },
         },
         samples,
-    })
+    };
+    Ok((id, eval))
 }
 
 impl Identification {

@@ -3,13 +3,17 @@
 //! only says how well the model explains the data it was fitted to; the held-out error says
 //! how it will do on a measurement it has not seen, which is what the machine will run.
 
+use nalgebra::{DMatrix, SymmetricEigen};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::calibration::normal::NormalMatrix;
+use crate::calibration::observability::{analyse, reduced_step};
+use crate::calibration::pass::TraceSums;
 use crate::calibration::problem::{CalibrationError, Problem};
-use crate::calibration::solver::{SolverOptions, identify};
-use crate::measurement::traces::TraceSet;
+use crate::calibration::solver::{Identification, SolverOptions, identify_with_last_pass};
 use crate::model::Machine;
+use crate::model::params::{PARAM_COUNT, ParamVector};
 
 /// One held-out test.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -38,43 +42,123 @@ pub struct Validation {
     pub rms_um: f64,
 }
 
-/// Leaves each test of `set` out in turn, identifies from the rest with `options`, and
-/// predicts the test with the result.
+/// The directions of the span of `basis` that `normal` sees: the eigenvectors of its
+/// restriction there whose singular value is at least `relative_threshold` of the largest.
+fn observable_within(
+    basis: &[ParamVector],
+    normal: &NormalMatrix,
+    relative_threshold: f64,
+) -> Vec<ParamVector> {
+    let r = basis.len();
+    let v = DMatrix::from_fn(PARAM_COUNT, r, |i, j| basis[j][i]);
+    let nd = DMatrix::from_fn(PARAM_COUNT, PARAM_COUNT, |i, j| normal[(i, j)]);
+    let eig = SymmetricEigen::new(v.transpose() * nd * &v);
+    let sigma = |k: usize| eig.eigenvalues[k].max(0.0).sqrt();
+    let smax = (0..r).map(sigma).fold(0.0, f64::max);
+    (0..r)
+        .filter(|&k| smax > 0.0 && sigma(k) >= relative_threshold * smax)
+        .map(|k| ParamVector::from_column_slice((&v * eig.eigenvectors.column(k)).as_slice()))
+        .collect()
+}
+
+/// Leaves each test of `problem` out in turn and predicts it with the identification from the
+/// rest, made from `id` (the identification from every test, with `options`) by one
+/// downdated Gauss–Newton step: the rest's normal equations are the whole pass's at `id`'s
+/// parameters less the test's own, and the step from there is the rest's solution to first
+/// order (its error is of order the step squared over the machine's lever arms, nanometres
+/// for the tens of micrometres one test moves the solution). One pass at the solution and one
+/// over each held-out test at its own solution, instead of an identification from scratch per
+/// test: a measured study's validation costs about two passes.
 pub fn leave_one_test_out(
+    problem: &Problem,
     machine: &Machine,
-    set: &TraceSet,
+    id: &Identification,
+    options: &SolverOptions,
+) -> Validation {
+    let whole = problem.pass_by_trace(&id.params.to_vector(), true, &|_| true);
+    downdated(problem, machine, id, whole, options)
+}
+
+/// [`identify`](crate::calibration::identify) and [`leave_one_test_out`] together: the
+/// validation starts from the identification's own last pass, one pass sooner.
+pub fn identify_validated(
+    problem: &Problem,
+    machine: &Machine,
+    options: &SolverOptions,
+) -> Result<(Identification, Validation), CalibrationError> {
+    let (id, last) = identify_with_last_pass(problem, machine, options)?;
+    let validation = downdated(problem, machine, &id, Ok(last.traces), options);
+    Ok((id, validation))
+}
+
+/// The validation from `whole`, the pass at `id`'s parameters summed per trace.
+fn downdated(
+    problem: &Problem,
+    machine: &Machine,
+    id: &Identification,
+    whole: Result<Vec<TraceSums>, CalibrationError>,
     options: &SolverOptions,
 ) -> Validation {
     let mut names: Vec<String> = Vec::new();
-    for t in &set.traces {
+    for t in problem.traces() {
         if !names.contains(&t.test) {
             names.push(t.test.clone());
         }
     }
-    let options = SolverOptions {
-        record_traces: false,
-        ..options.clone()
+    let k = id.params.to_vector();
+    // What the whole identification could see (analysed at the prior, as an identification
+    // from the rest would be); a deserialised one has lost its basis and is analysed again.
+    let whole_basis = match &whole {
+        Ok(w) if id.observability.basis.len() != id.observability.rank => {
+            let normal = w.iter().map(|t| t.normal).sum();
+            analyse(&normal, &options.free, machine, options.rank_threshold).basis
+        }
+        _ => id.observability.basis.clone(),
     };
     let tests: Vec<HeldOut> = names
         .par_iter()
         .map(|name| {
-            let split = |keep: bool| TraceSet {
-                traces: set
-                    .traces
-                    .iter()
-                    .filter(|t| (t.test == *name) != keep)
-                    .cloned()
-                    .collect(),
-                ..set.clone_empty()
-            };
-            let (rest, held) = (split(true), split(false));
-            let samples = held.sample_count();
+            let of_test = |i: usize| problem.traces()[i].test == *name;
+            let samples = problem
+                .traces()
+                .iter()
+                .filter(|t| t.test == *name)
+                .map(|t| t.theta.len())
+                .sum();
             let run = || -> Result<(usize, f64, f64), CalibrationError> {
-                let id = identify(&Problem::new(machine, &rest)?, machine, &options)?;
-                let e =
-                    Problem::new(machine, &held)?.evaluate(&id.params.to_vector(), None, false)?;
-                let rms = (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3;
-                Ok((id.observability.rank, rms, e.residual_max * 1e3))
+                let whole = whole.as_ref().map_err(Clone::clone)?;
+                let (mut normal, mut gradient, mut rest) =
+                    (NormalMatrix::zeros(), ParamVector::zeros(), 0usize);
+                for t in whole.iter().filter(|t| !of_test(t.index)) {
+                    normal += t.normal;
+                    gradient += t.gradient;
+                    rest += t.samples;
+                }
+                let free = options.free.count();
+                if rest < free {
+                    return Err(CalibrationError::TooFewSamples {
+                        samples: rest,
+                        free,
+                    });
+                }
+                let basis = observable_within(&whole_basis, &normal, options.rank_threshold);
+                if basis.is_empty() {
+                    return Err(CalibrationError::NothingObservable { free });
+                }
+                // The rest's solution is the prior plus its observable part: the directions the
+                // rest cannot see go back to the prior, as an identification from it leaves them.
+                let prior = options.prior.to_vector();
+                let rhs = gradient + normal * (k - prior);
+                let step = reduced_step(&basis, &normal, &rhs, 0.0).ok_or(
+                    CalibrationError::Unsolvable {
+                        condition_number: f64::INFINITY,
+                    },
+                )?;
+                let held = problem.pass_by_trace(&(prior + step), false, &|t| t.test == *name)?;
+                let sq: f64 = held.iter().map(|t| t.residual_sq).sum();
+                let max = held.iter().map(|t| t.residual_max).fold(0.0, f64::max);
+                let n: usize = held.iter().map(|t| t.samples).sum();
+                Ok((basis.len(), (sq / n.max(1) as f64).sqrt() * 1e3, max * 1e3))
             };
             match run() {
                 Ok((rank, rms_um, max_um)) => HeldOut {

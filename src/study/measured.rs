@@ -10,7 +10,7 @@
 use serde::Serialize;
 
 use crate::calibration::residual::residual_traces;
-use crate::calibration::{Problem, Validation, identify, leave_one_test_out};
+use crate::calibration::{Problem, Validation, identify_validated};
 use crate::evaluation::PositionResult;
 use crate::evaluation::metrics::circle_metrics;
 use crate::measurement::{Scenario, Scheme, TestPlan, TraceSet};
@@ -106,8 +106,7 @@ impl Study {
         let fail = |reason| StudyError::Calibration { scheme, reason };
         let problem = Problem::new(&machine, &set).map_err(fail)?;
         let solver = super::solver_for(&options.solver, &plan, &machine);
-        let id = identify(&problem, &machine, &solver).map_err(fail)?;
-        let validation = leave_one_test_out(&machine, &set, &solver);
+        let (id, validation) = identify_validated(&problem, &machine, &solver).map_err(fail)?;
         let residual = residual_traces(&machine, &set, &id.params).map_err(fail)?;
         // Per test, both directions together.
         let mut residual_rms_um: Vec<(String, f64)> = Vec::new();

@@ -188,3 +188,36 @@ pub fn for_longer_tool(pose: [f64; 6], extra_mm: f64) -> hexacal::model::Pose {
     p.position -= p.rotation * nalgebra::Vector3::z() * extra_mm;
     p
 }
+
+/// Test `name` predicted by an identification from scratch on every other test: rank, RMS
+/// and largest |measured − predicted|, µm.
+pub fn held_out_from_scratch(
+    machine: &Machine,
+    set: &hexacal::measurement::TraceSet,
+    options: &hexacal::calibration::SolverOptions,
+    name: &str,
+) -> (usize, f64, f64) {
+    let split = |held: bool| hexacal::measurement::TraceSet {
+        traces: set
+            .traces
+            .iter()
+            .filter(|t| (t.test == name) == held)
+            .cloned()
+            .collect(),
+        ..set.clone_empty()
+    };
+    let rest = split(false);
+    let problem = hexacal::calibration::Problem::new(machine, &rest).expect("problem");
+    let id = hexacal::calibration::identify(&problem, machine, options).expect("identify");
+    let residual =
+        hexacal::calibration::residual::residual_traces(machine, &split(true), &id.params)
+            .expect("residual");
+    let devs: Vec<f64> = residual
+        .traces
+        .iter()
+        .flat_map(|t| t.deviation_um.iter().copied())
+        .collect();
+    let rms = (devs.iter().map(|d| d * d).sum::<f64>() / devs.len() as f64).sqrt();
+    let max = devs.iter().map(|d| d.abs()).fold(0.0, f64::max);
+    (id.observability.rank, rms, max)
+}
