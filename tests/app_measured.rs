@@ -73,7 +73,7 @@ fn check_measured_views(h: &mut Harness<'static, HexacalApp>, folder: &std::path
     h.get_by_label("Parameters").click();
     h.run_steps(3);
     h.get_by_label_contains("measured data: no truth to show");
-    // The polar plot's traces at the last iteration are the measurement less the model.
+    // The polar plot's traces at the last iteration are the measurement less the model…
     let views = h
         .state()
         .study()
@@ -84,14 +84,20 @@ fn check_measured_views(h: &mut Harness<'static, HexacalApp>, folder: &std::path
             hexacal::scene::IterationSel::Last,
         )
         .expect("views");
+    // …with the work offset zeroed on the first position, as touching off would (each
+    // deviation moved by the offset's radial component), as every view of the test shows it.
     let v = &views[0];
-    for ((m, c), p) in v
+    let [ox, oy] = v.work_offset_mm;
+    assert!(ox != 0.0 || oy != 0.0);
+    for (((m, c), p), th) in v
         .measured_um
         .iter()
         .zip(&v.calibration_um)
         .zip(&v.predicted_um)
+        .zip(&v.theta)
     {
-        assert!((m - (c - p)).abs() < 1e-9);
+        let zeroing = (ox * th.cos() + oy * th.sin()) * 1e3;
+        assert!((m - (c - p) - zeroing).abs() < 1e-9);
     }
 }
 
@@ -143,4 +149,57 @@ fn a_trace_folder_opens_by_drop() {
         .push(std::sync::Arc::new(DroppedFolder(folder.clone())));
     wait_for_measured(&mut h);
     check_measured_views(&mut h, &folder);
+}
+
+/// A raw-capture folder takes seconds to open (1.7 million samples imported, identified,
+/// validated): the window keeps drawing meanwhile, and its status line shows a progress bar
+/// with the stage under way, stage after stage, until the measured study comes.
+#[test]
+fn a_capture_folder_opens_with_its_progress_shown() {
+    let dir = tempfile::tempdir().expect("tmp");
+    common::hexacal_ok(&["simulate", "--raw-capture", "--out", "raw"], dir.path());
+    let folder = dir.path().join("raw");
+    let mut h = harness();
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(DroppedFolder(folder.clone())));
+    let stages = [
+        "reading ",
+        "identifying from ",
+        "validating: each test predicted by the others",
+        "evaluating the model",
+    ];
+    let mut seen = Vec::new();
+    let mut frames = 0;
+    for _ in 0..3000 {
+        h.run_steps(1);
+        if h.state().study().measured.is_some() {
+            break;
+        }
+        assert!(h.state().error().is_none(), "{:?}", h.state().error());
+        frames += 1;
+        for s in stages {
+            if h.query_by_label_contains(s).is_some() && !seen.contains(&s) {
+                seen.push(s);
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(h.state().study().measured.is_some(), "the study never came");
+    // Frames were drawn while it computed, and the stages came in their order.
+    assert!(frames >= 5, "{frames} frames");
+    assert!(seen.len() >= 2, "stages seen: {seen:?}");
+    let order: Vec<usize> = seen
+        .iter()
+        .map(|s| stages.iter().position(|t| t == s).expect("a stage"))
+        .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
+    // Once it has come, the bar is gone and the status says what was opened.
+    h.run_steps(2);
+    assert!(
+        stages
+            .iter()
+            .all(|s| h.query_by_label_contains(s).is_none())
+    );
+    h.get_by_label_contains("opened in");
 }

@@ -95,12 +95,19 @@ fn iso_figures_of_a_jig_test_agree_with_table_iii_circularity() {
         .collect();
     let iso = hexacal::report::iso_230_4(&paths, study.plan.radius_mm);
     assert_eq!(iso.directions.len(), 2);
-    let metrics = study.test_metrics(Scheme::Proposed).expect("metrics");
-    let d = metrics
-        .iter()
-        .find(|(n, _)| n == "d")
-        .and_then(|(_, m)| m.clone())
+    let figure = study
+        .test_figure(
+            Scheme::Proposed,
+            "d",
+            hexacal::evaluation::IterationSel::Last,
+        )
+        .expect("figures")
         .expect("test d");
+    let (_, d) = figure
+        .directions
+        .iter()
+        .find(|(dir, _)| dir == "ccw")
+        .expect("the CCW run");
     assert!((iso.directions[0].g_um - d.circularity_um).abs() < 1e-9);
     // About the common centre, the zone of both paths is at most their zone about the nominal
     // centre widened by twice the larger centre shift.

@@ -143,7 +143,7 @@ fn the_test_list_metrics_and_paired_views_agree_with_one_view_at_a_time() {
     use hexacal::measurement::Direction;
     let s = study();
     for scheme in [Scheme::Default, Scheme::ConvB, Scheme::Proposed] {
-        let metrics = s.test_metrics(scheme).expect("metrics");
+        let metrics = s.test_figures(scheme, IterationSel::Last).expect("figures");
         assert_eq!(metrics.len(), s.plan.tests.len());
         for (name, m) in metrics
             .iter()
@@ -165,7 +165,13 @@ fn the_test_list_metrics_and_paired_views_agree_with_one_view_at_a_time() {
             };
             let one =
                 hexacal::evaluation::circle_metrics(&[&trace], s.plan.radius_mm).expect("one");
-            let m = m.as_ref().expect("metrics of the test");
+            // The test's figures hold each direction's, from the traces the view shows.
+            let f = m.as_ref().expect("figures of the test");
+            let (_, m) = f
+                .directions
+                .iter()
+                .find(|(d, _)| d == "ccw")
+                .expect("the CCW run");
             assert!(
                 (m.circularity_um - one.circularity_um).abs() < 1e-6,
                 "{scheme} {name}"

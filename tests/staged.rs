@@ -104,7 +104,10 @@ fn a_pending_scheme_is_refused_by_the_views_not_shown_as_the_uncalibrated_machin
         assert!(first.result(scheme).is_none());
         let view = first.trace_views(scheme, test, &[Direction::Ccw], IterationSel::Last);
         assert_eq!(view, Err(JigError::Pending(scheme)));
-        assert_eq!(first.test_metrics(scheme), Err(JigError::Pending(scheme)));
+        assert_eq!(
+            first.test_figures(scheme, IterationSel::Last),
+            Err(JigError::Pending(scheme))
+        );
     }
     let default = first
         .trace_views(Scheme::Default, test, &[Direction::Ccw], IterationSel::Last)
@@ -118,8 +121,8 @@ fn a_pending_scheme_is_refused_by_the_views_not_shown_as_the_uncalibrated_machin
         .expect("the uncalibrated machine's jig test");
     assert_eq!(pending_default, default);
     assert_eq!(
-        other.test_metrics(Scheme::Default),
-        first.test_metrics(Scheme::Default)
+        other.test_figures(Scheme::Default, IterationSel::Last),
+        first.test_figures(Scheme::Default, IterationSel::Last)
     );
 }
 

@@ -13,8 +13,11 @@ use crate::scene::{self, IterationSel, ViewState};
 /// What is derived from the study, kept until the study or the view it depends on changes.
 #[derive(Default)]
 pub(super) struct Caches {
-    /// Per-test summary for one (study, scheme).
-    pub(super) summary: (Option<(usize, Scheme)>, Vec<TestSummary>),
+    /// Per-test summary for one (study, scheme, iteration).
+    pub(super) summary: (
+        Option<(usize, Scheme, crate::evaluation::IterationSel)>,
+        Vec<TestSummary>,
+    ),
     /// The scene of the last (study, view).
     pub(super) scene: Option<(usize, ViewState, Arc<scene::Scene>)>,
     /// Both directions' trajectories of the last (study, test, scheme, iteration).
@@ -53,7 +56,7 @@ impl Caches {
             }
             keep
         };
-        if let (Some((k, s)), _) = &mut self.summary
+        if let (Some((k, s, _)), _) = &mut self.summary
             && !kept(k, *s)
         {
             self.summary = (None, Vec::new());

@@ -412,9 +412,15 @@ impl eframe::App for HexacalApp {
             // The frame before this one showed the new study: the edit reached every view.
             if let Some((asked, ms)) = self.update_pending.take() {
                 let total = (now - asked).as_secs_f64() * 1e3;
-                self.status = format!(
-                    "study recomputed in {ms:.0} ms; views updated {total:.0} ms after the edit"
-                );
+                self.status = match &self.study.measured {
+                    Some(m) => format!(
+                        "{} opened in {ms:.0} ms; its views shown {total:.0} ms after it was asked for",
+                        m.source
+                    ),
+                    None => format!(
+                        "study recomputed in {ms:.0} ms; views updated {total:.0} ms after the edit"
+                    ),
+                };
                 tracing::info!(target: "hexacal", "{}", self.status);
             }
             // The first frames set up the device, fonts and shaders: not the app's frame time.

@@ -61,6 +61,15 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                                 .truncate(),
                             )
                             .on_hover_text(e);
+                        } else if let Some(p) = app.worker.progress() {
+                            // A measured study takes seconds: its stage, and a bar that moves
+                            // only when a stage ends (no animation, see below).
+                            ui.add(
+                                egui::ProgressBar::new(p.fraction)
+                                    .desired_width(160.0)
+                                    .show_percentage(),
+                            );
+                            ui.add(egui::Label::new(format!("{}…", p.stage)).truncate());
                         } else if app.worker.busy() {
                             // No spinner: it repaints the window as fast as it can, which on a
                             // software rasteriser takes the cores from the study being computed.
@@ -74,31 +83,53 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
         });
 }
 
-/// Circularity and centre deviation of every test's jig measurement under a scheme's final
-/// model, computed once per study and scheme.
-fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
-    let key = (app.study_key(), app.view.scheme);
+/// Circularity and centre deviation of every test's jig test under the scheme at the iteration
+/// shown ([`crate::study::Study::test_figures`], what every view shows), computed once per
+/// study, scheme and iteration.
+pub(super) fn test_summary(app: &mut HexacalApp) -> Vec<super::TestSummary> {
+    let key = (app.study_key(), app.view.scheme, app.view.iteration);
     if app.cache.summary.0 == Some(key) {
         return app.cache.summary.1.clone();
     }
-    let rows: Vec<super::TestSummary> = match app.study.test_metrics(app.view.scheme) {
-        Ok(metrics) => metrics
-            .into_iter()
-            .map(|(name, m)| match m {
-                Some(m) => (name, m.circularity_um, m.center_deviation_um),
-                None => (name, f64::NAN, f64::NAN),
-            })
-            .collect(),
-        Err(_) => app
-            .study
-            .plan
-            .tests
-            .iter()
-            .map(|t| (t.name.clone(), f64::NAN, f64::NAN))
-            .collect(),
-    };
+    let rows: Vec<super::TestSummary> =
+        match app.study.test_figures(app.view.scheme, app.view.iteration) {
+            Ok(figures) => figures
+                .into_iter()
+                .map(|(name, f)| match f {
+                    Some(f) => (name, f.circularity_um, f.center_deviation_um),
+                    None => (name, f64::NAN, f64::NAN),
+                })
+                .collect(),
+            Err(_) => app
+                .study
+                .plan
+                .tests
+                .iter()
+                .map(|t| (t.name.clone(), f64::NAN, f64::NAN))
+                .collect(),
+        };
     app.cache.summary = (Some(key), rows.clone());
     rows
+}
+
+/// The selected test's circularity and centre deviation as the test list shows them, in words
+/// (what the plots of the test say beside their own figures).
+pub(super) fn selected_test_figures(app: &mut HexacalApp) -> String {
+    let test = app.view.test.clone();
+    let zero = app
+        .study
+        .plan
+        .evaluation
+        .positions
+        .first()
+        .cloned()
+        .unwrap_or_else(|| "—".into());
+    match test_summary(app).into_iter().find(|(n, _, _)| *n == test) {
+        Some((_, circ, cd)) if circ.is_finite() => format!(
+            "centre deviation {cd:.1} µm, circularity {circ:.1} µm (both directions, work offset zeroed at {zero})"
+        ),
+        _ => "no figures for this test".into(),
+    }
 }
 
 /// The left panel.
@@ -202,6 +233,20 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
         ui.add(egui::Slider::new(&mut app.view.angle_deg, 0.0..=360.0).text("angle °"));
         section_gap(ui);
         ui.strong("Tests");
+        ui.label(
+            egui::RichText::new(format!(
+                "jig test with {} at iteration {}, work offset zeroed at {}",
+                app.view.scheme.label(),
+                app.iteration(),
+                app.study
+                    .plan
+                    .evaluation
+                    .positions
+                    .first()
+                    .map_or("—", String::as_str)
+            ))
+            .small(),
+        );
         let summary = test_summary(app);
         // No stripes: fifteen blended row-wide fills cost more than all the text in the panel.
         egui::Grid::new("tests").show(ui, |ui| {

@@ -94,7 +94,10 @@ impl HexacalApp {
                 self.study = Arc::new(study);
                 self.inputs = inputs;
                 self.error = None;
-                self.status = format!("study recomputed in {ms:.0} ms");
+                self.status = match &self.study.measured {
+                    Some(m) => format!("{} opened in {ms:.0} ms", m.source),
+                    None => format!("study recomputed in {ms:.0} ms"),
+                };
                 self.update_pending = Some((self.worker.submitted(), ms));
                 let still_after = self.options.still_after.unwrap_or(super::STILL_AFTER);
                 self.preview_until = Some(Instant::now() + still_after);

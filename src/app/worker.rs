@@ -3,13 +3,14 @@
 //! the rest of that study is computed when the app says its frame is drawn, and given up as
 //! soon as a newer request comes.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::measurement::Scheme;
-use crate::study::{Study, StudyInputs, compute_schemes_after};
+use crate::study::progress::Progress;
+use crate::study::{Study, StudyInputs, compute_schemes_reporting};
 
 /// A study, the inputs it was computed from and its computing time (ms); or why it failed.
 pub(crate) type Outcome = Result<(Study, StudyInputs, f64), String>;
@@ -62,6 +63,8 @@ pub struct Worker {
     queued: Option<(u64, Request)>,
     /// When the newest request was made.
     submitted: Instant,
+    /// The running request's progress, with its number (a measured study reports its stages).
+    progress: Arc<Mutex<Option<(u64, Progress)>>>,
 }
 
 impl Worker {
@@ -79,6 +82,7 @@ impl Worker {
             completion_pool: None,
             queued: None,
             submitted: Instant::now(),
+            progress: Arc::default(),
         }
     }
 
@@ -159,6 +163,7 @@ impl Worker {
         self.running = true;
         let sender = self.sender.clone();
         let ctx = self.ctx.clone();
+        let slot = self.progress.clone();
         // On the study's thread pool itself, so that no other thread (one at the window's
         // priority, say) stands between its parallel parts.
         rayon::spawn(move || {
@@ -166,7 +171,13 @@ impl Worker {
             // A panic in a pool job would end the process: it becomes an error the UI shows,
             // and the study shown stays.
             let computed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                compute_schemes_after(&inputs, previous.as_deref(), &schemes)
+                let report = |p: Progress| {
+                    if let Ok(mut slot) = slot.lock() {
+                        *slot = Some((generation, p));
+                    }
+                    ctx.request_repaint();
+                };
+                compute_schemes_reporting(&inputs, previous.as_deref(), &schemes, &report)
                     .map_err(|e| e.to_string())
             }))
             .unwrap_or_else(|_| Err("the study could not be computed (internal error)".into()));
@@ -179,6 +190,18 @@ impl Worker {
     /// When the newest request was made.
     pub fn submitted(&self) -> Instant {
         self.submitted
+    }
+
+    /// The progress the running request last reported, if it is the newest and reports any
+    /// (a measured study does).
+    pub fn progress(&self) -> Option<Progress> {
+        if !self.running {
+            return None;
+        }
+        let slot = self.progress.lock().ok()?;
+        slot.as_ref()
+            .filter(|(g, _)| *g == self.generation)
+            .map(|(_, p)| p.clone())
     }
 
     /// Whether a request is running or waiting (a completion is not one).

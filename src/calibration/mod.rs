@@ -23,4 +23,7 @@ pub use problem::{CalibrationError, Problem, TraceFit};
 pub use solver::{
     Identification, IterationRecord, SolverOptions, Start, Uncertainty, identify, identify_reusing,
 };
-pub use validation::{HeldOut, Validation, identify_validated, leave_one_test_out};
+pub use validation::{
+    HeldOut, LastPass, Validation, identify_keeping_last_pass, identify_validated,
+    leave_one_test_out, validate,
+};

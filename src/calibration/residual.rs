@@ -3,7 +3,8 @@
 //! is the truth minus the model, which the fit residual `measured − predicted` shows sample by
 //! sample (to first order in that difference).
 
-use crate::calibration::problem::{CalibrationError, Problem};
+use crate::calibration::problem::{CalibrationError, Problem, TraceFit};
+use crate::calibration::solver::Identification;
 use crate::measurement::traces::TraceSet;
 use crate::model::{KinematicParams, Machine};
 
@@ -15,9 +16,24 @@ pub fn residual_traces(
 ) -> Result<TraceSet, CalibrationError> {
     let problem = Problem::new(machine, set)?;
     let eval = problem.evaluate(&params.to_vector(), None, true)?;
-    let fits = eval.fits.unwrap_or_default();
+    Ok(residual_of_fits(
+        set,
+        &eval.fits.unwrap_or_default(),
+        params,
+    ))
+}
+
+/// [`residual_traces`] under the identification of `set` itself, from the fits its last
+/// iteration recorded (no pass of its own); `None` where it recorded none.
+pub fn identification_residual(set: &TraceSet, id: &Identification) -> Option<TraceSet> {
+    let fits = id.history.last()?.traces.as_ref()?;
+    (fits.len() == set.traces.len()).then(|| residual_of_fits(set, fits, &id.params))
+}
+
+/// `set` with each deviation replaced by measured − predicted of its fit.
+fn residual_of_fits(set: &TraceSet, fits: &[TraceFit], params: &KinematicParams) -> TraceSet {
     let mut out = set.clone();
-    for (t, fit) in out.traces.iter_mut().zip(&fits) {
+    for (t, fit) in out.traces.iter_mut().zip(fits) {
         t.deviation_um = fit
             .measured_um
             .iter()
@@ -26,5 +42,5 @@ pub fn residual_traces(
             .collect();
     }
     out.controller = *params;
-    Ok(out)
+    out
 }

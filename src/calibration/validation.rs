@@ -79,15 +79,40 @@ pub fn leave_one_test_out(
     downdated(problem, machine, id, whole, options)
 }
 
-/// [`identify`](crate::calibration::identify) and [`leave_one_test_out`] together: the
-/// validation starts from the identification's own last pass, one pass sooner.
+/// An identification's last pass, summed per trace: what its validation starts from.
+#[derive(Clone, Debug)]
+pub struct LastPass(Vec<TraceSums>);
+
+/// [`identify`](crate::calibration::identify), keeping what [`validate`] needs of its last
+/// pass.
+pub fn identify_keeping_last_pass(
+    problem: &Problem,
+    machine: &Machine,
+    options: &SolverOptions,
+) -> Result<(Identification, LastPass), CalibrationError> {
+    let (id, last) = identify_with_last_pass(problem, machine, options)?;
+    Ok((id, LastPass(last.traces)))
+}
+
+/// [`leave_one_test_out`] from the identification's own last pass, one pass sooner.
+pub fn validate(
+    problem: &Problem,
+    machine: &Machine,
+    id: &Identification,
+    last: LastPass,
+    options: &SolverOptions,
+) -> Validation {
+    downdated(problem, machine, id, Ok(last.0), options)
+}
+
+/// [`identify_keeping_last_pass`] and [`validate`] together.
 pub fn identify_validated(
     problem: &Problem,
     machine: &Machine,
     options: &SolverOptions,
 ) -> Result<(Identification, Validation), CalibrationError> {
-    let (id, last) = identify_with_last_pass(problem, machine, options)?;
-    let validation = downdated(problem, machine, &id, Ok(last.traces), options);
+    let (id, last) = identify_keeping_last_pass(problem, machine, options)?;
+    let validation = validate(problem, machine, &id, last, options);
     Ok((id, validation))
 }
 

@@ -263,11 +263,12 @@ pub fn reproduced(study: &Study, as_json: bool) -> Result<()> {
         }
     }
     let table = hexacal::report::table3(study);
+    let _ = writeln!(out, "\n{}", table.note());
     for section in &table.sections {
         let _ = writeln!(out, "\n{}", section.title);
         let _ = write!(out, "{:<5}", "pos");
-        for s in &table.schemes {
-            let _ = write!(out, " {:^18}", s.label());
+        for col in 0..table.schemes.len() {
+            let _ = write!(out, " {:^18}", table.heading(col));
         }
         let _ = writeln!(out);
         for row in section.rows.iter().chain([&section.mean, &section.max]) {

@@ -4,8 +4,6 @@
 //! model's prediction of it; and every test's circularity and centre deviation under a model.
 //! Views and reports read these; nothing here draws.
 
-use rayon::prelude::*;
-
 use crate::calibration::Identification;
 use crate::evaluation::metrics::{TraceMetrics, circle_metrics};
 use crate::measurement::ballbar::{SamplingOptions, SimulationError, simulate};
@@ -96,74 +94,12 @@ pub(crate) fn offset_of(m: &TraceMetrics) -> [f64; 2] {
 }
 
 impl Experiment<'_> {
-    fn unknown_test(&self, name: &str) -> JigError {
+    /// The error for a test the plan does not have.
+    pub(crate) fn unknown_test(&self, name: &str) -> JigError {
         JigError::UnknownTest {
             name: name.to_string(),
             known: self.plan.test_names().join(", "),
         }
-    }
-
-    /// The jig views of `test` in each of `directions` at `iteration` of `calibration` (the
-    /// scheme's traces and identification; `None` for the uncalibrated machine). A view in one
-    /// direction zeroes its work offset on the reference position run in that direction, so
-    /// the reference reads 0 in every view, as Table III's first row does.
-    pub fn trace_views(
-        &self,
-        calibration: Option<(&TraceSet, &Identification)>,
-        test: &str,
-        directions: &[Direction],
-        iteration: IterationSel,
-    ) -> Result<Vec<TraceView>, JigError> {
-        let resolved = self
-            .plan
-            .resolve(test)
-            .ok_or_else(|| self.unknown_test(test))?;
-        let mut views: Vec<TraceView> = directions
-            .iter()
-            .map(|&direction| calibration_view(calibration, test, direction, iteration))
-            .collect();
-        let params = views.first().map_or(KinematicParams::zero(), |v| v.params);
-        let offsets = self.reference_offsets_mm(&params, directions)?;
-        for ((view, &direction), offset) in views.iter_mut().zip(directions).zip(offsets) {
-            let mut t = resolved.clone();
-            t.work_offset_mm = offset;
-            view.work_offset_mm = offset;
-            let set = self.jig_run(&params, &t, &[direction])?;
-            if let Some(trace) = set.traces.first() {
-                view.theta = trace.angles_deg.iter().map(|a| a.to_radians()).collect();
-                view.measured_um = trace.deviation_um.clone();
-            }
-        }
-        Ok(views)
-    }
-
-    /// Circularity and centre deviation of every test's jig circle (CCW) with the controller on
-    /// `params`, in plan order; `None` for a test that cannot be run or measured. The tests are
-    /// run side by side, with one reference run for the work offset.
-    pub fn test_metrics(
-        &self,
-        params: &KinematicParams,
-    ) -> Result<Vec<(String, Option<TraceMetrics>)>, JigError> {
-        let offset = self
-            .reference_offsets_mm(params, &[Direction::Ccw])?
-            .pop()
-            .unwrap_or([0.0, 0.0]);
-        let tests = self.plan.resolved_tests();
-        Ok(tests
-            .par_iter()
-            .map(|t| {
-                let mut t = t.clone();
-                t.work_offset_mm = offset;
-                let metrics = self
-                    .jig_run(params, &t, &[Direction::Ccw])
-                    .ok()
-                    .and_then(|set| {
-                        let trace = set.traces.first()?;
-                        circle_metrics(&[trace], self.plan.radius_mm)
-                    });
-                (t.name.clone(), metrics)
-            })
-            .collect())
     }
 
     /// The jig test `t` in each of `directions` with the controller on `params`, measured as
@@ -190,41 +126,61 @@ impl Experiment<'_> {
         )
     }
 
-    /// Per direction, the work offset of [`work_offset_mm`] on the plan's first evaluation
-    /// position run in that direction, mm; zero without one.
-    fn reference_offsets_mm(
+    /// Every test's jig circle in the plan's directions with the controller on `params`: the
+    /// evaluation positions first, in their order, then the plan's other tests, drawn from
+    /// `stream` as Section IV's re-measurement draws them (so that the positions' traces are
+    /// Table III's own), with the work offset zeroed by Table III's rule (the first position's
+    /// centre, both directions together, measured first without an offset). With the tests in
+    /// that order.
+    pub fn jig_set(
         &self,
         params: &KinematicParams,
-        directions: &[Direction],
-    ) -> Result<Vec<[f64; 2]>, JigError> {
-        let Some(first) = self
+        stream: u64,
+    ) -> Result<(TraceSet, Vec<ResolvedTest>, [f64; 2]), JigError> {
+        let sampling = SamplingOptions::standard(self.plan);
+        let mut tests: Vec<ResolvedTest> = self
             .plan
             .evaluation
             .positions
-            .first()
-            .and_then(|n| self.plan.resolve(n))
-        else {
-            return Ok(vec![[0.0, 0.0]; directions.len()]);
-        };
-        let reference = self.jig_run(params, &first, directions)?;
-        Ok(directions
             .iter()
-            .map(|d| {
-                reference
-                    .traces
-                    .iter()
-                    .find(|t| t.direction == *d)
-                    .and_then(|t| work_offset_mm(&[t], self.plan.radius_mm))
-                    .unwrap_or([0.0, 0.0])
-            })
-            .collect())
+            .filter_map(|n| self.plan.resolve(n))
+            .collect();
+        for t in self.plan.resolved_tests() {
+            if !tests.iter().any(|u| u.name == t.name) {
+                tests.push(t);
+            }
+        }
+        let run = |tests: &[ResolvedTest]| {
+            simulate(
+                self.machine,
+                self.plan,
+                tests,
+                self.scenario,
+                Scheme::Proposed,
+                params,
+                &sampling,
+                stream,
+            )
+        };
+        let offset = match self.plan.evaluation.positions.is_empty() {
+            true => [0.0, 0.0],
+            false => {
+                let raw = run(&tests[..1])?;
+                let traces: Vec<&Trace> = raw.traces.iter().collect();
+                work_offset_mm(&traces, self.plan.radius_mm).unwrap_or([0.0, 0.0])
+            }
+        };
+        for t in &mut tests {
+            t.work_offset_mm = offset;
+        }
+        Ok((run(&tests)?, tests, offset))
     }
 }
 
 /// The calibration side of a view: the scheme's measurement of the test and the model's
 /// prediction at the iteration (nothing for the uncalibrated machine), and that iteration's
 /// parameters.
-fn calibration_view(
+pub(crate) fn calibration_view(
     calibration: Option<(&TraceSet, &Identification)>,
     test: &str,
     direction: Direction,

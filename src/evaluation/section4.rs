@@ -99,7 +99,10 @@ fn mean(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-fn position_results(set: &TraceSet, tests: &[ResolvedTest]) -> Vec<PositionResult> {
+/// Table III's figures of each of `tests` measured in `set` (both directions together for the
+/// centre, the larger direction's circularity), in their order: the one function every view of
+/// a test's figures uses.
+pub fn position_results(set: &TraceSet, tests: &[ResolvedTest]) -> Vec<PositionResult> {
     // Positions side by side (in order in the result): the fits are a fair part of the work.
     tests
         .par_iter()

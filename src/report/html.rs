@@ -11,10 +11,10 @@ use std::fmt::Write as _;
 
 use base64::Engine as _;
 
-use super::html_parts::{esc, figures_table, heat_colour, verdict};
+use super::html_parts::{esc, heat_colour, verdict};
+use super::html_tests::tests_part;
 use crate::input::InputFile;
 use crate::measurement::Scheme;
-use crate::measurement::plan::Direction;
 use crate::report::{VerifyReport, fmt_1};
 use crate::study::Study;
 
@@ -211,14 +211,15 @@ fn table3_part(h: &mut String, study: &Study) {
          <p>µm; each cell is this study's value, the paper's beside it in grey; ★ marks the \
          best of its row at the shown precision (ties all marked).</p>\n",
     );
+    let _ = writeln!(h, "<p>{}</p>", esc(&t.note()));
     for s in &t.sections {
         let _ = write!(
             h,
             "<h3>{}</h3>\n<table class=\"num t3\"><tr><th>pos</th>",
             esc(s.title)
         );
-        for sc in &t.schemes {
-            let _ = write!(h, "<th>{}</th>", sc.label());
+        for col in 0..t.schemes.len() {
+            let _ = write!(h, "<th>{}</th>", esc(&t.heading(col)));
         }
         h.push_str("</tr>\n");
         for row in s.rows.iter().chain([&s.mean, &s.max]) {
@@ -342,67 +343,6 @@ fn montecarlo_part(h: &mut String, inputs: &ReportInputs) {
         );
     }
     h.push_str("</table>\n</section>\n");
-}
-
-fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme) {
-    let _ = write!(
-        h,
-        "<section id=\"tests\">\n<h2>The tests: polar plots, ISO 230-4 and diagnostics</h2>\n<p>\
-         Per test: the four schemes' jig tests at one scale (Fig. 6), {} alone at its own \
-         scale, its ISO 230-4 figures, and the parameters that drive the uncalibrated error, \
-         largest first (each one's contribution to the radial deviation, from {}'s \
-         identification).</p>\n",
-        scheme.label(),
-        scheme.label()
-    );
-    for t in &inputs.tests {
-        let _ = write!(
-            h,
-            "<article class=\"test\" id=\"test-{0}\">\n<h3>Test {0}</h3>\n<div class=\"pair\">",
-            esc(&t.test)
-        );
-        image(h, &t.schemes, "half");
-        image(h, &t.polar, "half");
-        h.push_str("</div>\n<div class=\"pair\">");
-        if let Ok(views) = study.trace_views(
-            scheme,
-            &t.test,
-            &[Direction::Ccw, Direction::Cw],
-            crate::evaluation::IterationSel::Last,
-        ) {
-            let paths: Vec<(Direction, &[f64], &[f64])> = [Direction::Ccw, Direction::Cw]
-                .into_iter()
-                .zip(&views)
-                .map(|(d, v)| (d, &v.theta[..], &v.measured_um[..]))
-                .collect();
-            figures_table(h, &crate::report::iso_230_4(&paths, study.plan.radius_mm));
-        }
-        match crate::report::diagnostics(study, scheme, &t.test, Direction::Ccw) {
-            Ok(d) => {
-                h.push_str(
-                    "<table class=\"num diag\"><tr><th>parameter</th><th>RMS µm</th>\
-                     <th>centre</th><th>form</th><th>share</th></tr>\n",
-                );
-                for c in d.contributions.iter().take(6) {
-                    let _ = writeln!(
-                        h,
-                        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.0} %</td></tr>",
-                        esc(&c.parameter),
-                        fmt_1(c.rms_um),
-                        fmt_1(c.centre_um),
-                        fmt_1(c.form_um),
-                        c.share_pct
-                    );
-                }
-                h.push_str("</table>");
-            }
-            Err(e) => {
-                let _ = write!(h, "<p>No diagnostics: {}</p>", esc(&e.to_string()));
-            }
-        }
-        h.push_str("</div>\n</article>\n");
-    }
-    h.push_str("</section>\n");
 }
 
 fn views_part(h: &mut String, inputs: &ReportInputs) {

@@ -11,6 +11,7 @@ pub mod diagnostics;
 pub mod fig7;
 pub mod html;
 mod html_parts;
+mod html_tests;
 pub mod iso;
 pub mod json;
 pub mod parameters;

@@ -50,6 +50,10 @@ pub struct Table3Section {
 pub struct Table3 {
     /// The columns.
     pub schemes: Vec<Scheme>,
+    /// Per column, whether it is predicted rather than measured: in a study of measured data,
+    /// the schemes simulated on the identified model (noise-free, so with no instrument noise
+    /// floor). A predicted cell is never ranked against a measured one.
+    pub predicted: Vec<bool>,
     /// (a), (b), (c).
     pub sections: Vec<Table3Section>,
 }
@@ -64,6 +68,15 @@ type SectionSpec<'a> = (&'static str, &'static str, Metric, &'a Vec<[f64; 4]>, u
 pub fn table3(study: &Study) -> Table3 {
     let paper = PaperTable3::published();
     let schemes: Vec<Scheme> = study.results.iter().map(|r| r.scheme).collect();
+    let predicted: Vec<bool> = schemes
+        .iter()
+        .map(|s| {
+            study.measured.as_ref().is_some_and(|m| {
+                !(m.table_from_measurement && (*s == Scheme::Default || *s == m.scheme))
+            })
+        })
+        .collect();
+    let marked = |row: Table3Row| marked(row, &predicted);
     let specs: [SectionSpec<'_>; 3] = [
         (
             "a",
@@ -160,7 +173,37 @@ pub fn table3(study: &Study) -> Table3 {
             }
         })
         .collect();
-    Table3 { schemes, sections }
+    Table3 {
+        schemes,
+        predicted,
+        sections,
+    }
+}
+
+impl Table3 {
+    /// Column `col`'s heading: the scheme, marked where it is predicted.
+    pub fn heading(&self, col: usize) -> String {
+        let label = self.schemes.get(col).map_or("?", |s| s.label());
+        match self.predicted.get(col).copied().unwrap_or(false) {
+            true => format!("{label} (predicted)"),
+            false => label.to_string(),
+        }
+    }
+
+    /// What the table is, in a sentence: which iteration, and which columns are predictions.
+    pub fn note(&self) -> String {
+        let mut s = String::from(
+            "Each scheme's jig tests after its last iteration (Section IV's re-measurement): a \
+             position's row is its figures in the test list at the last iteration.",
+        );
+        if self.predicted.iter().any(|p| *p) {
+            s.push_str(
+                " Columns marked (predicted) are simulated on the identified model with no \
+                 instrument noise (no noise floor): they are not ranked against the measured ones.",
+            );
+        }
+        s
+    }
 }
 
 /// The paper's column of a scheme.
@@ -168,18 +211,22 @@ fn scheme_column(s: Scheme) -> Option<usize> {
     Some(s.index())
 }
 
-/// `row` with its best cells marked: the smallest magnitude at the shown precision (0.1 µm).
-fn marked(mut row: Table3Row) -> Table3Row {
+/// `row` with its best cells marked: the smallest magnitude at the shown precision (0.1 µm),
+/// among the measured columns where `predicted` marks some as predictions.
+fn marked(mut row: Table3Row, predicted: &[bool]) -> Table3Row {
     let shown = |v: f64| (v.abs() * 10.0).round();
+    let ranked = |col: usize| !predicted.get(col).copied().unwrap_or(false);
     let best = row
         .cells
         .iter()
-        .filter_map(|c| c.value_um)
+        .enumerate()
+        .filter(|(col, _)| ranked(*col))
+        .filter_map(|(_, c)| c.value_um)
         .filter(|v| v.is_finite())
         .map(shown)
         .fold(f64::INFINITY, f64::min);
-    for c in &mut row.cells {
-        c.best = c.value_um.is_some_and(|v| shown(v) == best);
+    for (col, c) in row.cells.iter_mut().enumerate() {
+        c.best = ranked(col) && c.value_um.is_some_and(|v| shown(v) == best);
     }
     row
 }

@@ -177,6 +177,9 @@ pub struct SceneFacts {
     pub center_offset_um: Vec2,
     /// Largest |ΔR| of the shown trajectory, µm.
     pub peak_error_um: f32,
+    /// The test's centre deviation (both directions, work offset zeroed at the first
+    /// position: [`Study::test_figure`], as every view shows it), µm; NaN when unknown.
+    pub center_deviation_um: f32,
     /// The iteration shown (0 = prior).
     pub iteration: usize,
     /// Number of iterations available after the prior.

@@ -123,6 +123,11 @@ pub(super) fn add_overlays(
     scene.facts.iteration = t.iteration;
     scene.facts.iterations = t.iterations;
     scene.facts.peak_error_um = t.measured_um.iter().fold(0.0f64, |a, v| a.max(v.abs())) as f32;
+    scene.facts.center_deviation_um = study
+        .test_figure(view.scheme, &test.name, view.iteration)
+        .ok()
+        .flatten()
+        .map_or(f32::NAN, |f| f.center_deviation_um as f32);
     let pts2: Vec<[f64; 2]> = t
         .theta
         .iter()
@@ -264,9 +269,15 @@ fn add_text(
         ),
         (
             format!(
-                "jig test: peak |ΔR| {:.1} µm · centre deviation {:.1} µm (offset zeroed at a) · ×{}",
+                "jig test: peak |ΔR| {:.1} µm · centre deviation {:.1} µm (CCW + CW, zeroed at {}) · ×{}",
                 scene.facts.peak_error_um,
-                scene.facts.center_offset_um.length(),
+                scene.facts.center_deviation_um,
+                study
+                    .plan
+                    .evaluation
+                    .positions
+                    .first()
+                    .map_or("—", String::as_str),
                 fmt_um(m)
             ),
             15.0,
@@ -304,7 +315,7 @@ fn add_text(
     if view.layers.centre_arrow {
         entries.push((
             ARROW_COLOUR,
-            "centre deviation (least-squares centre)".into(),
+            "least-squares centre of the shown direction".into(),
         ));
     }
     if view.layers.reference_circle {

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use crate::input::InputError;
 use crate::measurement::{Scenario, Scheme, TestPlan};
 use crate::model::Machine;
+use crate::study::progress::{ProgressFn, report};
 use crate::study::{Study, StudyError, StudyOptions};
 
 /// The files of a study.
@@ -84,9 +85,25 @@ pub fn compute_schemes_after(
     previous: Option<&Study>,
     schemes: &[Scheme],
 ) -> Result<Study, LoadError> {
+    compute_schemes_reporting(inputs, previous, schemes, &|_| {})
+}
+
+/// [`compute_schemes_after`], telling `progress` each stage of a measured study (a simulated
+/// one takes milliseconds and reports nothing).
+pub fn compute_schemes_reporting(
+    inputs: &StudyInputs,
+    previous: Option<&Study>,
+    schemes: &[Scheme],
+    progress: ProgressFn<'_>,
+) -> Result<Study, LoadError> {
     let machine = inputs.machine()?;
     let plan = inputs.plan()?;
     if let Some(dir) = &inputs.traces {
+        report(
+            progress,
+            format!("reading {}", dir.display()),
+            super::measured::STAGES[0],
+        );
         let (set, _) = crate::measurement::folder::read_measurement(
             dir,
             &machine,
@@ -95,7 +112,9 @@ pub fn compute_schemes_after(
         )?;
         let options = StudyOptions::standard(&plan);
         let source = format!("{} traces in {}", set.scheme.label(), dir.display());
-        return Ok(Study::from_measured(machine, plan, set, source, &options)?);
+        return Ok(Study::from_measured(
+            machine, plan, set, source, &options, progress,
+        )?);
     }
     let scenario = inputs.scenario()?;
     let options = StudyOptions::standard(&plan);

@@ -9,13 +9,18 @@
 
 use serde::Serialize;
 
-use crate::calibration::residual::residual_traces;
-use crate::calibration::{Problem, Validation, identify_validated};
+use crate::calibration::residual::{identification_residual, residual_traces};
+use crate::calibration::{Problem, Validation, identify_keeping_last_pass, validate};
 use crate::evaluation::PositionResult;
-use crate::evaluation::metrics::circle_metrics;
 use crate::measurement::{Scenario, Scheme, TestPlan, TraceSet};
 use crate::model::{KinematicParams, Machine};
+use crate::study::progress::{ProgressFn, report};
 use crate::study::{Study, StudyError, StudyOptions};
+
+/// Where each stage of a measured study starts, as a fraction of the whole: the import, the
+/// identification, the validation and the evaluation (from their times on the built-in
+/// study's 15 raw captures: about 1.0, 1.3, 0.5 and 0.5 s).
+pub const STAGES: [f32; 4] = [0.0, 0.3, 0.7, 0.85];
 
 /// What a measured study knows beyond a simulated one.
 #[derive(Clone, Debug, Serialize)]
@@ -37,61 +42,6 @@ pub struct Measured {
     pub residual: TraceSet,
 }
 
-/// Table III positions of a jig trace set, centre deviation zeroed at the first position.
-fn positions(set: &TraceSet, plan: &TestPlan) -> Vec<PositionResult> {
-    // Per position: both directions' circle together (its centre), and each alone.
-    let fitted: Vec<(PositionResult, [f64; 2])> = plan
-        .evaluation
-        .positions
-        .iter()
-        .filter_map(|name| {
-            let traces: Vec<_> = set.traces.iter().filter(|t| &t.test == name).collect();
-            let all = circle_metrics(&traces, set.radius_mm)?;
-            let dirs: Vec<(String, crate::evaluation::TraceMetrics)> = traces
-                .iter()
-                .filter_map(|t| {
-                    Some((
-                        t.direction.as_str().to_string(),
-                        circle_metrics(&[t], set.radius_mm)?,
-                    ))
-                })
-                .collect();
-            let circularity_um = dirs
-                .iter()
-                .map(|(_, m)| m.circularity_um)
-                .fold(0.0, f64::max);
-            let position = PositionResult {
-                test: name.clone(),
-                center_deviation_um: all.center_deviation_um,
-                center_deviation_raw_um: all.center_deviation_um,
-                mean_radial_um: all.mean_radial_um,
-                circularity_um,
-                bidirectional_g_um: all.circularity_um,
-                f_max_um: all.f_max_um,
-                f_min_um: all.f_min_um,
-                directions: dirs,
-            };
-            Some((position, all.center_offset_um))
-        })
-        .collect();
-    // Table III's rule: the work offset zeroes the first position's centre.
-    let zero = plan
-        .evaluation
-        .positions
-        .first()
-        .and_then(|first| fitted.iter().find(|(p, _)| &p.test == first))
-        .map(|(_, c)| *c);
-    fitted
-        .into_iter()
-        .map(|(mut p, c)| {
-            if let Some(z) = zero {
-                p.center_deviation_um = (c[0] - z[0]).hypot(c[1] - z[1]);
-            }
-            p
-        })
-        .collect()
-}
-
 impl Study {
     /// The study of `set`, measured on `machine` following `plan`; `source` says where it came
     /// from.
@@ -101,13 +51,34 @@ impl Study {
         set: TraceSet,
         source: String,
         options: &StudyOptions,
+        progress: ProgressFn<'_>,
     ) -> Result<Self, StudyError> {
         let scheme = set.scheme;
         let fail = |reason| StudyError::Calibration { scheme, reason };
+        report(
+            progress,
+            format!("identifying from {} samples", set.sample_count()),
+            STAGES[1],
+        );
         let problem = Problem::new(&machine, &set).map_err(fail)?;
         let solver = super::solver_for(&options.solver, &plan, &machine);
-        let (id, validation) = identify_validated(&problem, &machine, &solver).map_err(fail)?;
-        let residual = residual_traces(&machine, &set, &id.params).map_err(fail)?;
+        let (id, last) = identify_keeping_last_pass(&problem, &machine, &solver).map_err(fail)?;
+        report(
+            progress,
+            "validating: each test predicted by the others",
+            STAGES[2],
+        );
+        let validation = validate(&problem, &machine, &id, last, &solver);
+        drop(problem);
+        report(
+            progress,
+            "evaluating the model: jig tests, Table III",
+            STAGES[3],
+        );
+        let residual = match identification_residual(&set, &id) {
+            Some(r) => r,
+            None => residual_traces(&machine, &set, &id.params).map_err(fail)?,
+        };
         // Per test, both directions together.
         let mut residual_rms_um: Vec<(String, f64)> = Vec::new();
         for t in &residual.traces {
@@ -134,12 +105,6 @@ impl Study {
                 r.model = id.params;
                 // What the simulated identification prepared is not this one's.
                 r.reuse = None;
-                if from_measurement {
-                    r.evaluation.positions = positions(&residual, &study.plan);
-                }
-            }
-            if r.scheme == Scheme::Default && from_measurement {
-                r.evaluation.positions = positions(&set, &study.plan);
             }
         }
         study.measured = Some(Measured {
@@ -150,6 +115,33 @@ impl Study {
             table_from_measurement: from_measurement,
             residual,
         });
+        if from_measurement {
+            // Default's and the scheme's Table III are the measurement's own figures, as every
+            // view of a test shows them.
+            for s in [Scheme::Default, scheme] {
+                let figures = study
+                    .test_figures(s, crate::evaluation::IterationSel::Last)
+                    .map_err(|e| StudyError::Jig {
+                        scheme: s,
+                        reason: e,
+                    })?;
+                let positions: Vec<PositionResult> = study
+                    .plan
+                    .evaluation
+                    .positions
+                    .iter()
+                    .filter_map(|p| {
+                        figures
+                            .iter()
+                            .find(|(name, _)| name == p)
+                            .and_then(|(_, f)| f.clone())
+                    })
+                    .collect();
+                if let Some(r) = study.results.iter_mut().find(|r| r.scheme == s) {
+                    r.evaluation.positions = positions;
+                }
+            }
+        }
         Ok(study)
     }
 }

@@ -2,13 +2,17 @@
 //! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
 
 pub mod design;
+mod figures;
 mod inputs;
 mod measured;
 pub mod montecarlo;
+pub mod progress;
 mod views;
 
+pub use figures::JigSet;
 pub use inputs::{
-    LoadError, StudyInputs, compute_schemes_after, compute_study, compute_study_after,
+    LoadError, StudyInputs, compute_schemes_after, compute_schemes_reporting, compute_study,
+    compute_study_after,
 };
 pub use measured::Measured;
 
@@ -43,6 +47,14 @@ pub enum StudyError {
         scheme: Scheme,
         /// Why.
         reason: CalibrationError,
+    },
+    /// A scheme's jig tests could not be made.
+    #[error("{scheme}: {reason}")]
+    Jig {
+        /// Scheme.
+        scheme: Scheme,
+        /// Why.
+        reason: crate::evaluation::JigError,
     },
 }
 
@@ -132,6 +144,9 @@ pub struct Study {
     /// What the schemes not computed yet need; `None` once every scheme is.
     #[serde(skip)]
     rest: Option<Arc<Rest>>,
+    /// The jig sets made from it (see [`Study::jig_set`]).
+    #[serde(skip)]
+    jig_cache: figures::JigCache,
 }
 
 /// What a study of some schemes keeps for the others (see [`Study::run_schemes_after`]).
@@ -261,6 +276,7 @@ impl Study {
             measured: None,
             reachable_at: samples,
             rest: None,
+            jig_cache: Default::default(),
         };
         // Nothing cancels these: every scheme asked for is computed.
         study.results = study

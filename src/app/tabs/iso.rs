@@ -25,6 +25,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         app.iteration(),
         app.study.plan.radius_mm
     ));
+    ui.label(crate::app::panel::selected_test_figures(app));
     egui::Grid::new("iso")
         .striped(true)
         .num_columns(3)

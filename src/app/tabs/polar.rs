@@ -58,6 +58,9 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             app.iteration()
         ),
     });
+    if schemes.is_none() {
+        ui.label(crate::app::panel::selected_test_figures(app));
+    }
     if peak > 4.0 * div {
         ui.colored_label(
             ui.visuals().warn_fg_color,

@@ -9,13 +9,14 @@ use crate::report::fmt_1;
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let table = crate::report::table3(&app.study);
     ui.label("Table III after each scheme's calibration: this study | the paper (µm); ★ best of the row.");
+    ui.label(RichText::new(table.note()).small());
     egui::ScrollArea::vertical().show(ui, |ui| {
         for section in &table.sections {
             ui.strong(section.title);
             egui::Grid::new(section.key).show(ui, |ui| {
                 ui.label("pos");
-                for s in &table.schemes {
-                    let text = RichText::new(s.label());
+                for (col, s) in table.schemes.iter().enumerate() {
+                    let text = RichText::new(table.heading(col));
                     ui.label(if *s == app.view.scheme {
                         text.strong().underline()
                     } else {
