@@ -17,15 +17,25 @@ fn a_model_equal_to_the_truth_has_no_error_anywhere() {
         params: &study.scenario.truth,
         platform: &zero_dp,
     };
-    let map = workspace_map(&study.machine, &study.scenario.truth, Some(&truth), None);
+    let map = workspace_map(
+        &study.machine,
+        &study.plan,
+        &study.scenario.truth,
+        Some(&truth),
+        None,
+    );
     assert!(map.points.len() > 100, "{} points", map.points.len());
     let worst = map.worst_um.expect("a truth");
     assert!(worst < 1e-6, "{worst} µm");
     assert!(map.worst_sigma_um.is_none());
 }
 
+/// With the work offset zeroed at each tool's first test, the error at a point is the tip
+/// sensitivity times the parameter error there less the same at the reference, to first order,
+/// for every tool and orientation of the plan; Proposed's blind common Z shift is in the
+/// offset, stated apart, and not in the map.
 #[test]
-fn the_error_is_the_tip_sensitivity_times_the_parameter_error() {
+fn the_zeroed_error_is_the_tip_sensitivity_times_the_parameter_error() {
     let study = common::builtin_study();
     let zero_dp = PlatformErrors::default();
     let truth = Truth {
@@ -36,29 +46,78 @@ fn the_error_is_the_tip_sensitivity_times_the_parameter_error() {
         let r = study.result(scheme).expect("scheme");
         let map = workspace_map(
             &study.machine,
+            &study.plan,
             &r.model,
             Some(&truth),
-            r.identification.as_ref().map(|id| &id.uncertainty),
+            r.identification.as_ref(),
+        );
+        assert!(
+            map.tools_mm.len() >= 2 && map.orientations_deg.len() >= 3,
+            "{map:?}"
         );
         let dk = study.scenario.truth.to_vector() - r.model.to_vector();
-        let tool = study.machine.workspace.reference_tool_mm;
-        let geometry = r.model.apply_to(&study.machine.geometry(tool));
-        for p in map.points.iter().step_by(17) {
-            let pose = Pose::from_xyz_abc_deg(p.xyz_mm, [0.0; 3]);
-            let j = tip_sensitivity(&geometry, &pose).expect("a regular pose");
-            let linear = j * dk * 1e3;
-            let e = p.error_um.expect("a truth");
-            for k in 0..3 {
-                assert!(
-                    (e[k] - linear[k]).abs() < 0.01 * linear.norm() + 0.05,
-                    "{scheme} at {:?}: {e:?} µm against {linear:?} µm to first order",
-                    p.xyz_mm
-                );
+        let mut checked = 0;
+        for o in &map.offsets {
+            let geometry = r.model.apply_to(&study.machine.geometry(o.tool_mm));
+            let reference = study
+                .plan
+                .resolve(&o.reference)
+                .expect("test")
+                .center_pose();
+            let j0 = tip_sensitivity(&geometry, &reference).expect("a regular pose");
+            for p in map
+                .points
+                .iter()
+                .filter(|p| p.tool_mm == o.tool_mm)
+                .step_by(13)
+            {
+                let pose = Pose::from_xyz_abc_deg(p.xyz_mm, [p.ab_deg[0], p.ab_deg[1], 0.0]);
+                let j = tip_sensitivity(&geometry, &pose).expect("a regular pose");
+                let linear = (j - j0) * dk * 1e3;
+                let e = p.error_um.expect("a truth");
+                for k in 0..3 {
+                    assert!(
+                        (e[k] - linear[k]).abs() < 0.01 * linear.norm() + 0.05,
+                        "{scheme} at {:?} {:?}: {e:?} µm against {linear:?} µm",
+                        p.xyz_mm,
+                        p.ab_deg
+                    );
+                }
+                checked += 1;
             }
         }
+        assert!(checked > 50, "{checked}");
         if scheme != Scheme::Default {
             let s = map.worst_sigma_um.expect("a covariance");
             assert!(s.is_finite() && s > 0.0, "{scheme}: σ {s}");
+        }
+        if scheme == Scheme::Proposed {
+            for o in &map.offsets {
+                let b = o.blind_um.expect("a blind part");
+                assert!(
+                    b[2].abs() > 1.0 && b[0].hypot(b[1]) < 0.01 * b[2].abs(),
+                    "the blind common Z moves the tip along Z only: {b:?}"
+                );
+            }
+            // Touching off removes a common shift of the base whole: the model moved along
+            // the blind direction by 0.1 mm leaves the zeroed map as it was (to its second
+            // order, nanometres).
+            let mut shifted = r.model;
+            for q in &mut shifted.dq_mm {
+                q[2] += 0.1;
+            }
+            let other = workspace_map(&study.machine, &study.plan, &shifted, Some(&truth), None);
+            assert_eq!(other.points.len(), map.points.len());
+            for (a, b) in map.points.iter().zip(&other.points) {
+                let (ea, eb) = (a.error_um.expect("e"), b.error_um.expect("e"));
+                for k in 0..3 {
+                    assert!(
+                        (ea[k] - eb[k]).abs() < 0.05,
+                        "{:?}: {ea:?} {eb:?}",
+                        a.xyz_mm
+                    );
+                }
+            }
         }
     }
 }
@@ -102,7 +161,10 @@ fn the_workspace_layer_puts_a_tile_at_every_point_of_the_map() {
     view.layers.workspace = true;
     let with = hexacal::scene::build(study, &view).expect("scene");
     let map = hexacal::report::json::workspace_of(study, view.scheme).expect("map");
-    assert_eq!(with.meshes.len() - without.meshes.len(), map.points.len());
+    assert_eq!(
+        with.meshes.len() - without.meshes.len(),
+        map.worst_per_position(false).len()
+    );
     assert!(
         with.labels
             .iter()

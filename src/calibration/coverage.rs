@@ -7,12 +7,12 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::Serialize;
 
-use crate::calibration::Identification;
 use crate::calibration::budget::source;
 use crate::calibration::sensitivity::tip_sensitivity;
+use crate::calibration::{Identification, Uncertainty};
 use crate::measurement::plan::ResolvedTest;
 use crate::model::params::{PARAM_COUNT, PlatformErrors, dq_index};
-use crate::model::{KinematicParams, Machine, STRUTS, StrutModel};
+use crate::model::{Geometry, KinematicParams, Machine, Pose, STRUTS, StrutModel};
 
 /// The two-sided 95 % point of a standard normal.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -91,31 +91,8 @@ impl Identification {
         truth: &KinematicParams,
         platform: &PlatformErrors,
     ) -> Option<ErrorCheck> {
-        const P: usize = 3 * STRUTS;
-        let cov = self.uncertainty.covariance_mm2()?;
-        let cross = &self.uncertainty.platform_cross_mm2;
-        let sigma_p_mm = self
-            .uncertainty
-            .budget
-            .iter()
-            .find(|t| t.source == source::PLATFORM_JOINTS)
-            .map_or(0.0, |t| t.sigma_um * 1e-3);
-        // The joint covariance of y = [K̂ − K; ΔP].
-        let n = PARAM_COUNT + P;
-        let mut sy = DMatrix::zeros(n, n);
-        for i in 0..PARAM_COUNT {
-            for j in 0..PARAM_COUNT {
-                sy[(i, j)] = cov[(i, j)];
-            }
-            for j in 0..P {
-                let x = cross.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0);
-                sy[(i, PARAM_COUNT + j)] = x;
-                sy[(PARAM_COUNT + j, i)] = x;
-            }
-        }
-        for j in 0..P {
-            sy[(PARAM_COUNT + j, PARAM_COUNT + j)] = sigma_p_mm * sigma_p_mm;
-        }
+        let tip = self.uncertainty.tip_covariance()?;
+        let n = tip.size();
         // Each pose's tip error and its first-order map `[−∂p/∂K, ∂p/∂ΔP]` from y.
         let mut rows: Vec<(f64, Vector3<f64>, DMatrix<f64>)> = Vec::new();
         for t in tests {
@@ -123,21 +100,7 @@ impl Identification {
             let controller = StrutModel::new(machine, t.tool_length_mm, &self.params);
             let real = StrutModel::real(machine, t.tool_length_mm, truth, platform);
             let actual = real.realise(&controller.command(&pose), &pose).ok()?.pose;
-            let j = tip_sensitivity(&controller.geometry, &pose)?;
-            let r = pose.rotation.matrix();
-            let mut f = DMatrix::zeros(3, n);
-            for a in 0..3 {
-                for k in 0..PARAM_COUNT {
-                    f[(a, k)] = -j[(a, k)];
-                }
-                for i in 0..STRUTS {
-                    for c in 0..3 {
-                        // ∂p/∂ΔP_i = −(∂p/∂ΔQ_i)·R.
-                        let v: f64 = (0..3).map(|b| j[(a, dq_index(i, b))] * r[(b, c)]).sum();
-                        f[(a, PARAM_COUNT + 3 * i + c)] = -v;
-                    }
-                }
-            }
+            let f = TipCovariance::map(&controller.geometry, &pose)?;
             rows.push((t.tool_length_mm, actual.position - pose.position, f));
         }
         // Zeroed at the first test of each tool.
@@ -161,7 +124,79 @@ impl Identification {
         for (k, m) in maps.iter().enumerate() {
             f.view_mut((3 * k, 0), (3, n)).copy_from(m);
         }
-        let cov = &f * sy * f.transpose();
-        ErrorCheck::of(&DVector::from_vec(errors), &cov)
+        ErrorCheck::of(&DVector::from_vec(errors), &tip.of(&f))
+    }
+}
+
+impl Uncertainty {
+    /// The covariance of what the tip's prediction by the identified model depends on (see
+    /// [`TipCovariance`]); `None` without a covariance.
+    pub fn tip_covariance(&self) -> Option<TipCovariance> {
+        const P: usize = 3 * STRUTS;
+        let cov = self.covariance_mm2()?;
+        let cross = &self.platform_cross_mm2;
+        let sigma_p_mm = self
+            .budget
+            .iter()
+            .find(|t| t.source == source::PLATFORM_JOINTS)
+            .map_or(0.0, |t| t.sigma_um * 1e-3);
+        let n = PARAM_COUNT + P;
+        let mut sy = DMatrix::zeros(n, n);
+        for i in 0..PARAM_COUNT {
+            for j in 0..PARAM_COUNT {
+                sy[(i, j)] = cov[(i, j)];
+            }
+            for j in 0..P {
+                let x = cross.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+                sy[(i, PARAM_COUNT + j)] = x;
+                sy[(PARAM_COUNT + j, i)] = x;
+            }
+        }
+        for j in 0..P {
+            sy[(PARAM_COUNT + j, PARAM_COUNT + j)] = sigma_p_mm * sigma_p_mm;
+        }
+        Some(TipCovariance { sy })
+    }
+}
+
+/// The joint covariance of `y = [K̂ − K; ΔP]` (mm²): the parameters' error and the platform
+/// joints' errors ΔP, which move the tip too, with their covariance with the estimate. The
+/// tip's error where the controller runs the model is `F·y` to first order, `F` from
+/// [`TipCovariance::map`].
+#[derive(Clone, Debug)]
+pub struct TipCovariance {
+    sy: DMatrix<f64>,
+}
+
+impl TipCovariance {
+    /// The length of `y`.
+    pub fn size(&self) -> usize {
+        self.sy.nrows()
+    }
+
+    /// `F` at `pose` for a controller of `geometry`: `[−∂p/∂K, ∂p/∂ΔP]`, 3 rows (`None` at a
+    /// singular pose).
+    pub fn map(geometry: &Geometry, pose: &Pose) -> Option<DMatrix<f64>> {
+        let j = tip_sensitivity(geometry, pose)?;
+        let r = pose.rotation.matrix();
+        let mut f = DMatrix::zeros(3, PARAM_COUNT + 3 * STRUTS);
+        for a in 0..3 {
+            for k in 0..PARAM_COUNT {
+                f[(a, k)] = -j[(a, k)];
+            }
+            for i in 0..STRUTS {
+                for c in 0..3 {
+                    // ∂p/∂ΔP_i = −(∂p/∂ΔQ_i)·R.
+                    let v: f64 = (0..3).map(|b| j[(a, dq_index(i, b))] * r[(b, c)]).sum();
+                    f[(a, PARAM_COUNT + 3 * i + c)] = -v;
+                }
+            }
+        }
+        Some(f)
+    }
+
+    /// The covariance of `F·y`, mm².
+    pub fn of(&self, f: &DMatrix<f64>) -> DMatrix<f64> {
+        f * &self.sy * f.transpose()
     }
 }

@@ -284,26 +284,43 @@ fn flatness_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
 fn workspace_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
     h.push_str(
         "<section id=\"workspace\">\n<h2>Workspace accuracy</h2>\n<p>The tool tip's position and \
-         orientation error over the workspace (reference tool, A = B = 0, a grid on three planes \
-         through the Z range) when the controller runs each scheme's model: Fig. 7 \
+         orientation error over the workspace (a grid on three planes through the Z range, every \
+         tool of the plan, A and B at the extremes of its range) when the controller runs each \
+         scheme's model, after the work offset is zeroed at each tool's first test: Fig. 7 \
          generalised. Against the truth for simulated data; ±1σ from the identification's \
-         covariance for any.</p>\n<table class=\"num\"><tr><th>scheme</th><th>worst µm</th>\
-         <th>RMS µm</th><th>worst µrad</th><th>RMS µrad</th><th>worst ±1σ µm</th></tr>\n",
+         covariance and the platform joints' ΔP for any (for Conv-A and Conv-B only in the \
+         directions their tests see).</p>\n<table class=\"num\"><tr><th>scheme</th><th>worst µm</th>\
+         <th>RMS µm</th><th>worst µrad</th><th>RMS µrad</th><th>worst ±1σ µm</th>\
+         <th>offset zeroed µm (blind part)</th></tr>\n",
     );
     for s in Scheme::ALL {
         let Some(m) = crate::report::json::workspace_of(study, s) else {
             continue;
         };
         let c = |v: Option<f64>| v.map_or("—".into(), fmt_1);
+        let offsets: Vec<String> = m
+            .offsets
+            .iter()
+            .map(|o| {
+                let z = |v: Option<[f64; 3]>| c(v.map(|v| v[2]));
+                format!(
+                    "tool {:.0}: Z {} ({})",
+                    o.tool_mm,
+                    z(o.offset_um),
+                    z(o.blind_um)
+                )
+            })
+            .collect();
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             s.label(),
             c(m.worst_um),
             c(m.rms_um),
             c(m.worst_orientation_urad),
             c(m.rms_orientation_urad),
-            c(m.worst_sigma_um)
+            c(m.worst_sigma_um),
+            esc(&offsets.join("; "))
         );
     }
     h.push_str("</table>\n");

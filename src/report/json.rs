@@ -124,9 +124,10 @@ pub fn workspace_of(study: &Study, scheme: Scheme) -> Option<WorkspaceMap> {
     });
     Some(workspace_map(
         &study.machine,
+        &study.plan,
         &r.model,
         truth.as_ref(),
-        r.identification.as_ref().map(|id| &id.uncertainty),
+        r.identification.as_ref(),
     ))
 }
 

@@ -1,6 +1,7 @@
-//! The workspace accuracy map in the 3D view: a flat tile at each grid point of the map, on the
-//! planes through the Z range, coloured from blue (the smallest error of the scheme's model)
-//! to red (the largest), or by the ±1σ for measured data; its range in the legend.
+//! The workspace accuracy map in the 3D view: a flat tile at each grid position of the map, on
+//! the planes through the Z range, coloured by the worst over the plan's tools and orientations
+//! there, from blue (the smallest zeroed tip error of the scheme's model) to red (the largest),
+//! or by the ±1σ for measured data; its range in the legend.
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 
@@ -20,11 +21,9 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
         return;
     };
     let span = (top - low).max(1e-6);
-    for p in &map.points {
-        let Some(v) = p.shown_um(measured) else {
-            continue;
-        };
-        let c = Vec3::new(p.xyz_mm[0] as f32, p.xyz_mm[1] as f32, p.xyz_mm[2] as f32);
+    // A tile per grid position: the largest over the plan's tools and orientations there.
+    for (xyz, v) in map.worst_per_position(measured) {
+        let c = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
         scene.meshes.push(MeshInstance {
             shape: Shape::Cube,
             transform: Mat4::from_scale_rotation_translation(
@@ -41,7 +40,7 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
     if view.layers.labels {
         scene.labels.push(Label {
             text: format!(
-                "workspace {}: {:.1} µm (blue) → {:.1} µm (red)",
+                "workspace {} (work offset zeroed, worst over tools and A/B): {:.1} µm (blue) → {:.1} µm (red)",
                 if measured { "±1σ" } else { "tip error" },
                 low,
                 top

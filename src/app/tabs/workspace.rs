@@ -1,7 +1,10 @@
-//! The workspace accuracy map of the selected scheme's model (Fig. 7 generalised): on each plane
-//! through the Z range, every grid point coloured by the tool tip's position error against the
-//! truth (simulated data) or by its ±1σ from the covariance (measured data), with every
-//! scheme's worst and RMS error beside it ([`crate::evaluation::workspace`]).
+//! The workspace accuracy map of the selected scheme's model (Fig. 7 generalised): the tool
+//! tip's position error after the work offset is zeroed, against the truth (simulated data) or
+//! its ±1σ from the honest covariance (measured data), over the plan's tools and orientations:
+//! every scheme's figures, the selected one's per tool and orientation, the offset each tool's
+//! touch-off removes, and on each plane through the Z range every grid position coloured by
+//! the worst over the tools and orientations there, with a colour bar
+//! ([`crate::evaluation::workspace`]).
 
 use egui::Color32;
 use egui_plot::{MarkerShape, Points};
@@ -14,12 +17,15 @@ use crate::report::fmt_1;
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let measured = app.study.measured.is_some();
     ui.label(if measured {
-        "Workspace accuracy: ±1σ of the tool tip position (µm) from the identification's \
-         covariance, reference tool, A = B = 0"
+        "Workspace accuracy: ±1σ of the tool tip position (µm) after the work offset is zeroed, \
+         from the identification's covariance and the platform joints' ΔP, over the plan's \
+         tools and tool orientations"
     } else {
-        "Workspace accuracy: the tool tip's position error against the truth (µm) when the \
-         controller runs each scheme's model, reference tool, A = B = 0"
+        "Workspace accuracy: the tool tip's position error against the truth (µm) after the \
+         work offset is zeroed, when the controller runs each scheme's model, over the plan's \
+         tools and tool orientations; ±1σ from each identification's covariance"
     });
+    let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1);
     egui::Grid::new("workspace figures")
         .striped(true)
         .num_columns(4)
@@ -32,7 +38,6 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 let Some(map) = app.workspace(s) else {
                     continue;
                 };
-                let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1);
                 ui.label(s.label());
                 ui.label(cell(map.worst_um));
                 ui.label(cell(map.rms_um));
@@ -40,27 +45,67 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ui.end_row();
             }
         });
-    let Some(map) = app.workspace(app.view.scheme) else {
+    let scheme = app.view.scheme;
+    if scheme.ball_under_spindle() {
+        ui.label(
+            "Its ±1σ holds only the directions its tests see: the rigid motions of the base it \
+             is blind to carry no σ (see Singular values).",
+        );
+    }
+    let Some(map) = app.workspace(scheme) else {
         return;
     };
+    ui.collapsing(
+        format!("{} per tool and orientation", scheme.label()),
+        |ui| {
+            egui::Grid::new("workspace per pose")
+                .striped(true)
+                .show(ui, |ui| {
+                    for h in ["tool, mm", "A, B °", "worst", "RMS", "worst ±1σ"] {
+                        ui.strong(h);
+                    }
+                    ui.end_row();
+                    for &tool in &map.tools_mm {
+                        for ab in &map.orientations_deg {
+                            let [w, r, s] = map.figures_of(tool, *ab);
+                            ui.label(format!("{tool:.0}"));
+                            ui.label(format!("{:+.0}, {:+.0}", ab[0], ab[1]));
+                            ui.label(cell(w));
+                            ui.label(cell(r));
+                            ui.label(cell(s));
+                            ui.end_row();
+                        }
+                    }
+                });
+            for o in &map.offsets {
+                let xyz = |v: Option<[f64; 3]>| {
+                    v.map_or("—".into(), |v| {
+                        format!("{}, {}, {}", fmt_1(v[0]), fmt_1(v[1]), fmt_1(v[2]))
+                    })
+                };
+                ui.label(format!(
+                    "tool {:.0} mm, zeroed at test {}: offset removed {} µm, of which the blind \
+                 directions {} µm",
+                    o.tool_mm,
+                    o.reference,
+                    xyz(o.offset_um),
+                    xyz(o.blind_um)
+                ));
+            }
+        },
+    );
     // One colour scale for the planes (the scheme shown's range, as in the 3D view).
     let Some((low, top)) = map.shown_range_um(measured) else {
         return;
     };
     let span = (top - low).max(1e-6);
-    ui.label(format!(
-        "{} · colour from {} µm (blue) to {} µm (red) · one plot per plane, X and Y in mm; \
-         hover a point for its value",
-        app.view.scheme.label(),
-        fmt_1(low),
-        fmt_1(top)
-    ));
+    colour_bar(ui, low, top);
+    let values = map.worst_per_position(measured);
     let planes = map.planes_z_mm.clone();
     let n = planes.len().max(1) as f32;
     let side = ((ui.available_width() - 16.0 * n) / n)
         .min(ui.available_height() - 40.0)
         .clamp(90.0, 360.0);
-    let height = side;
     let radius = (side / 22.0).clamp(2.5, 9.0);
     ui.horizontal_wrapped(|ui| {
         for z in planes {
@@ -68,30 +113,49 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ui.label(format!("Z = {z:.0} mm"));
                 plot(&format!("workspace {z}"))
                     .data_aspect(1.0)
-                    .width(height)
-                    .height(height)
+                    .width(side)
+                    .height(side)
                     .allow_drag(false)
                     .allow_zoom(false)
                     .allow_scroll(false)
                     .show(ui, |plot| {
-                        for p in map.points.iter().filter(|p| p.xyz_mm[2] == z) {
-                            let Some(v) = p.shown_um(measured) else {
-                                continue;
-                            };
+                        for (xyz, v) in values.iter().filter(|(xyz, _)| xyz[2] == z) {
                             plot.points(
-                                Points::new(
-                                    format!("{} µm", fmt_1(v)),
-                                    vec![[p.xyz_mm[0], p.xyz_mm[1]]],
-                                )
-                                .shape(MarkerShape::Square)
-                                .radius(radius)
-                                .filled(true)
-                                .color(heat((v - low) / span)),
+                                Points::new(format!("{} µm", fmt_1(*v)), vec![[xyz[0], xyz[1]]])
+                                    .shape(MarkerShape::Square)
+                                    .radius(radius)
+                                    .filled(true)
+                                    .color(heat((v - low) / span)),
                             );
                         }
                     });
             });
         }
+    });
+}
+
+/// The colour bar: the scale from `low` to `top` µm, with its ends and middle written.
+fn colour_bar(ui: &mut egui::Ui, low: f64, top: f64) {
+    ui.horizontal(|ui| {
+        ui.label(format!("{} µm", fmt_1(low)));
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(200.0, 14.0), egui::Sense::hover());
+        let steps = 40;
+        for k in 0..steps {
+            let t0 = k as f32 / steps as f32;
+            let t1 = (k + 1) as f32 / steps as f32;
+            let r = egui::Rect::from_x_y_ranges(
+                rect.left() + rect.width() * t0..=rect.left() + rect.width() * t1,
+                rect.y_range(),
+            );
+            ui.painter()
+                .rect_filled(r, 0.0, heat(f64::from(0.5 * (t0 + t1))));
+        }
+        ui.label(format!(
+            "{} µm · middle {} µm · worst over the tools and orientations at each point; X and Y \
+             in mm, hover a point for its value",
+            fmt_1(top),
+            fmt_1(0.5 * (low + top))
+        ));
     });
 }
 
