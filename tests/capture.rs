@@ -97,9 +97,10 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
     let (traces, findings) = import_captures(&set, &plan, &machine).expect("import");
     assert_eq!(traces.traces.len(), 2 * captures.len());
     for (c, f) in captures.iter().zip(&findings) {
-        // The feed from the timing, to far better than the per cent it is off.
+        // The feed from the timing, to far better than the per cent it is off (10⁻⁵ of it: the
+        // clock's estimate moves it by its ppm).
         assert!(
-            (f.feed_error_pct - c.feed_error_pct).abs() < 1e-6,
+            (f.feed_error_pct - c.feed_error_pct).abs() < 1e-3,
             "{}: {} vs {}",
             c.test,
             f.feed_error_pct,
@@ -125,11 +126,128 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
     let id = identify(&problem, &machine, &SolverOptions::default()).expect("identify");
     let error_mm = id.observable_error_mm(&truth());
     assert!(
-        error_mm < 1e-5,
+        error_mm < 1e-6,
         "observable error {:.3e} µm",
         error_mm * 1e3
     );
     assert_eq!(id.observability.rank, 23);
+}
+
+/// A machine whose ramps are not the plan's trapezoid (jerk-limited, with and without a
+/// constant-acceleration phase; half or twice the plan's acceleration), a bar whose clock is
+/// 100 ppm off, or timestamps that jitter by 0.1 ms: each capture's motion law is estimated
+/// from its feed-in and feed-out, and the noise-free captures identify to ≤ 20 nm in the
+/// observable subspace (12–2,100 nm with the plan's law assumed).
+#[test]
+fn the_machines_own_motion_law_is_estimated_from_each_capture() {
+    use hexacal::measurement::motion_law::MotionLaw;
+    let scenario = Scenario::noise_free("captures", truth());
+    let jerk = |a: f64, j: f64| MotionLaw {
+        acceleration_mm_s2: a,
+        jerk_mm_s3: j,
+    };
+    let variants: [(&str, CaptureOptions); 7] = [
+        (
+            "S-curve, no constant acceleration",
+            CaptureOptions {
+                law: Some(jerk(2000.0, 200_000.0)),
+                ..Default::default()
+            },
+        ),
+        (
+            "S-curve",
+            CaptureOptions {
+                law: Some(jerk(2000.0, 1_000_000.0)),
+                ..Default::default()
+            },
+        ),
+        (
+            "half the acceleration",
+            CaptureOptions {
+                law: Some(MotionLaw::trapezoid(1000.0)),
+                ..Default::default()
+            },
+        ),
+        (
+            "twice the acceleration",
+            CaptureOptions {
+                law: Some(MotionLaw::trapezoid(4000.0)),
+                ..Default::default()
+            },
+        ),
+        (
+            "clock +100 ppm",
+            CaptureOptions {
+                clock_ppm: 100.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "clock −100 ppm",
+            CaptureOptions {
+                clock_ppm: -100.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "timestamp jitter 0.1 ms",
+            CaptureOptions {
+                jitter_s: 1e-4,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (what, options) in variants {
+        let (machine, plan, captures, set, _dir) = captured(&scenario, &options);
+        let (traces, findings) = import_captures(&set, &plan, &machine).expect(what);
+        let law = options
+            .law
+            .unwrap_or(MotionLaw::trapezoid(plan.capture.acceleration_mm_s2));
+        for (c, f) in captures.iter().zip(&findings) {
+            let v = plan.feed_mm_per_min / 60.0 * (1.0 + c.feed_error_pct / 100.0);
+            let ramp_ms = law.ramp_s(v) * 1e3;
+            // The ramp time, which the time-to-angle map depends on (to a microsecond where
+            // the timestamps are exact, to a few samples' jitter where they are not).
+            let tolerance = if options.jitter_s > 0.0 { 0.3 } else { 1e-3 };
+            assert!(
+                (f.motion.ramp_ms - ramp_ms).abs() < tolerance,
+                "{what} {}: ramps {} ms against {ramp_ms} ms",
+                c.test,
+                f.motion.ramp_ms
+            );
+        }
+        let problem = Problem::new(&machine, &traces).expect("problem");
+        let id = identify(&problem, &machine, &SolverOptions::default()).expect("identify");
+        let error_nm = id.observable_error_mm(&truth()) * 1e6;
+        assert!(
+            error_nm <= 20.0,
+            "{what}: observable error {error_nm:.2} nm"
+        );
+    }
+}
+
+/// A feed hold in the middle of the feed-in (the machine stopped for 20 ms) is no motion law
+/// the import can represent: the capture is refused, by name.
+#[test]
+fn a_feed_move_the_motion_law_cannot_represent_is_refused() {
+    let (machine, plan, mut c) = one_capture();
+    // Where the reading crosses half the step: hold it there for 20 samples.
+    let half = c.samples[0].1 - plan.capture.feed_in_mm * 500.0;
+    let k = c
+        .samples
+        .iter()
+        .position(|(_, d)| *d < half)
+        .expect("the feed-in");
+    let held = c.samples[k].1;
+    let shifted: Vec<f64> = c.samples[k..].iter().map(|(_, d)| *d).collect();
+    for (j, s) in c.samples[k..].iter_mut().enumerate() {
+        s.1 = if j < 20 { held } else { shifted[j - 20] };
+    }
+    let e = import_error(&machine, &plan, &c);
+    assert!(
+        e.contains("a.csv") && e.contains("not a symmetric jerk-limited move"),
+        "{e}"
+    );
 }
 
 /// Captures with nothing dropped say nothing is: the count of the samples a circle should hold

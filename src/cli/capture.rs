@@ -138,12 +138,21 @@ pub fn report_findings(findings: &[CaptureFindings]) {
             .iter()
             .map(|(d, n)| format!("{} {n}", d.as_str()))
             .collect();
+        let law = &f.motion.law;
+        let jerk = if law.jerk_mm_s3.is_finite() {
+            format!("jerk {:.0} mm/s³", law.jerk_mm_s3)
+        } else {
+            "no jerk limit".into()
+        };
         eprintln!(
-            "{:<4} feed-in at {:.3} s (step {:.1} µm), feed {:+.3} %, samples {}{}",
+            "{:<4} feed-in at {:.3} s (step {:.1} µm), feed {:+.3} %, motion: acceleration {:.0} mm/s², {jerk}, ramps {:.2} ms (fit {:.2} µm RMS), samples {}{}",
             f.test,
             f.feed_in_s,
             f.step_um,
             f.feed_error_pct,
+            law.acceleration_mm_s2,
+            f.motion.ramp_ms,
+            f.motion.rms_um,
             kept.join(", "),
             if f.dropped > 0 {
                 format!(", {} dropped", f.dropped)

@@ -9,7 +9,8 @@
 
 use crate::input::InputError;
 use crate::measurement::capture::{Capture, CaptureSet};
-use crate::measurement::capture_protocol::{Timeline, move_position_mm};
+use crate::measurement::capture_protocol::{CaptureSpec, MotionLaw, Timeline};
+use crate::measurement::motion_law::{JERK_EVIDENCE, LawFit, MoveProfile, fit_law, fit_starts};
 use crate::measurement::plan::{Direction, TestPlan};
 use crate::measurement::trace_checks::MAX_DEVIATION_UM;
 use crate::measurement::traces::{Trace, TraceSet};
@@ -26,6 +27,11 @@ pub struct CaptureFindings {
     pub step_um: f64,
     /// The actual feed relative to the programmed one, per cent.
     pub feed_error_pct: f64,
+    /// The machine's motion law, estimated from the feed-in and the feed-out.
+    pub motion: LawFit,
+    /// How far the bar's clock runs fast against the controller's, ppm (0 where the readings
+    /// are too noisy to tell it from the prior's ±100 ppm).
+    pub clock_ppm: f64,
     /// Samples kept, per direction.
     pub samples: Vec<(Direction, usize)>,
     /// Samples the instrument dropped, in the whole capture.
@@ -40,6 +46,19 @@ pub struct CaptureFindings {
 pub const MAX_DROPPED_SHARE: f64 = 0.05;
 /// Largest feed error the importer accepts, per cent.
 pub const MAX_FEED_ERROR_PCT: f64 = 5.0;
+/// Largest RMS the fitted motion law may leave over the feed moves, µm (timestamp jitter of
+/// 0.1 ms leaves 1 µm at a 1000 mm/min feed).
+pub const MAX_LAW_RMS_UM: f64 = 5.0;
+/// How far apart the captures' ramp times may be for one law to time them all, ms (the spread
+/// that 0.1 ms of timestamp jitter leaves is a quarter of it).
+pub const LAW_AGREEMENT_MS: f64 = 0.5;
+/// The bar's clock against the controller's, one σ, ppm (a crystal's).
+pub const CLOCK_PRIOR_PPM: f64 = 100.0;
+/// A clock estimate below this is taken as none, ppm: the cruise slopes are biased about as
+/// much by the machine's own error along the feed move (1 ppm on the built-in study).
+pub const CLOCK_RESOLUTION_PPM: f64 = 3.0;
+/// A clock estimate beyond this is not the clock, ppm: the dwells were not the program's.
+pub const MAX_CLOCK_PPM: f64 = 2000.0;
 /// How far the measured feed-in step may be from the programmed one, as a share of it.
 pub const STEP_TOLERANCE: f64 = 0.25;
 
@@ -68,6 +87,15 @@ pub fn import_captures(
             ),
         ));
     }
+    // One machine, one motion law: each capture's estimate, then the captures imported on
+    // their mean where they agree (a timestamp's jitter then averages over every capture's
+    // ramps), each on its own where they do not.
+    let own: Vec<LawFit> = set
+        .captures
+        .iter()
+        .map(|c| import_one(c, plan, set.sample_rate_hz, None).map(|(_, f)| f.motion))
+        .collect::<Result<_, _>>()?;
+    let pooled = pooled_law(&own, plan.feed_mm_per_min / 60.0);
     let mut traces = Vec::new();
     let mut findings = Vec::new();
     for (i, c) in set.captures.iter().enumerate() {
@@ -82,7 +110,7 @@ pub fn import_captures(
                 ),
             ));
         };
-        let (dirs, found) = import_one(c, plan, set.sample_rate_hz)?;
+        let (dirs, found) = import_one(c, plan, set.sample_rate_hz, pooled)?;
         let fixed_ball_mm = c.fixed_ball_mm.unwrap_or(test.center_mm);
         for (direction, angles_deg, deviation_um) in dirs {
             traces.push(Trace::of_test(
@@ -140,10 +168,101 @@ fn crossing(c: &Capture, k: usize, level: f64) -> f64 {
 
 type Directions = Vec<(Direction, Vec<f64>, Vec<f64>)>;
 
+/// The feed the feed moves' cruises give (one slope, an intercept per move), mm/s of the
+/// capture's clock, with its σ from the scatter about the lines; `None` with too few cruise
+/// samples. Each move is found about its midpoint on `tl`'s law.
+fn cruise_slope(moves: &[MoveProfile], tl: &Timeline) -> Option<(f64, f64)> {
+    let d = tl.feed_s();
+    let ramp = tl.law.ramp_s(tl.v_mm_s);
+    let margin = ramp + 0.002;
+    // Per move: its cruise samples, centred.
+    let mut sxy = 0.0;
+    let mut sxx = 0.0;
+    let mut parts = Vec::new();
+    for m in moves {
+        let start = m.mid_s - d / 2.0;
+        let picked: Vec<(f64, f64)> = m
+            .time_s
+            .iter()
+            .zip(&m.travelled_mm)
+            .filter(|(t, _)| **t > start + margin && **t < start + d - margin)
+            .map(|(t, s)| (*t, *s))
+            .collect();
+        if picked.len() < 5 {
+            return None;
+        }
+        let n = picked.len() as f64;
+        let (mt, ms) = picked
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (t, s)| (a + t / n, b + s / n));
+        for (t, s) in &picked {
+            sxy += (t - mt) * (s - ms);
+            sxx += (t - mt) * (t - mt);
+        }
+        parts.push((picked, mt, ms));
+    }
+    let slope = sxy / sxx;
+    let (mut sq, mut count) = (0.0, 0usize);
+    for (picked, mt, ms) in &parts {
+        for (t, s) in picked {
+            let r = s - ms - slope * (t - mt);
+            sq += r * r;
+            count += 1;
+        }
+    }
+    let dof = count.saturating_sub(1 + parts.len()).max(1) as f64;
+    Some((slope, (sq / dof / sxx).sqrt()))
+}
+
+/// The captures' common law: the trapezoid or the jerk-limited law as the captures' evidence
+/// together says (a shape no single capture's noise lets it tell), with the mean acceleration
+/// and jerk time, where every capture's ramp time at the feed `v_mm_s` on it is within
+/// [`LAW_AGREEMENT_MS`] of the others'; `None` where they differ (not one law).
+fn pooled_law(fits: &[LawFit], v_mm_s: f64) -> Option<MotionLaw> {
+    let evidence: f64 = fits.iter().map(|f| f.jerk_evidence).sum();
+    let laws: Vec<MotionLaw> = fits
+        .iter()
+        .map(|f| {
+            let pick = if evidence > JERK_EVIDENCE {
+                f.limited
+            } else {
+                f.trapezoid
+            };
+            pick.unwrap_or(f.law)
+        })
+        .collect();
+    let ramps: Vec<f64> = laws.iter().map(|l| l.ramp_s(v_mm_s) * 1e3).collect();
+    let lo = ramps.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ramps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if laws.is_empty() || hi - lo > LAW_AGREEMENT_MS {
+        return None;
+    }
+    let n = laws.len() as f64;
+    let a = laws.iter().map(|l| l.acceleration_mm_s2).sum::<f64>() / n;
+    let tj = laws
+        .iter()
+        .map(|l| {
+            if l.jerk_mm_s3.is_finite() {
+                l.acceleration_mm_s2 / l.jerk_mm_s3
+            } else {
+                0.0
+            }
+        })
+        .sum::<f64>()
+        / n;
+    Some(MotionLaw {
+        acceleration_mm_s2: a,
+        jerk_mm_s3: if tj > 0.0 { a / tj } else { f64::INFINITY },
+    })
+}
+
+/// One capture's traces and findings; on the captures' common law where there is one (`law`),
+/// else on its own.
 fn import_one(
     c: &Capture,
     plan: &TestPlan,
     rate_hz: f64,
+    law: Option<MotionLaw>,
 ) -> Result<(Directions, CaptureFindings), InputError> {
     let spec = &plan.capture;
     let s = &c.samples;
@@ -222,13 +341,107 @@ fn import_one(
         .unwrap_or(k_out);
     let t_out = crossing(c, k_mid_out, mid_out);
     let circles = plan.directions.len();
-    let Some(v) = Timeline::feed_from_span(spec, plan.radius_mm, circles, t_out - t_in, v0) else {
+    let feed_of_spec = |spec: &CaptureSpec, law: MotionLaw, span: f64| {
+        Timeline::feed_from_span(spec, law, plan.radius_mm, circles, span, v0).ok_or_else(|| {
+            err(format!(
+                "the {span:.3} s from the feed-in to the feed-out fit no feed: the capture is of another program"
+            ))
+        })
+    };
+    let feed_of = |law: MotionLaw, span: f64| feed_of_spec(spec, law, span);
+    // The machine's own motion law, from the feed moves as the bar read them: the feed from
+    // the span on the law, the law from the moves at that feed, twice over.
+    let profile = |from_reading: &dyn Fn(f64) -> f64, mid: f64| {
+        let half = nominal.feed_s() / 2.0;
+        let (from, to) = (mid - half - 0.03, mid + half + 0.03);
+        let k0 = s.time_s.partition_point(|t| *t < from);
+        let k1 = s.time_s.partition_point(|t| *t <= to);
+        let keep: Vec<usize> = (k0..k1).filter(|&k| valid(k)).collect();
+        MoveProfile {
+            time_s: keep.iter().map(|&k| s.time_s[k]).collect(),
+            travelled_mm: keep
+                .iter()
+                .map(|&k| from_reading(s.deviation_um[k]) * spec.feed_in_mm)
+                .collect(),
+            length_mm: spec.feed_in_mm,
+            start_guess_s: mid - half,
+            mid_s: mid,
+        }
+    };
+    let moves = [
+        profile(&|d| (hi0 - d) / (hi0 - lo_in), t_in),
+        profile(&|d| (d - lo_out) / (hi1 - lo_out), t_out),
+    ];
+    let planned = MotionLaw::trapezoid(spec.acceleration_mm_s2);
+    // The midpoints from one crossing each to begin with, then from the fits (every sample of
+    // the move: a timestamp's jitter averages out).
+    let (mut t_in, mut t_out) = (t_in, t_out);
+    let mut v = feed_of(planned, t_out - t_in)?;
+    let mut fit: Option<LawFit> = None;
+    for _ in 0..4 {
+        let guess = fit.as_ref().map_or(planned, |f: &LawFit| f.law);
+        let found = match law {
+            Some(l) => fit_starts(&moves, v, l),
+            None => fit_law(&moves, v, guess),
+        };
+        let Some(f) = found else {
+            break;
+        };
+        if let [a, b] = f.mids_s[..] {
+            (t_in, t_out) = (a, b);
+        }
+        v = feed_of(f.law, t_out - t_in)?;
+        fit = Some(f);
+    }
+    let span = t_out - t_in;
+    let Some(fit) = fit
+        .clone()
+        .filter(|f| f.rms_um <= MAX_LAW_RMS_UM && f.ramp_ms.is_finite())
+    else {
         return Err(err(format!(
-            "the {:.3} s from the feed-in to the feed-out fit no feed: the capture is of another program",
-            t_out - t_in
+            "the feed-in and feed-out are not a symmetric jerk-limited move{}: the machine paused, or its controller ramps in a way the import cannot represent (see Raw captures in the README)",
+            fit.as_ref().map_or(String::new(), |f| format!(
+                " (the best such profile leaves {:.1} µm RMS, more than {MAX_LAW_RMS_UM} µm)",
+                f.rms_um
+            ))
         )));
     };
-    let feed_error_pct = (v / v0 - 1.0) * 100.0;
+    let ramp_arc_deg = (v * fit.ramp_ms * 1e-3 / 2.0 / plan.radius_mm).to_degrees();
+    if ramp_arc_deg > spec.trim_deg {
+        return Err(err(format!(
+            "the machine's ramps ({:.1} ms) take {ramp_arc_deg:.2}° of the circle, more than the plan's trim of {}°: raise [capture] trim_deg or the acceleration",
+            fit.ramp_ms, spec.trim_deg
+        )));
+    }
+    // The bar's clock: the dwells are the program's seconds, so the span less the moves at
+    // the feed the cruise slopes give is how long the capture's dwells were. The slopes are
+    // exact without noise and far too noisy with it to tell 100 ppm: the estimate is weighed
+    // against the clock's prior.
+    let tl = Timeline::with_law(spec, fit.law, plan.radius_mm, v, circles);
+    let mut clock_ppm = 0.0;
+    if let Some((v_slope, sigma_v)) = cruise_slope(&moves, &tl) {
+        let at_slope = Timeline::with_law(spec, fit.law, plan.radius_mm, v_slope, circles);
+        let dwells = (circles + 1) as f64;
+        let dwell = (span - at_slope.feed_s() - circles as f64 * at_slope.circle_s()) / dwells;
+        let measured = dwell / spec.dwell_s - 1.0;
+        let sigma = (spec.feed_in_mm + circles as f64 * tl.arc_mm)
+            / (v_slope * v_slope * dwells * spec.dwell_s)
+            * sigma_v;
+        let prior = CLOCK_PRIOR_PPM * 1e-6;
+        let estimate = measured * prior * prior / (prior * prior + sigma * sigma);
+        // Below a few ppm the slopes' own bias (the machine's error along the feed move) is
+        // as large: the clock is then taken as exact.
+        if (CLOCK_RESOLUTION_PPM * 1e-6..=MAX_CLOCK_PPM * 1e-6).contains(&estimate.abs()) {
+            clock_ppm = estimate * 1e6;
+        }
+    }
+    let spec = &CaptureSpec {
+        dwell_s: spec.dwell_s * (1.0 + clock_ppm * 1e-6),
+        ..spec.clone()
+    };
+    let v = feed_of_spec(spec, fit.law, span)?;
+    // In the machine's seconds.
+    let feed_error_pct = (v * (1.0 + clock_ppm * 1e-6) / v0 - 1.0) * 100.0;
     if feed_error_pct.abs() > MAX_FEED_ERROR_PCT {
         return Err(err(format!(
             "the {:.3} s from the feed-in to the feed-out mean a feed {feed_error_pct:+.2} % off the programmed F{}: beyond ±{MAX_FEED_ERROR_PCT} %, the capture is of another program or was paused",
@@ -236,7 +449,7 @@ fn import_one(
             plan.feed_mm_per_min
         )));
     }
-    let tl = Timeline::new(spec, plan.radius_mm, v, circles);
+    let tl = Timeline::with_law(spec, fit.law, plan.radius_mm, v, circles);
     let feed_in_start = t_in - tl.feed_s() / 2.0;
     let r = plan.radius_mm;
     let trim = spec.trim_deg;
@@ -252,8 +465,7 @@ fn import_one(
         let mut angles = Vec::new();
         let mut devs = Vec::new();
         let mut expected = 0usize;
-        let arc_at =
-            |t: f64| (move_position_mm(t - start, tl.arc_mm, v, tl.a_mm_s2) / r).to_degrees();
+        let arc_at = |t: f64| (tl.law.position_mm(t - start, tl.arc_mm, v) / r).to_degrees();
         let kept = |t: f64| (trim..=360.0 - trim).contains(&arc_at(t));
         // The first and last samples kept: the instrument's clock between them, and its slots
         // still in the kept arc either side, are the samples the circle should hold.
@@ -342,6 +554,8 @@ fn import_one(
             feed_in_s: t_in,
             step_um: step_in,
             feed_error_pct,
+            motion: fit,
+            clock_ppm,
             samples: counts,
             dropped: s.dropped,
             out_of_range,

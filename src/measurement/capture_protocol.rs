@@ -9,6 +9,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::measurement::motion_law::MotionLaw;
+
 /// How the capture is run, from the plan's `[capture]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -35,36 +37,15 @@ impl Default for CaptureSpec {
     }
 }
 
-/// Duration of a feed move of `length_mm` at `v_mm_s` with acceleration `a_mm_s2`, s.
+/// Duration of a feed move of `length_mm` at `v_mm_s` on the trapezoid of acceleration
+/// `a_mm_s2`, s (see [`MotionLaw::duration_s`]).
 pub fn move_duration_s(length_mm: f64, v_mm_s: f64, a_mm_s2: f64) -> f64 {
-    let ramp_mm = v_mm_s * v_mm_s / a_mm_s2;
-    if length_mm >= ramp_mm {
-        length_mm / v_mm_s + v_mm_s / a_mm_s2
-    } else {
-        2.0 * (length_mm / a_mm_s2).sqrt()
-    }
+    MotionLaw::trapezoid(a_mm_s2).duration_s(length_mm, v_mm_s)
 }
 
 /// Distance travelled `t_s` after the start of that move, mm (clamped to the move).
 pub fn move_position_mm(t_s: f64, length_mm: f64, v_mm_s: f64, a_mm_s2: f64) -> f64 {
-    let total = move_duration_s(length_mm, v_mm_s, a_mm_s2);
-    if t_s <= 0.0 {
-        return 0.0;
-    }
-    if t_s >= total {
-        return length_mm;
-    }
-    // The peak speed: the feed, or less on a move too short to reach it.
-    let peak = v_mm_s.min((length_mm * a_mm_s2).sqrt());
-    let ramp_t = peak / a_mm_s2;
-    if t_s < ramp_t {
-        0.5 * a_mm_s2 * t_s * t_s
-    } else if t_s <= total - ramp_t {
-        0.5 * a_mm_s2 * ramp_t * ramp_t + peak * (t_s - ramp_t)
-    } else {
-        let left = total - t_s;
-        length_mm - 0.5 * a_mm_s2 * left * left
-    }
+    MotionLaw::trapezoid(a_mm_s2).position_mm(t_s, length_mm, v_mm_s)
 }
 
 /// The phases of one capture, times from the start of the feed-in, s.
@@ -72,8 +53,8 @@ pub fn move_position_mm(t_s: f64, length_mm: f64, v_mm_s: f64, a_mm_s2: f64) -> 
 pub struct Timeline {
     /// The actual feed, mm/s.
     pub v_mm_s: f64,
-    /// The acceleration, mm/s².
-    pub a_mm_s2: f64,
+    /// The motion law of every feed move.
+    pub law: MotionLaw,
     /// Feed-in length, mm.
     pub feed_in_mm: f64,
     /// Circle length, mm.
@@ -85,11 +66,29 @@ pub struct Timeline {
 }
 
 impl Timeline {
-    /// The timeline of `circles` circles of radius `radius_mm` at the actual feed `v_mm_s`.
+    /// The timeline of `circles` circles of radius `radius_mm` at the actual feed `v_mm_s`,
+    /// on the plan's law (the trapezoid of its acceleration).
     pub fn new(spec: &CaptureSpec, radius_mm: f64, v_mm_s: f64, circles: usize) -> Self {
+        Self::with_law(
+            spec,
+            MotionLaw::trapezoid(spec.acceleration_mm_s2),
+            radius_mm,
+            v_mm_s,
+            circles,
+        )
+    }
+
+    /// [`Self::new`] on the motion law `law`.
+    pub fn with_law(
+        spec: &CaptureSpec,
+        law: MotionLaw,
+        radius_mm: f64,
+        v_mm_s: f64,
+        circles: usize,
+    ) -> Self {
         Self {
             v_mm_s,
-            a_mm_s2: spec.acceleration_mm_s2,
+            law,
             feed_in_mm: spec.feed_in_mm,
             arc_mm: std::f64::consts::TAU * radius_mm,
             dwell_s: spec.dwell_s,
@@ -99,12 +98,12 @@ impl Timeline {
 
     /// Duration of the feed-in (and of the feed-out), s.
     pub fn feed_s(&self) -> f64 {
-        move_duration_s(self.feed_in_mm, self.v_mm_s, self.a_mm_s2)
+        self.law.duration_s(self.feed_in_mm, self.v_mm_s)
     }
 
     /// Duration of one circle, s.
     pub fn circle_s(&self) -> f64 {
-        move_duration_s(self.arc_mm, self.v_mm_s, self.a_mm_s2)
+        self.law.duration_s(self.arc_mm, self.v_mm_s)
     }
 
     /// When circle `k` starts, s after the start of the feed-in.
@@ -127,12 +126,13 @@ impl Timeline {
     /// that is off by a per cent or so. `None` when no feed fits.
     pub fn feed_from_span(
         spec: &CaptureSpec,
+        law: MotionLaw,
         radius_mm: f64,
         circles: usize,
         span_s: f64,
         v0_mm_s: f64,
     ) -> Option<f64> {
-        let f = |v: f64| Timeline::new(spec, radius_mm, v, circles).span_s() - span_s;
+        let f = |v: f64| Timeline::with_law(spec, law, radius_mm, v, circles).span_s() - span_s;
         // The span falls as the feed rises near any sensible feed: Newton on a numerical
         // slope, from the nominal feed.
         let mut v = v0_mm_s;
@@ -193,7 +193,8 @@ mod tests {
         for off in [-0.01, -0.003, 0.0, 0.007, 0.01] {
             let v = v0 * (1.0 + off);
             let span = Timeline::new(&spec, 150.0, v, 2).span_s();
-            let est = Timeline::feed_from_span(&spec, 150.0, 2, span, v0).expect("feed");
+            let law = MotionLaw::trapezoid(spec.acceleration_mm_s2);
+            let est = Timeline::feed_from_span(&spec, law, 150.0, 2, span, v0).expect("feed");
             assert!((est - v).abs() < v * 1e-12, "{off}: {est} vs {v}");
         }
     }

@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::measurement::ballbar::{SimulationError, check_test_reachable, draw_setups};
-use crate::measurement::capture_protocol::{Timeline, move_position_mm};
+use crate::measurement::capture_protocol::{MotionLaw, Timeline};
 use crate::measurement::plan::{Direction, ResolvedTest, TestPlan, circle_poses};
 use crate::measurement::rng::Rng;
 use crate::measurement::scenario::Scenario;
@@ -26,6 +26,14 @@ pub struct CaptureOptions {
     pub max_start_delay_s: f64,
     /// Length of a burst of dropped samples put in one circle of each capture (0: none).
     pub dropped_burst: usize,
+    /// The machine's motion law, where it is not the plan's (its trapezoid).
+    pub law: Option<MotionLaw>,
+    /// How far the bar's sample clock is off, parts per million: sample k is taken at
+    /// `k / (rate·(1 + ppm·10⁻⁶))` while the capture says `k / rate`.
+    pub clock_ppm: f64,
+    /// Timestamp jitter: each sample is taken up to this far (uniformly) either side of its
+    /// slot, s.
+    pub jitter_s: f64,
     /// Random stream of the draws.
     pub stream: u64,
 }
@@ -36,6 +44,9 @@ impl Default for CaptureOptions {
             feed_error_pct: 1.0,
             max_start_delay_s: 3.0,
             dropped_burst: 0,
+            law: None,
+            clock_ppm: 0.0,
+            jitter_s: 0.0,
             stream: 300,
         }
     }
@@ -68,7 +79,7 @@ fn commanded(
     let abc = [test.orientation_deg[0], test.orientation_deg[1], 0.0];
     let on = |radius: f64, theta: f64| circle_poses(centre, abc, radius)(theta);
     if t < tl.feed_s() {
-        return on(r + f - move_position_mm(t, f, tl.v_mm_s, tl.a_mm_s2), 0.0);
+        return on(r + f - tl.law.position_mm(t, f, tl.v_mm_s), 0.0);
     }
     for (k, d) in directions.iter().enumerate() {
         let start = tl.circle_start_s(k);
@@ -76,12 +87,12 @@ fn commanded(
             return on(r, 0.0);
         }
         if t < start + tl.circle_s() {
-            let theta = move_position_mm(t - start, tl.arc_mm, tl.v_mm_s, tl.a_mm_s2) / r;
+            let theta = tl.law.position_mm(t - start, tl.arc_mm, tl.v_mm_s) / r;
             return on(r, theta * d.sign());
         }
     }
     let out = tl.feed_out_start_s();
-    on(r + move_position_mm(t - out, f, tl.v_mm_s, tl.a_mm_s2), 0.0)
+    on(r + tl.law.position_mm(t - out, f, tl.v_mm_s), 0.0)
 }
 
 /// Simulates the capture of every one of `tests` measured by `scheme` with the controller on
@@ -118,7 +129,10 @@ pub fn simulate_captures(
             check_test_reachable(machine, test, radius, 720)?;
             check_test_reachable(machine, test, radius + plan.capture.feed_in_mm, 8)?;
             let v = plan.feed_mm_per_min / 60.0 * (1.0 + feed_pct / 100.0);
-            let tl = Timeline::new(&plan.capture, radius, v, plan.directions.len());
+            let law = options
+                .law
+                .unwrap_or(MotionLaw::trapezoid(plan.capture.acceleration_mm_s2));
+            let tl = Timeline::with_law(&plan.capture, law, radius, v, plan.directions.len());
             let dwell = plan.capture.dwell_s;
             // Capture start, then the start delay and the first dwell, then the feed-in.
             let t_feed_in = delay + dwell;
@@ -151,10 +165,17 @@ pub fn simulate_captures(
             let burst_first = (burst_start * rate) as u64;
             let burst = burst_first..burst_first + options.dropped_burst as u64;
             let mut noise = Rng::new(setup.noise_seed, 7);
+            let mut jitter = Rng::new(setup.noise_seed, 8);
+            let clock = rate * (1.0 + options.clock_ppm * 1e-6);
             let mut warm = centre;
             let mut samples = Vec::with_capacity(n as usize);
             for k in 0..n {
-                let t = k as f64 / rate - t_feed_in;
+                let slot = if options.jitter_s > 0.0 {
+                    (2.0 * jitter.uniform() - 1.0) * options.jitter_s
+                } else {
+                    0.0
+                };
+                let t = k as f64 / clock + slot - t_feed_in;
                 let cmd = commanded(test, plan, &tl, &plan.directions, t);
                 let sol = real.realise(&ctrl.command(&cmd), &warm).map_err(fail)?;
                 warm = sol.pose;

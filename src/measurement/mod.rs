@@ -9,6 +9,7 @@ pub mod capture_sim;
 pub mod circle;
 pub mod folder;
 pub mod gcode;
+pub mod motion_law;
 pub mod plan;
 pub mod rng;
 pub mod scenario;
