@@ -464,14 +464,10 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     let set = capture::load_traces(&a.traces, &machine, a.machine.is_some(), plan.as_ref())?;
     let mut options = a.solver.options()?;
     options.sources = ErrorSources::for_traces(plan.as_ref(), &set.plan, &machine);
+    let then = [", then leaving each test out", ""][usize::from(a.no_validation)];
     let pb = spinner(&format!(
-        "identifying from {} samples{}",
-        set.sample_count(),
-        if a.no_validation {
-            ""
-        } else {
-            ", then leaving each test out"
-        }
+        "identifying from {} samples{then}",
+        set.sample_count()
     ));
     let result = Problem::new(&machine, &set).and_then(|p| {
         if a.no_validation {

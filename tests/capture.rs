@@ -219,6 +219,7 @@ fn the_machines_own_motion_law_is_estimated_from_each_capture() {
         let problem = Problem::new(&machine, &traces).expect("problem");
         let id = identify(&problem, &machine, &SolverOptions::default()).expect("identify");
         let error_nm = id.observable_error_mm(&truth()) * 1e6;
+        eprintln!("{what}: observable error {error_nm:.2} nm");
         assert!(
             error_nm <= 20.0,
             "{what}: observable error {error_nm:.2} nm"

@@ -10,7 +10,6 @@ use rayon::prelude::*;
 use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::TraceGroup;
 use crate::calibration::normal::{Gram, NormalMatrix};
-use crate::calibration::prepared::PreparedTrace;
 use crate::calibration::problem::{
     CalibrationError, FACTOR_CACHE_SAMPLES, Problem, TraceFit, TraceWarm,
 };
@@ -140,7 +139,7 @@ pub struct Prediction {
 }
 
 /// What the fit of one group gives: each member's sums, and (when asked) fits and rows.
-type GroupFit = (
+pub(super) type GroupFit = (
     Vec<TraceSums>,
     Vec<(usize, TraceFit)>,
     Vec<(usize, LinearTrace)>,
@@ -395,31 +394,14 @@ impl Problem {
         Ok((prediction, warm))
     }
 
-    /// A pass at `k` over the groups whose primary trace `keep` selects, summed per member
-    /// trace (in no particular order), keeping no warm start: what leave-one-test-out
-    /// downdates and (without `rows`, residuals alone) predicts with.
-    pub(super) fn pass_by_trace(
-        &self,
-        k: &ParamVector,
-        rows: bool,
-        keep: &(dyn Fn(&PreparedTrace) -> bool + Sync),
-    ) -> Result<Vec<TraceSums>, CalibrationError> {
-        let params = KinematicParams::from_vector(k);
-        let parts: Vec<Vec<TraceSums>> = self
-            .groups
-            .par_iter()
-            .filter(|g| keep(&self.traces[g.primary]))
-            .map(|g| {
-                let (p, _) = self.predict_group(g, &params, TraceWarm::default(), false, rows)?;
-                Ok(self.fit_group(&p, false, false).0)
-            })
-            .collect::<Result<_, CalibrationError>>()?;
-        Ok(parts.into_iter().flatten().collect())
-    }
-
     /// One group's members fitted: residuals, their sums, and (when asked) the fits and the
     /// rows for a linear step.
-    fn fit_group(&self, g: &GroupPrediction, keep_rows: bool, want_fits: bool) -> GroupFit {
+    pub(super) fn fit_group(
+        &self,
+        g: &GroupPrediction,
+        keep_rows: bool,
+        want_fits: bool,
+    ) -> GroupFit {
         let mut sums = Vec::with_capacity(g.members.len());
         let mut fits = Vec::new();
         let mut linear = Vec::new();

@@ -10,8 +10,11 @@ use serde::Serialize;
 use crate::calibration::normal::NormalMatrix;
 use crate::calibration::observability::{analyse, reduced_step};
 use crate::calibration::pass::TraceSums;
+use crate::calibration::prepared::PreparedTrace;
+use crate::calibration::problem::TraceWarm;
 use crate::calibration::problem::{CalibrationError, Problem};
 use crate::calibration::solver::{Identification, SolverOptions, identify_with_last_pass};
+use crate::model::KinematicParams;
 use crate::model::Machine;
 use crate::model::params::{PARAM_COUNT, ParamVector};
 
@@ -218,5 +221,29 @@ fn downdated(
         } else {
             f64::NAN
         },
+    }
+}
+
+impl Problem {
+    /// A pass at `k` over the groups whose primary trace `keep` selects, summed per member
+    /// trace (in no particular order), keeping no warm start: what leave-one-test-out
+    /// downdates and (without `rows`, residuals alone) predicts with.
+    pub(super) fn pass_by_trace(
+        &self,
+        k: &ParamVector,
+        rows: bool,
+        keep: &(dyn Fn(&PreparedTrace) -> bool + Sync),
+    ) -> Result<Vec<TraceSums>, CalibrationError> {
+        let params = KinematicParams::from_vector(k);
+        let parts: Vec<Vec<TraceSums>> = self
+            .groups
+            .par_iter()
+            .filter(|g| keep(&self.traces[g.primary]))
+            .map(|g| {
+                let (p, _) = self.predict_group(g, &params, TraceWarm::default(), false, rows)?;
+                Ok(self.fit_group(&p, false, false).0)
+            })
+            .collect::<Result<_, CalibrationError>>()?;
+        Ok(parts.into_iter().flatten().collect())
     }
 }
