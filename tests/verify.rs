@@ -103,3 +103,89 @@ fn simulate_calibrate_export_remeasure_and_verify() {
         );
     }
 }
+
+/// The after-measurement is judged against the prediction by the set-up's own scatter. A
+/// remeasurement with its own draws of the holders' seating and the moving ball's mounting
+/// (another seed) is within the noise at most tests (95 % each); one on a machine with an
+/// error the model does not hold (a strut 30 µm longer since the calibration) is not.
+#[test]
+fn verify_judges_the_after_measurement_by_the_noise_of_the_set_up() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let scenario = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/default.toml"),
+    )
+    .expect("scenario");
+    let reseeded = scenario.replacen("seed = 20061", "seed = 777", 1);
+    assert_ne!(reseeded, scenario);
+    std::fs::write(d.join("again.toml"), &reseeded).expect("write");
+    hexacal_ok(&["simulate", "--out", "before"], d);
+    hexacal_ok(
+        &[
+            "calibrate",
+            "before",
+            "--no-validation",
+            "--save",
+            "id.toml",
+        ],
+        d,
+    );
+    let verdict = |after: &str| -> (u64, u64, String) {
+        let out = hexacal_ok(
+            &[
+                "verify", "--before", "before", "--after", after, "--params", "id.toml", "--json",
+            ],
+            d,
+        );
+        let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+        let w = &v["within_noise"];
+        (
+            w[0].as_u64().expect("n"),
+            w[1].as_u64().expect("m"),
+            hexacal_ok(
+                &[
+                    "verify", "--before", "before", "--after", after, "--params", "id.toml",
+                ],
+                d,
+            ),
+        )
+    };
+    hexacal_ok(
+        &[
+            "simulate",
+            "--controller",
+            "id.toml",
+            "--scenario",
+            "again.toml",
+            "--out",
+            "after",
+        ],
+        d,
+    );
+    let (n, m, text) = verdict("after");
+    assert_eq!(m, 15, "{text}");
+    assert!(n >= 12, "{n} of {m} within the noise:\n{text}");
+    assert!(text.contains("within the noise: "), "{text}");
+    // The same machine, but strut 1 is 30 µm longer than when it was calibrated.
+    let grown = reseeded.replacen("dL_um = [103.7,", "dL_um = [133.7,", 1);
+    assert_ne!(grown, reseeded);
+    std::fs::write(d.join("grown.toml"), grown).expect("write");
+    hexacal_ok(
+        &[
+            "simulate",
+            "--controller",
+            "id.toml",
+            "--scenario",
+            "grown.toml",
+            "--out",
+            "grown",
+        ],
+        d,
+    );
+    let (n, m, text) = verdict("grown");
+    assert!(
+        n + 5 <= m,
+        "{n} of {m} within the noise with a grown strut:\n{text}"
+    );
+    assert!(text.contains("beyond the noise"), "{text}");
+}

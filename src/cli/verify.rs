@@ -86,6 +86,19 @@ pub fn run(a: VerifyArgs) -> Result<()> {
     Ok(())
 }
 
+/// Whether the after-measurement is the prediction within the noise, in a sentence.
+fn noise_line(r: &VerifyReport) -> String {
+    match r.within_noise {
+        (_, 0) => "within the noise: not judged (no prediction, or the plan states no holder repeatability)".into(),
+        (n, m) if n == m => format!(
+            "within the noise: every one of the {m} tests' centres is where the model predicted, inside the 95 % of the set-up's own scatter (the fixed balls seated again, the moving ball mounted again, as the plan states them)"
+        ),
+        (n, m) => format!(
+            "within the noise: {n} of {m} tests' centres; the others are further from the prediction than the set-up explains: an error the model does not hold, or a set-up worse than the plan states"
+        ),
+    }
+}
+
 fn text(r: &VerifyReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -130,6 +143,16 @@ fn text(r: &VerifyReport) -> String {
     );
     if cb.is_finite() && ca.is_finite() && ca > 0.0 {
         let _ = writeln!(out, "centre deviation reduced {:.1}×", cb / ca);
+    }
+    let _ = writeln!(out, "{}", noise_line(r));
+    for row in r.rows.iter().filter(|row| row.within_noise == Some(false)) {
+        let _ = writeln!(
+            out,
+            "  test {}: its centre is {} µm from the prediction, beyond the noise (σ {} µm per axis)",
+            row.test,
+            row.gap_um.map_or("—".into(), fmt_1),
+            row.noise_sigma_um.map_or("—".into(), fmt_1)
+        );
     }
     out
 }

@@ -134,9 +134,25 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             fmt_1(ca),
             predicted(cp)
         ));
+        let (n, m) = v.within_noise;
+        if m > 0 {
+            out.push(format!(
+                "{n} of {m} tests' centres are where the model predicted within the noise (95 % \
+                 of the set-up's own scatter: the fixed balls seated again and the moving ball \
+                 mounted again, as the plan states them){}",
+                if n == m {
+                    "."
+                } else {
+                    "; the others point to an error the model does not hold."
+                }
+            ));
+        }
         out.push(if a < b {
             let off = p.map_or(String::new(), |p| {
-                format!(", within {} µm of the prediction", fmt_1((a - p).abs()))
+                format!(
+                    ", {} µm from the prediction on the mean",
+                    fmt_1((a - p).abs())
+                )
             });
             format!(
                 "The compensation reduced the mean centre deviation {:.0}-fold{off}.",
