@@ -30,8 +30,17 @@ pub fn identification_residual(set: &TraceSet, id: &Identification) -> Option<Tr
     (fits.len() == set.traces.len()).then(|| residual_of_fits(set, fits, &id.params))
 }
 
-/// `set` with each deviation replaced by measured − predicted of its fit.
+/// `set` with each deviation replaced by measured − predicted of its fit, the controller on
+/// `params`.
 fn residual_of_fits(set: &TraceSet, fits: &[TraceFit], params: &KinematicParams) -> TraceSet {
+    let mut out = measured_less_predicted(set, fits);
+    out.controller = *params;
+    out
+}
+
+/// `set` with each deviation replaced by measured − predicted of its fit (the trace set's
+/// order), all else kept.
+pub(crate) fn measured_less_predicted(set: &TraceSet, fits: &[TraceFit]) -> TraceSet {
     let mut out = set.clone();
     for (t, fit) in out.traces.iter_mut().zip(fits) {
         t.deviation_um = fit
@@ -41,6 +50,5 @@ fn residual_of_fits(set: &TraceSet, fits: &[TraceFit], params: &KinematicParams)
             .map(|(m, p)| f64::from(*m) - f64::from(*p))
             .collect();
     }
-    out.controller = *params;
     out
 }

@@ -13,6 +13,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use crate::calibration::residual::measured_less_predicted;
 use crate::evaluation::jig::{IterationSel, JigError, work_offset_mm};
 use crate::evaluation::section4::position_results;
 use crate::evaluation::{PositionResult, circle_metrics};
@@ -90,18 +91,7 @@ impl Study {
                 (s, Some(set)) if s == m.scheme => id
                     .and_then(|id| id.history.get(index))
                     .and_then(|record| record.traces.as_ref())
-                    .map(|fits| {
-                        let mut out = set.clone();
-                        for (t, f) in out.traces.iter_mut().zip(fits) {
-                            t.deviation_um = f
-                                .measured_um
-                                .iter()
-                                .zip(&f.predicted_um)
-                                .map(|(a, p)| f64::from(*a) - f64::from(*p))
-                                .collect();
-                        }
-                        out
-                    }),
+                    .map(|fits| measured_less_predicted(set, fits)),
                 _ => None,
             };
             if let Some(mut set) = set {
