@@ -10,7 +10,7 @@
 use crate::input::InputError;
 use crate::measurement::capture::{Capture, CaptureSet};
 use crate::measurement::capture_protocol::{CaptureSpec, MotionLaw, Timeline};
-use crate::measurement::motion_law::{JERK_EVIDENCE, LawFit, MoveProfile, fit_law, fit_starts};
+use crate::measurement::motion_law::{LawFit, MoveProfile, fit_law, fit_starts, pooled_law};
 use crate::measurement::plan::{Direction, TestPlan};
 use crate::measurement::trace_checks::MAX_DEVIATION_UM;
 use crate::measurement::traces::{Trace, TraceSet};
@@ -49,9 +49,6 @@ pub const MAX_FEED_ERROR_PCT: f64 = 5.0;
 /// Largest RMS the fitted motion law may leave over the feed moves, µm (timestamp jitter of
 /// 0.1 ms leaves 1 µm at a 1000 mm/min feed).
 pub const MAX_LAW_RMS_UM: f64 = 5.0;
-/// How far apart the captures' ramp times may be for one law to time them all, ms (the spread
-/// that 0.1 ms of timestamp jitter leaves is a quarter of it).
-pub const LAW_AGREEMENT_MS: f64 = 0.5;
 /// The bar's clock against the controller's, one σ, ppm (a crystal's).
 pub const CLOCK_PRIOR_PPM: f64 = 100.0;
 /// A clock estimate below this is taken as none, ppm: the cruise slopes are biased about as
@@ -93,7 +90,7 @@ pub fn import_captures(
     let own: Vec<LawFit> = set
         .captures
         .iter()
-        .map(|c| import_one(c, plan, set.sample_rate_hz, None).map(|(_, f)| f.motion))
+        .map(|c| timing(c, plan, None).map(|t| t.fit))
         .collect::<Result<_, _>>()?;
     let pooled = pooled_law(&own, plan.feed_mm_per_min / 60.0);
     let mut traces = Vec::new();
@@ -214,56 +211,23 @@ fn cruise_slope(moves: &[MoveProfile], tl: &Timeline) -> Option<(f64, f64)> {
     Some((slope, (sq / dof / sxx).sqrt()))
 }
 
-/// The captures' common law: the trapezoid or the jerk-limited law as the captures' evidence
-/// together says (a shape no single capture's noise lets it tell), with the mean acceleration
-/// and jerk time, where every capture's ramp time at the feed `v_mm_s` on it is within
-/// [`LAW_AGREEMENT_MS`] of the others'; `None` where they differ (not one law).
-fn pooled_law(fits: &[LawFit], v_mm_s: f64) -> Option<MotionLaw> {
-    let evidence: f64 = fits.iter().map(|f| f.jerk_evidence).sum();
-    let laws: Vec<MotionLaw> = fits
-        .iter()
-        .map(|f| {
-            let pick = if evidence > JERK_EVIDENCE {
-                f.limited
-            } else {
-                f.trapezoid
-            };
-            pick.unwrap_or(f.law)
-        })
-        .collect();
-    let ramps: Vec<f64> = laws.iter().map(|l| l.ramp_s(v_mm_s) * 1e3).collect();
-    let lo = ramps.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = ramps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if laws.is_empty() || hi - lo > LAW_AGREEMENT_MS {
-        return None;
-    }
-    let n = laws.len() as f64;
-    let a = laws.iter().map(|l| l.acceleration_mm_s2).sum::<f64>() / n;
-    let tj = laws
-        .iter()
-        .map(|l| {
-            if l.jerk_mm_s3.is_finite() {
-                l.acceleration_mm_s2 / l.jerk_mm_s3
-            } else {
-                0.0
-            }
-        })
-        .sum::<f64>()
-        / n;
-    Some(MotionLaw {
-        acceleration_mm_s2: a,
-        jerk_mm_s3: if tj > 0.0 { a / tj } else { f64::INFINITY },
-    })
+/// How one capture was timed: the machine's law, the feed, the clock and the feed-in.
+struct Timing {
+    /// The plan's capture spec with the dwells in the capture's seconds.
+    spec: CaptureSpec,
+    fit: LawFit,
+    /// The feed in the capture's seconds, mm/s.
+    v: f64,
+    /// The feed-in's midpoint, s.
+    t_in: f64,
+    step_in: f64,
+    feed_error_pct: f64,
+    clock_ppm: f64,
 }
 
-/// One capture's traces and findings; on the captures' common law where there is one (`law`),
-/// else on its own.
-fn import_one(
-    c: &Capture,
-    plan: &TestPlan,
-    rate_hz: f64,
-    law: Option<MotionLaw>,
-) -> Result<(Directions, CaptureFindings), InputError> {
+/// Times one capture: on the captures' common law where there is one (`law`), else on its
+/// own fit.
+fn timing(c: &Capture, plan: &TestPlan, law: Option<MotionLaw>) -> Result<Timing, InputError> {
     let spec = &plan.capture;
     let s = &c.samples;
     let err = |m: String| InputError::new(&c.file, m);
@@ -449,6 +413,38 @@ fn import_one(
             plan.feed_mm_per_min
         )));
     }
+    Ok(Timing {
+        spec: spec.clone(),
+        fit,
+        v,
+        t_in,
+        step_in,
+        feed_error_pct,
+        clock_ppm,
+    })
+}
+
+/// One capture's traces and findings; on the captures' common law where there is one (`law`),
+/// else on its own.
+fn import_one(
+    c: &Capture,
+    plan: &TestPlan,
+    rate_hz: f64,
+    law: Option<MotionLaw>,
+) -> Result<(Directions, CaptureFindings), InputError> {
+    let Timing {
+        spec,
+        fit,
+        v,
+        t_in,
+        step_in,
+        feed_error_pct,
+        clock_ppm,
+    } = timing(c, plan, law)?;
+    let spec = &spec;
+    let s = &c.samples;
+    let err = |m: String| InputError::new(&c.file, m);
+    let circles = plan.directions.len();
     let tl = Timeline::with_law(spec, fit.law, plan.radius_mm, v, circles);
     let feed_in_start = t_in - tl.feed_s() / 2.0;
     let r = plan.radius_mm;

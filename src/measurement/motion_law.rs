@@ -400,6 +400,51 @@ fn done(
     }
 }
 
+/// How far apart the captures' ramp times may be for one law to time them all, ms (the spread
+/// that 0.1 ms of timestamp jitter leaves is a quarter of it).
+pub const LAW_AGREEMENT_MS: f64 = 0.5;
+/// The captures' common law: the trapezoid or the jerk-limited law as the captures' evidence
+/// together says (a shape no single capture's noise lets it tell), with the mean acceleration
+/// and jerk time, where every capture's ramp time at the feed `v_mm_s` on it is within
+/// [`LAW_AGREEMENT_MS`] of the others'; `None` where they differ (not one law).
+pub fn pooled_law(fits: &[LawFit], v_mm_s: f64) -> Option<MotionLaw> {
+    let evidence: f64 = fits.iter().map(|f| f.jerk_evidence).sum();
+    let laws: Vec<MotionLaw> = fits
+        .iter()
+        .map(|f| {
+            let pick = if evidence > JERK_EVIDENCE {
+                f.limited
+            } else {
+                f.trapezoid
+            };
+            pick.unwrap_or(f.law)
+        })
+        .collect();
+    let ramps: Vec<f64> = laws.iter().map(|l| l.ramp_s(v_mm_s) * 1e3).collect();
+    let lo = ramps.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ramps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if laws.is_empty() || hi - lo > LAW_AGREEMENT_MS {
+        return None;
+    }
+    let n = laws.len() as f64;
+    let a = laws.iter().map(|l| l.acceleration_mm_s2).sum::<f64>() / n;
+    let tj = laws
+        .iter()
+        .map(|l| {
+            if l.jerk_mm_s3.is_finite() {
+                l.acceleration_mm_s2 / l.jerk_mm_s3
+            } else {
+                0.0
+            }
+        })
+        .sum::<f64>()
+        / n;
+    Some(MotionLaw {
+        acceleration_mm_s2: a,
+        jerk_mm_s3: if tj > 0.0 { a / tj } else { f64::INFINITY },
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
