@@ -11,9 +11,11 @@ mod plot;
 mod program;
 mod report;
 mod snapshot;
+mod solver_args;
 mod verify;
 
 use snapshot::SnapshotArgs;
+use solver_args::SolverArgs;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -21,13 +23,12 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
-use hexacal::calibration::{ErrorSources, Problem, SolverOptions, identify};
+use hexacal::calibration::{ErrorSources, Problem, identify};
 use hexacal::evaluation::evaluate_scheme;
 use hexacal::measurement::scenario::streams;
 use hexacal::measurement::{
     SamplingOptions, Scenario, Scheme, TestPlan, simulate, write_trace_set,
 };
-use hexacal::model::params::ParamSet;
 use hexacal::model::{KinematicParams, Machine};
 use hexacal::study::{Study, StudyOptions};
 
@@ -215,42 +216,6 @@ impl SamplingArgs {
             s.samples_per_circle = n;
         }
         Ok(s)
-    }
-}
-
-/// Identification settings.
-#[derive(Args, Clone)]
-struct SolverArgs {
-    /// Parameters to identify: `all`, names (`dQ2.y`), patterns (`dL*`, `dQ*.z`), `-` removes.
-    #[arg(long, default_value = "all", value_name = "SPEC")]
-    free: String,
-    /// Use Levenberg–Marquardt damping instead of plain Gauss–Newton.
-    #[arg(long)]
-    lm: bool,
-    /// Singular values below this fraction of the largest are blind directions.
-    #[arg(long, default_value_t = 1e-6, value_name = "RATIO")]
-    rank_threshold: f64,
-    /// Iteration limit.
-    #[arg(long, default_value_t = 20, value_name = "N")]
-    max_iterations: usize,
-}
-
-impl SolverArgs {
-    fn options(&self) -> Result<SolverOptions> {
-        let free = ParamSet::parse(&self.free).map_err(|e| anyhow::anyhow!("--free: {e}"))?;
-        if !(self.rank_threshold > 0.0 && self.rank_threshold < 1.0) {
-            bail!(
-                "--rank-threshold: expected a ratio between 0 and 1, found {}",
-                self.rank_threshold
-            );
-        }
-        Ok(SolverOptions {
-            free,
-            damping: if self.lm { 1e-3 } else { 0.0 },
-            rank_threshold: self.rank_threshold,
-            max_iterations: self.max_iterations,
-            ..SolverOptions::default()
-        })
     }
 }
 

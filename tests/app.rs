@@ -50,7 +50,7 @@ fn render(h: &mut Harness<'static, HexacalApp>) -> image::RgbaImage {
 #[test]
 fn the_window_matches_its_golden_at_start() {
     let mut h = harness();
-    assert!(h.query_all_by_label_contains("iteration 3 of 3").count() > 0);
+    assert!(h.query_all_by_label_contains("iteration 4 of 4").count() > 0);
     let image = render(&mut h);
     assert_eq!(image.dimensions(), (1280, 800));
     golden::check("app-start", &image);

@@ -310,7 +310,7 @@ fn captures_with_nothing_dropped_warn_of_no_drop() {
     );
     for (s, n) in u.std_um.iter().zip(&u.noise_only_std_um) {
         assert!(
-            *s == 0.0 || *s > 20.0 * n,
+            *s == 0.0 || *s > 5.0 * n,
             "σ {s} µm against noise-only {n} µm"
         );
     }

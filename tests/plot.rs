@@ -100,7 +100,7 @@ fn plot_refuses_what_it_cannot_draw_before_writing_anything() {
     fails_with(
         &["plot", "polar", "--iteration", "9", "--out", "x.png"],
         d,
-        &["--iteration 9", "0 to 3"],
+        &["--iteration 9", "0 to 4"],
     );
     fails_with(
         &["plot", "polar", "--division", "-1", "--out", "x.png"],
@@ -121,9 +121,9 @@ fn snapshot_refuses_an_iteration_past_the_last_and_a_gif_named_png() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
     fails_with(
-        &["snapshot", "--iteration", "4", "--out", "x.png"],
+        &["snapshot", "--iteration", "5", "--out", "x.png"],
         d,
-        &["--iteration 4", "0 to 3"],
+        &["--iteration 5", "0 to 4"],
     );
     fails_with(
         &["snapshot", "--animate", "iterations", "--out", "x.png"],
@@ -159,9 +159,10 @@ fn the_iterations_gif_holds_its_last_frame() {
         .into_frames()
         .map(|f| f.expect("frame").into_buffer())
         .collect();
-    // Iterations 0 to 3, three frames each, the last held for nine.
+    // Iterations 0 to 4 (the last the weighted step), three frames each, the last held for
+    // nine.
     let hold = hexacal::snapshot::LAST_FRAME_HOLD;
-    assert_eq!(frames.len(), 3 * 3 + hold, "{} frames", frames.len());
+    assert_eq!(frames.len(), 4 * 3 + hold, "{} frames", frames.len());
     let last = frames.last().expect("a frame");
     assert!(frames[frames.len() - hold..].iter().all(|f| f == last));
     assert!(frames[0] != *last, "the prior looks like the result");

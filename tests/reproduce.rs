@@ -47,12 +47,28 @@ fn built_in_study_reproduces_table_iii_and_fig_7() {
             r.scheme,
             i.iterations()
         );
-        // The fit reaches noise plus unmodelled error: about a micrometre.
+        // The ordinary fit reaches noise plus unmodelled error: about a micrometre. The
+        // weighted step after it leaves the set-up's share in the residual (a few µm), which
+        // the budget explains.
+        let ordinary = i
+            .history
+            .iter()
+            .rev()
+            .find(|h| !h.weighted)
+            .expect("ordinary");
         assert!(
-            i.uncertainty.residual_sigma_um < 3.0,
-            "{}: σ {}",
+            ordinary.rms_um < 3.0,
+            "{}: RMS {}",
             r.scheme,
-            i.uncertainty.residual_sigma_um
+            ordinary.rms_um
+        );
+        assert!(
+            i.history.last().is_some_and(|h| h.weighted)
+                && (0.3..2.0).contains(&i.uncertainty.chi2_per_dof),
+            "{}: σ {}, χ²/dof {}",
+            r.scheme,
+            i.uncertainty.residual_sigma_um,
+            i.uncertainty.chi2_per_dof
         );
     }
 

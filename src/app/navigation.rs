@@ -26,6 +26,18 @@ impl HexacalApp {
     }
 
     /// The iteration shown, as a number.
+    /// Whether the shown iteration is the generalised step (weighted by the budget).
+    pub(super) fn iteration_is_weighted(&self) -> bool {
+        let i = self.iteration();
+        self.study
+            .results
+            .iter()
+            .find(|r| r.scheme == self.view.scheme)
+            .and_then(|r| r.identification.as_ref())
+            .and_then(|id| id.history.get(i))
+            .is_some_and(|h| h.weighted)
+    }
+
     pub fn iteration(&self) -> usize {
         match self.view.iteration {
             IterationSel::Last => self.iterations(),

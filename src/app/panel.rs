@@ -212,6 +212,14 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
         });
         ui.label(format!("iteration {} of {}", app.iteration(), app.iterations()));
+        if app.iteration_is_weighted() {
+            ui.label("the step weighted by the uncertainty budget")
+                .on_hover_text(
+                    "generalised least squares from the ordinary solution: a test's set-up errors \
+                     weigh as what they are, so the residual can grow while the parameters come \
+                     nearer the truth",
+                );
+        }
         section_gap(ui);
         ui.strong("Magnification");
         ui.add(

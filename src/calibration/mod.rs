@@ -13,8 +13,10 @@ pub mod problem;
 mod remeasure;
 pub mod residual;
 pub mod sensitivity;
+mod setup;
 pub mod solver;
 pub mod validation;
+pub mod weighting;
 
 pub use budget::{ErrorSources, SourceTerm};
 pub use coverage::ErrorCheck;
@@ -27,3 +29,4 @@ pub use validation::{
     HeldOut, LastPass, Validation, identify_keeping_last_pass, identify_validated,
     leave_one_test_out, validate,
 };
+pub use weighting::Weighting;

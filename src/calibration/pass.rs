@@ -52,6 +52,11 @@ pub struct LinearTrace {
 }
 
 impl LinearTrace {
+    /// Whether it kept its rows (else only its residuals).
+    pub fn has_rows(&self) -> bool {
+        !self.rows.is_empty()
+    }
+
     /// `∂R/∂K` of sample `s` (for Conv-A with the centre shift projected out).
     pub fn row(&self, s: usize) -> &ParamVector {
         match &self.map {

@@ -6,9 +6,12 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::budget::{CHI2_WARNING, ErrorSources, SourceTerm, budget};
+use crate::calibration::budget::{CHI2_WARNING, ErrorSources, SourceTerm};
 use crate::calibration::observability::{Observability, analyse, reduced_inverse, reduced_step};
 use crate::calibration::problem::{CalibrationError, Evaluation, Prediction, Problem, TraceFit};
+use crate::calibration::setup::noise_sigma_mm;
+use crate::calibration::validation::Setup;
+use crate::calibration::weighting::{Augmented, Estimator, Weighting};
 use crate::model::params::{PARAM_COUNT, ParamSet, ParamVector};
 use crate::model::{KinematicParams, Machine};
 
@@ -31,6 +34,8 @@ pub struct SolverOptions {
     pub record_traces: bool,
     /// What is known of the measurement's errors: the uncertainty budget's inputs.
     pub sources: ErrorSources,
+    /// How the samples are weighed: by the budget (generalised) or alike.
+    pub weighting: Weighting,
 }
 
 impl Default for SolverOptions {
@@ -44,6 +49,7 @@ impl Default for SolverOptions {
             damping: 0.0,
             record_traces: true,
             sources: ErrorSources::default(),
+            weighting: Weighting::default(),
         }
     }
 }
@@ -65,6 +71,11 @@ pub struct IterationRecord {
     pub damping: f64,
     /// Per-trace measured and predicted deviations, when recorded.
     pub traces: Option<Vec<TraceFit>>,
+    /// The step that led here weighs the samples by the uncertainty budget (the generalised
+    /// step after the ordinary iterations): the residual it leaves is the ordinary one's or
+    /// larger, and the parameters nearer the truth.
+    #[serde(default)]
+    pub weighted: bool,
 }
 
 /// The parameters' uncertainty from the budget of every error source (see
@@ -196,12 +207,12 @@ pub fn identify(
     Ok(iterate(problem, options, eval, observability)?.0)
 }
 
-/// [`identify`], with its last pass (at the identified parameters).
+/// [`identify`], with its last pass (at the identified parameters) and its set-up's sums.
 pub(crate) fn identify_with_last_pass(
     problem: &Problem,
     machine: &Machine,
     options: &SolverOptions,
-) -> Result<(Identification, Evaluation), CalibrationError> {
+) -> Result<(Identification, Evaluation, Setup), CalibrationError> {
     check_size(problem, options)?;
     let eval = problem.evaluate(&options.prior.to_vector(), None, options.record_traces)?;
     let observability = analyse(&eval.normal, &options.free, machine, options.rank_threshold);
@@ -237,7 +248,7 @@ pub fn identify_reusing(
         }
     };
     let eval = problem.fit(&start.prediction, options.record_traces);
-    let (id, _) = iterate(problem, options, eval, start.observability.clone())?;
+    let (id, ..) = iterate(problem, options, eval, start.observability.clone())?;
     Ok((id, start))
 }
 
@@ -254,13 +265,14 @@ fn check_size(problem: &Problem, options: &SolverOptions) -> Result<(), Calibrat
     Ok(())
 }
 
-/// The iteration from the first pass's evaluation `eval` at the prior, and its last pass.
+/// The iteration from the first pass's evaluation `eval` at the prior, its last pass and its
+/// set-up's sums.
 fn iterate(
     problem: &Problem,
     options: &SolverOptions,
     mut eval: Evaluation,
     observability: Observability,
-) -> Result<(Identification, Evaluation), CalibrationError> {
+) -> Result<(Identification, Evaluation, Setup), CalibrationError> {
     let free = options.free.count();
     let samples = problem.sample_count();
     let mut k = options.prior.to_vector();
@@ -276,6 +288,7 @@ fn iterate(
         step_um: 0.0,
         damping: 0.0,
         traces: eval.fits.take(),
+        weighted: false,
     }];
     let mut damping = options.damping;
     let mut converged = false;
@@ -314,16 +327,7 @@ fn iterate(
                     Some(std::mem::take(&mut eval.warm)),
                     options.record_traces,
                 )
-                // The model a step leads to cannot reach the data: the iteration diverged, which
-                // is what the user must hear, not the kinematics underneath.
-                .map_err(|e| match e {
-                    CalibrationError::Kinematics { .. } => CalibrationError::Diverged {
-                        iteration,
-                        step_um: step_inf * 1e3,
-                        reason: Box::new(e),
-                    },
-                    other => other,
-                })?,
+                .map_err(|e| diverged(e, iteration, step_inf))?,
         };
         if damping > 0.0 && trial.residual_sq > eval.residual_sq {
             // Levenberg–Marquardt: reject, damp harder, try again from the same point.
@@ -344,23 +348,52 @@ fn iterate(
             step_um: step_inf * 1e3,
             damping,
             traces: eval.fits.take(),
+            weighted: false,
         });
         if damping > 0.0 {
             damping = (damping * 0.1).max(1e-12);
         }
     }
     let dof = samples.saturating_sub(observability.rank).max(1);
-    let sigma2 = eval.residual_sq / dof as f64;
+    let noise_mm =
+        noise_sigma_mm(problem).unwrap_or_else(|| (eval.residual_sq / dof as f64).sqrt());
     let inverse = reduced_inverse(&observability.basis, &eval.normal);
-    let b = budget(
-        problem,
-        &k,
-        &eval,
+    let setup = problem.setup_sums(&k, &eval);
+    let aug = Augmented::new(&setup, problem.scheme, &options.sources, &eval.normal);
+    let est: Estimator = aug.estimator(
         inverse.as_ref(),
-        observability.rank,
-        &options.sources,
+        &observability.basis,
+        noise_mm,
+        options.weighting,
     );
-    let cov = inverse.is_some().then_some(b.covariance_mm2);
+    let at = k;
+    let step_inf = est.step.amax();
+    if step_inf > options.step_tolerance_mm {
+        // The generalised step from the ordinary solution, solved: the last state.
+        let iteration = history.len();
+        let next = k + est.step;
+        eval = problem
+            .evaluate(
+                &next,
+                Some(std::mem::take(&mut eval.warm)),
+                options.record_traces,
+            )
+            .map_err(|e| diverged(e, iteration, step_inf))?;
+        k = next;
+        history.push(IterationRecord {
+            iteration,
+            params: KinematicParams::from_vector(&k),
+            rms_um: rms(&eval),
+            max_abs_um: eval.residual_max * 1e3,
+            step_um: step_inf * 1e3,
+            damping: 0.0,
+            traces: eval.fits.take(),
+            weighted: true,
+        });
+    }
+    let sigma2 = eval.residual_sq / dof as f64;
+    let b = aug.propagate(&est, noise_mm, samples);
+    let cov = inverse.is_some().then_some(b.covariance);
     let std_um: Vec<f64> = (0..PARAM_COUNT)
         .map(|i| {
             cov.as_ref()
@@ -380,11 +413,11 @@ fn iterate(
                 .collect()
         })
         .collect();
-    let noise_only_std_um = b
-        .terms
-        .first()
-        .map(|t| t.std_um.clone())
-        .unwrap_or_else(|| vec![0.0; PARAM_COUNT]);
+    // What the ordinary estimate would state from the noise alone, whichever estimate is kept:
+    // the figure a residual-only tool reports, and the lower bound of any honest one.
+    let noise_only_std_um = (0..PARAM_COUNT)
+        .map(|i| inverse.map_or(0.0, |m| m[(i, i)].max(0.0).sqrt() * noise_mm * 1e3))
+        .collect();
     let id = Identification {
         params: KinematicParams::from_vector(&k),
         converged,
@@ -394,13 +427,13 @@ fn iterate(
             residual_sigma_um: sigma2.sqrt() * 1e3,
             std_um,
             correlation,
-            noise_sigma_um: b.noise_sigma_um,
+            noise_sigma_um: noise_mm * 1e3,
             noise_only_std_um,
             budget: b.terms,
-            missing: b.missing,
+            missing: aug.missing.clone(),
             explained_sigma_um: (b.expected_residual_sq / dof as f64).sqrt() * 1e3,
             platform_cross_mm2: b
-                .platform_cross_mm2
+                .platform_cross
                 .as_ref()
                 .filter(|_| cov.is_some())
                 .map(|c| c.row_iter().map(|r| r.iter().copied().collect()).collect())
@@ -413,7 +446,20 @@ fn iterate(
         },
         samples,
     };
-    Ok((id, eval))
+    Ok((id, eval, Setup { at, groups: setup }))
+}
+
+/// The model a step leads to cannot reach the data: the iteration diverged, which is what the
+/// user must hear, not the kinematics underneath.
+fn diverged(e: CalibrationError, iteration: usize, step_inf: f64) -> CalibrationError {
+    match e {
+        CalibrationError::Kinematics { .. } => CalibrationError::Diverged {
+            iteration,
+            step_um: step_inf * 1e3,
+            reason: Box::new(e),
+        },
+        other => other,
+    }
 }
 
 impl Identification {

@@ -8,12 +8,14 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::calibration::normal::NormalMatrix;
-use crate::calibration::observability::{analyse, reduced_step};
+use crate::calibration::observability::{analyse, reduced_inverse, reduced_step};
 use crate::calibration::pass::TraceSums;
 use crate::calibration::prepared::PreparedTrace;
 use crate::calibration::problem::TraceWarm;
 use crate::calibration::problem::{CalibrationError, Problem};
+use crate::calibration::setup::{GroupSums, noise_sigma_mm};
 use crate::calibration::solver::{Identification, SolverOptions, identify_with_last_pass};
+use crate::calibration::weighting::{Augmented, Weighting};
 use crate::model::KinematicParams;
 use crate::model::Machine;
 use crate::model::params::{PARAM_COUNT, ParamVector};
@@ -78,13 +80,29 @@ pub fn leave_one_test_out(
     id: &Identification,
     options: &SolverOptions,
 ) -> Validation {
-    let whole = problem.pass_by_trace(&id.params.to_vector(), true, &|_| true);
-    downdated(problem, machine, id, whole, options)
+    let k = id.params.to_vector();
+    let whole = problem.pass_by_trace(&k, true, &|_| true);
+    // The set-up's sums as the identification takes them (from a pass's kept rows where the
+    // problem is small enough).
+    let groups = match problem.evaluate(&k, None, false) {
+        Ok(eval) => problem.setup_sums(&k, &eval),
+        Err(_) => problem.picked_sums(&k, &[]),
+    };
+    let setup = Setup { at: k, groups };
+    downdated(problem, machine, id, whole, &setup, options)
 }
 
-/// An identification's last pass, summed per trace: what its validation starts from.
+/// An identification's last pass, summed per trace, and its set-up's sums: what its
+/// validation starts from.
 #[derive(Clone, Debug)]
-pub struct LastPass(Vec<TraceSums>);
+pub struct LastPass(Vec<TraceSums>, Setup);
+
+/// The set-up's sums of an identification, and the parameters they were taken at.
+#[derive(Clone, Debug)]
+pub(crate) struct Setup {
+    pub(crate) at: ParamVector,
+    pub(crate) groups: Vec<GroupSums>,
+}
 
 /// [`identify`](crate::calibration::identify), keeping what [`validate`] needs of its last
 /// pass.
@@ -93,8 +111,8 @@ pub fn identify_keeping_last_pass(
     machine: &Machine,
     options: &SolverOptions,
 ) -> Result<(Identification, LastPass), CalibrationError> {
-    let (id, last) = identify_with_last_pass(problem, machine, options)?;
-    Ok((id, LastPass(last.traces)))
+    let (id, last, setup) = identify_with_last_pass(problem, machine, options)?;
+    Ok((id, LastPass(last.traces, setup)))
 }
 
 /// [`leave_one_test_out`] from the identification's own last pass, one pass sooner.
@@ -105,7 +123,7 @@ pub fn validate(
     last: LastPass,
     options: &SolverOptions,
 ) -> Validation {
-    downdated(problem, machine, id, Ok(last.0), options)
+    downdated(problem, machine, id, Ok(last.0), &last.1, options)
 }
 
 /// [`identify_keeping_last_pass`] and [`validate`] together.
@@ -125,8 +143,10 @@ fn downdated(
     machine: &Machine,
     id: &Identification,
     whole: Result<Vec<TraceSums>, CalibrationError>,
+    setup: &Setup,
     options: &SolverOptions,
 ) -> Validation {
+    let noise_mm = noise_sigma_mm(problem).unwrap_or(0.0);
     let mut names: Vec<String> = Vec::new();
     for t in problem.traces() {
         if !names.contains(&t.test) {
@@ -182,7 +202,24 @@ fn downdated(
                         condition_number: f64::INFINITY,
                     },
                 )?;
-                let held = problem.pass_by_trace(&(prior + step), false, &|t| t.test == *name)?;
+                let mut k_rest = prior + step;
+                if options.weighting == Weighting::Generalised {
+                    // The rest's generalised step from its ordinary solution, as an
+                    // identification from it takes: its set-up's sums moved there.
+                    let rest_setup: Vec<GroupSums> = setup
+                        .groups
+                        .iter()
+                        .filter(|g| g.test != *name)
+                        .cloned()
+                        .collect();
+                    let mut aug =
+                        Augmented::new(&rest_setup, problem.scheme, &options.sources, &normal);
+                    aug.moved(&(k_rest - setup.at));
+                    let m = reduced_inverse(&basis, &normal);
+                    let est = aug.estimator(m.as_ref(), &basis, noise_mm, options.weighting);
+                    k_rest += est.step;
+                }
+                let held = problem.pass_by_trace(&k_rest, false, &|t| t.test == *name)?;
                 let sq: f64 = held.iter().map(|t| t.residual_sq).sum();
                 let max = held.iter().map(|t| t.residual_max).fold(0.0, f64::max);
                 let n: usize = held.iter().map(|t| t.samples).sum();

@@ -6,7 +6,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexacal::study::montecarlo::{FIGURES, MonteCarlo, MonteCarloError, monte_carlo};
+use hexacal::calibration::Weighting;
+use hexacal::study::montecarlo::{FIGURES, MonteCarlo, MonteCarloError, monte_carlo_weighted};
 
 use super::StudyFiles;
 
@@ -26,6 +27,10 @@ pub struct MonteCarloArgs {
     /// Also write every run's figures as CSV, a row per run and scheme.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// How the identifications weigh the samples: `generalised` (by the uncertainty budget)
+    /// or `ordinary`; the same draws either way, to compare the two.
+    #[arg(long, default_value = "generalised", value_parser = ["generalised", "ordinary"])]
+    weighting: String,
 }
 
 pub fn run(a: MonteCarloArgs) -> Result<()> {
@@ -50,9 +55,22 @@ pub fn run(a: MonteCarloArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs, {eta} left")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mc = monte_carlo(&machine, &plan, &scenario, a.runs, a.seed, &|done| {
-        pb.set_position(done as u64);
-    });
+    let weighting = if a.weighting == "ordinary" {
+        Weighting::Ordinary
+    } else {
+        Weighting::Generalised
+    };
+    let mc = monte_carlo_weighted(
+        &machine,
+        &plan,
+        &scenario,
+        a.runs,
+        a.seed,
+        weighting,
+        &|done| {
+            pb.set_position(done as u64);
+        },
+    );
     pb.finish_and_clear();
     let mc = mc.map_err(|e| match e {
         MonteCarloError::Runs(_) => anyhow::anyhow!("--runs: {e}"),

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{Study, StudyError, StudyOptions};
-use crate::calibration::ErrorCheck;
+use crate::calibration::{ErrorCheck, Weighting};
 use crate::measurement::rng::Rng;
 use crate::measurement::scenario::streams;
 use crate::measurement::{Scenario, Scheme, TestPlan};
@@ -180,6 +180,28 @@ pub fn monte_carlo(
     seed: u64,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<MonteCarlo, MonteCarloError> {
+    monte_carlo_weighted(
+        machine,
+        plan,
+        base,
+        runs,
+        seed,
+        Weighting::default(),
+        progress,
+    )
+}
+
+/// [`monte_carlo`] with the identifications weighing their samples by `weighting`: the same
+/// truths, set-ups and noise draws either way, so two runs compare the estimates alone.
+pub fn monte_carlo_weighted(
+    machine: &Machine,
+    plan: &TestPlan,
+    base: &Scenario,
+    runs: usize,
+    seed: u64,
+    weighting: Weighting,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<MonteCarlo, MonteCarloError> {
     if !(1..=MAX_RUNS).contains(&runs) {
         return Err(MonteCarloError::Runs(runs));
     }
@@ -189,6 +211,7 @@ pub fn monte_carlo(
     }
     let mut options = StudyOptions::standard(plan);
     options.solver.record_traces = false;
+    options.solver.weighting = weighting;
     let done = AtomicUsize::new(0);
     let one = |k: usize, first: Option<&Study>| -> Result<(Run, Study), MonteCarloError> {
         let seed = run_seed(seed, k);

@@ -6,7 +6,11 @@ use super::{legend, plot, scheme_colour};
 use crate::app::HexacalApp;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
-    ui.label("RMS residual per iteration (log₁₀ µm); the selected iteration is marked.");
+    ui.label(
+        "RMS residual per iteration (log₁₀ µm); the selected iteration is marked. Each scheme's \
+         last step weighs the samples by the uncertainty budget: its residual is the ordinary \
+         fit's or larger, its parameters nearer the truth.",
+    );
     let study = app.study.clone();
     let current = app.iteration();
     plot("convergence")
