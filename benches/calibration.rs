@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hexacal::calibration::{Problem, SolverOptions, identify};
+use hexacal::calibration::{ErrorSources, Problem, SolverOptions, Weighting, identify};
 use hexacal::measurement::plan::Direction;
 use hexacal::measurement::scenario::streams;
 use hexacal::measurement::{SamplingOptions, Scenario, Scheme, TestPlan, simulate};
@@ -40,9 +40,16 @@ fn identification(c: &mut Criterion) {
     let plan = TestPlan::builtin();
     let scenario = Scenario::builtin();
     let tests = plan.resolved_tests();
+    // As a study identifies: with the budget's inputs its plan and machine state, so that the
+    // generalised step is taken.
     let options = SolverOptions {
         record_traces: false,
+        sources: ErrorSources::of(&plan, &machine),
         ..SolverOptions::default()
+    };
+    let ordinary = SolverOptions {
+        weighting: Weighting::Ordinary,
+        ..options.clone()
     };
     let mut group = c.benchmark_group("identify_proposed");
     group
@@ -77,6 +84,9 @@ fn identification(c: &mut Criterion) {
         }
         group.bench_function(name, |b| {
             b.iter(|| identify(black_box(&problem), &machine, &options).expect("identify"))
+        });
+        group.bench_function(format!("{name}_ordinary"), |b| {
+            b.iter(|| identify(black_box(&problem), &machine, &ordinary).expect("identify"))
         });
     }
     group.finish();

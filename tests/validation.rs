@@ -95,14 +95,7 @@ fn noise_free_every_held_out_test_is_predicted_exactly() {
 #[test]
 fn with_noise_held_out_tests_are_predicted_worse_than_the_fit() {
     let machine = Machine::builtin();
-    let plan = TestPlan::builtin();
-    let set = common::measure_plan(
-        &machine,
-        &Scenario::builtin(),
-        Scheme::Proposed,
-        360,
-        plan.directions.clone(),
-    );
+    let set = common::builtin_traces(Scheme::Proposed);
     let options = SolverOptions::default();
     let (problem, id) = identified(&machine, &set, &options);
     let v = leave_one_test_out(&problem, &machine, &id, &options);

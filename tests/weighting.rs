@@ -2,6 +2,8 @@
 //! noise drawn from the built-in scenario, each identified both ways from the same traces; the
 //! weighted estimate is kept because it is the nearer one.
 
+mod common;
+
 use hexacal::calibration::{ErrorSources, Problem, SolverOptions, Weighting, identify};
 use hexacal::measurement::scenario::streams;
 use hexacal::measurement::{Scenario, Scheme, TestPlan, simulate};
@@ -97,4 +99,39 @@ fn the_weighted_estimate_is_nearer_the_truth_than_the_ordinary_one() {
             assert!((0.85..1.15).contains(&c), "{scheme:?}: residual χ²/dof {c}");
         }
     }
+}
+
+/// The weighted step is taken on the linear model where the problem kept its rows: the
+/// prediction it records is a solved pass's at the identified parameters to a nanometre.
+#[test]
+fn the_weighted_steps_prediction_is_a_solved_passs() {
+    let machine = Machine::builtin();
+    let plan = TestPlan::builtin();
+    let set = common::builtin_traces(Scheme::Proposed);
+    let problem = Problem::new(&machine, &set).expect("problem");
+    let options = SolverOptions {
+        sources: ErrorSources::of(&plan, &machine),
+        ..SolverOptions::default()
+    };
+    let id = identify(&problem, &machine, &options).expect("identify");
+    let last = id.history.last().expect("a state");
+    assert!(last.weighted && last.step_um > 10.0, "{}", last.step_um);
+    let recorded = last.traces.as_ref().expect("recorded");
+    let solved = problem
+        .evaluate(&id.params.to_vector(), None, true)
+        .expect("pass")
+        .fits
+        .expect("fits");
+    let mut worst = 0.0f64;
+    for (a, b) in recorded.iter().zip(&solved) {
+        assert_eq!((&a.test, a.direction), (&b.test, b.direction));
+        for (p, q) in a.predicted_um.iter().zip(&b.predicted_um) {
+            worst = worst.max(f64::from((p - q).abs()));
+        }
+    }
+    println!(
+        "weighted step {:.1} µm: recorded against solved {worst:.2e} µm",
+        last.step_um
+    );
+    assert!(worst < 2e-3, "{worst} µm");
 }

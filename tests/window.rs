@@ -151,7 +151,7 @@ fn a_broken_file_given_at_start_is_reported_before_any_window() {
 fn orbiting_logs_its_frame_times() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (shot, err) = app_under_xvfb(dir.path(), "orbit.png", &["--orbit", "--frames", "20"]);
-    // The figure the README reports: a median and a 90th percentile of measured frames.
+    // The figure docs/performance.md reports: a median and a 90th percentile of measured frames.
     let median: f64 = err
         .split("median ")
         .nth(1)

@@ -5,6 +5,7 @@ pub mod budget;
 pub mod centre;
 pub mod coverage;
 mod groups;
+mod linear;
 pub mod normal;
 pub mod observability;
 mod pass;

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use crate::calibration::centre::{compensate_centre, project_centre_shift};
 use crate::calibration::groups::TraceGroup;
+pub use crate::calibration::linear::LinearTrace;
 use crate::calibration::normal::{Gram, NormalMatrix};
 use crate::calibration::problem::{
     CalibrationError, FACTOR_CACHE_SAMPLES, Problem, TraceFit, TraceWarm,
@@ -38,54 +39,6 @@ pub struct Evaluation {
     pub linear: Option<Vec<LinearTrace>>,
     /// The pass's sums per trace, in the set's order (what leave-one-test-out downdates).
     pub(super) traces: Vec<TraceSums>,
-}
-
-/// One trace's residuals (mm) and sensitivity rows at the evaluated K.
-#[derive(Clone, Debug, Default)]
-pub struct LinearTrace {
-    /// `measured − predicted` per sample, mm.
-    pub residual_mm: Vec<f64>,
-    /// The rows, shared by the traces of a group (the same poses give the same rows).
-    rows: Arc<Vec<ParamVector>>,
-    /// For a trace that shares another's rows: that trace's sample for each of its own.
-    map: Option<Arc<[usize]>>,
-}
-
-impl LinearTrace {
-    /// Whether it kept its rows (else only its residuals).
-    pub fn has_rows(&self) -> bool {
-        !self.rows.is_empty()
-    }
-
-    /// `∂R/∂K` of sample `s` (for Conv-A with the centre shift projected out).
-    pub fn row(&self, s: usize) -> &ParamVector {
-        match &self.map {
-            Some(map) => &self.rows[map[s]],
-            None => &self.rows[s],
-        }
-    }
-
-    /// This trace's sums: its `AᵀA` is `normal`, and `Aᵀr` (zero without rows), `rᵀr` and the
-    /// largest |r| are summed over its samples.
-    fn sums(&self, index: usize, normal: NormalMatrix) -> TraceSums {
-        let mut sums = TraceSums {
-            index,
-            normal,
-            gradient: ParamVector::zeros(),
-            residual_sq: 0.0,
-            residual_max: 0.0,
-            samples: self.residual_mm.len(),
-        };
-        let rows = !self.rows.is_empty();
-        for (s, r) in self.residual_mm.iter().enumerate() {
-            if rows {
-                sums.gradient += self.row(s) * *r;
-            }
-            sums.residual_sq += r * r;
-            sums.residual_max = sums.residual_max.max(r.abs());
-        }
-        sums
-    }
 }
 
 /// One member trace's prediction.

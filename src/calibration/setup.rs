@@ -6,7 +6,7 @@
 //! angle, so the sums of their products are exact to far below a per cent), weighted to all of
 //! the group's samples.
 
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector};
 use rayon::prelude::*;
 
 use crate::calibration::centre::project_centre_shift;
@@ -124,27 +124,39 @@ impl Problem {
                     rotation: *primary.centre_pose.rotation.matrix(),
                 };
                 let members = std::iter::once(g.primary).chain(g.twins.iter().map(|(i, _)| *i));
-                for i in members {
+                for i in members.clone() {
                     if let Some(t) = eval.traces.iter().find(|t| t.index == i) {
                         sums.gram += t.normal;
                         sums.gradient += t.gradient;
                     }
+                }
+                // A twin reading the primary's rows reads its set-up's columns there too (the
+                // same pose): the primary's samples, each weighted by how many members visit
+                // it. A member with rows of its own sums its own.
+                let first = &linear[g.primary];
+                let primary_setup = self.setup_columns(primary);
+                let mut visits = vec![1.0; primary_setup.len()];
+                for i in members.skip(1) {
                     let l = &linear[i];
-                    let setup = self.setup_columns(&self.traces[i]);
-                    for (s, (b, r)) in setup.iter().zip(&l.residual_mm).enumerate() {
-                        let a = l.row(s);
-                        for j in 0..SETUP_COLUMNS {
-                            let bj = b[j];
-                            sums.setup_r[j] += bj * r;
-                            for i in 0..PARAM_COUNT {
-                                sums.cross[(i, j)] += a[i] * bj;
+                    match l.map().filter(|_| l.shares_rows_with(first)) {
+                        Some(map) => {
+                            for (&p, r) in map.iter().zip(&l.residual_mm) {
+                                if let (Some(v), Some(b)) =
+                                    (visits.get_mut(p), primary_setup.get(p))
+                                {
+                                    *v += 1.0;
+                                    for j in 0..SETUP_COLUMNS {
+                                        sums.setup_r[j] += b[j] * r;
+                                    }
+                                }
                             }
-                            for i in 0..SETUP_COLUMNS {
-                                sums.setup_gram[(i, j)] += b[i] * bj;
-                            }
+                        }
+                        None => {
+                            add_products(&mut sums, l, &self.setup_columns(&self.traces[i]), None)
                         }
                     }
                 }
+                add_products(&mut sums, first, &primary_setup, Some(&visits));
                 sums
             })
             .collect()
@@ -259,6 +271,30 @@ impl Problem {
             })
             .collect()
     }
+}
+
+/// Adds `l`'s products with its set-up's columns `setup` to `sums`: `AᵀB`, `BᵀB` each sample
+/// weighted by `visits` (1 without), and `Bᵀr` of `l`'s own residuals. As matrix products: ten
+/// times a sample-by-sample loop's speed.
+fn add_products(
+    sums: &mut GroupSums,
+    l: &LinearTrace,
+    setup: &[ParamVector],
+    visits: Option<&[f64]>,
+) {
+    let n = setup.len().min(l.residual_mm.len());
+    let weight = |s: usize| visits.and_then(|v| v.get(s)).copied().unwrap_or(1.0);
+    let a = DMatrix::from_fn(n, PARAM_COUNT, |s, j| l.row(s)[j]);
+    let b = DMatrix::from_fn(n, SETUP_COLUMNS, |s, j| setup[s][j]);
+    let bw = DMatrix::from_fn(n, SETUP_COLUMNS, |s, j| setup[s][j] * weight(s));
+    let r = DVector::from_column_slice(&l.residual_mm[..n]);
+    let cross = a.tr_mul(&bw);
+    let setup_gram = b.tr_mul(&bw);
+    let setup_r = b.tr_mul(&r);
+    sums.cross += SMatrix::<f64, PARAM_COUNT, SETUP_COLUMNS>::from_fn(|i, j| cross[(i, j)]);
+    sums.setup_gram +=
+        SMatrix::<f64, SETUP_COLUMNS, SETUP_COLUMNS>::from_fn(|i, j| setup_gram[(i, j)]);
+    sums.setup_r += SVector::<f64, SETUP_COLUMNS>::from_fn(|i, _| setup_r[i]);
 }
 
 /// Removes the least-squares `(cos θ, sin θ)` component of `r`, as Conv-A's compensation

@@ -170,6 +170,10 @@ pub struct Identification {
 /// `|step|²/100 mm`, some 1e-12 mm here, far below the 0.1 µm a ball bar resolves.
 pub const LINEAR_STEP_MM: f64 = 1e-5;
 
+/// The generalised step (see [`crate::calibration::weighting`]) is taken on the linear model
+/// up to this (∞-norm, mm): its residual error grows as the step squared, 0.75 nm at 61 µm.
+pub const WEIGHTED_LINEAR_STEP_MM: f64 = 0.1;
+
 /// What an identification computes before the measured values enter: the first pass's
 /// prediction at the prior and the rank analysis of its `AᵀA`. A problem remeasured from the
 /// one it was made on ([`Problem::remeasured`]), identified with the same prior, free set and
@@ -313,22 +317,15 @@ fn iterate(
         let trial_k = k + step;
         // After a step this small the residual is linear in it to far below a picometre: the
         // pass is predicted from the rows just computed rather than solved sample by sample.
-        let linear = (step_inf <= LINEAR_STEP_MM)
-            .then(|| problem.linear_step(&eval, &step, options.record_traces))
-            .flatten();
-        let trial = match linear {
-            Some(mut t) => {
-                t.warm = std::mem::take(&mut eval.warm);
-                t
-            }
-            None => problem
-                .evaluate(
-                    &trial_k,
-                    Some(std::mem::take(&mut eval.warm)),
-                    options.record_traces,
-                )
-                .map_err(|e| diverged(e, iteration, step_inf))?,
-        };
+        let trial = pass_after(
+            problem,
+            &mut eval,
+            &trial_k,
+            &step,
+            LINEAR_STEP_MM,
+            iteration,
+            options,
+        )?;
         if damping > 0.0 && trial.residual_sq > eval.residual_sq {
             // Levenberg–Marquardt: reject, damp harder, try again from the same point.
             damping *= 10.0;
@@ -369,16 +366,22 @@ fn iterate(
     let at = k;
     let step_inf = est.step.amax();
     if step_inf > options.step_tolerance_mm {
-        // The generalised step from the ordinary solution, solved: the last state.
+        // The generalised step from the ordinary solution: the last state. The residual is
+        // linear in K over it to far below the bar's resolution (after a 61 µm step on the
+        // built-in study the linear model's residuals are within 0.75 nm of a solved pass's,
+        // the model's curvature being that of lever arms of metres), so a problem that kept
+        // its rows predicts the pass from them; a larger step, or no rows, is solved.
         let iteration = history.len();
         let next = k + est.step;
-        eval = problem
-            .evaluate(
-                &next,
-                Some(std::mem::take(&mut eval.warm)),
-                options.record_traces,
-            )
-            .map_err(|e| diverged(e, iteration, step_inf))?;
+        eval = pass_after(
+            problem,
+            &mut eval,
+            &next,
+            &est.step,
+            WEIGHTED_LINEAR_STEP_MM,
+            iteration,
+            options,
+        )?;
         k = next;
         history.push(IterationRecord {
             iteration,
@@ -447,6 +450,36 @@ fn iterate(
         samples,
     };
     Ok((id, eval, Setup { at, groups: setup }))
+}
+
+/// The pass at `next` after a step `step` from `eval` (whose warm start it takes): predicted on
+/// the linear model from `eval`'s rows up to `linear_mm` (∞-norm), else solved.
+fn pass_after(
+    problem: &Problem,
+    eval: &mut Evaluation,
+    next: &ParamVector,
+    step: &ParamVector,
+    linear_mm: f64,
+    iteration: usize,
+    options: &SolverOptions,
+) -> Result<Evaluation, CalibrationError> {
+    let step_inf = step.amax();
+    let linear = (step_inf <= linear_mm)
+        .then(|| problem.linear_step(eval, step, options.record_traces))
+        .flatten();
+    Ok(match linear {
+        Some(mut t) => {
+            t.warm = std::mem::take(&mut eval.warm);
+            t
+        }
+        None => problem
+            .evaluate(
+                next,
+                Some(std::mem::take(&mut eval.warm)),
+                options.record_traces,
+            )
+            .map_err(|e| diverged(e, iteration, step_inf))?,
+    })
 }
 
 /// The model a step leads to cannot reach the data: the iteration diverged, which is what the

@@ -306,10 +306,15 @@ impl Augmented {
             platform,
             dim: P + prior.len(),
         };
-        let (mut full, _) = layout.sums(groups, |_| 1.0);
+        let (mut full, every_r) = layout.sums(groups, |_| 1.0);
         // The parameters' own over every sample: the pass's.
         full.view_mut((0, 0), (P, P)).copy_from(&dense(normal));
-        let (picked, zr) = layout.sums(groups, |g| 1.0 / g.noise_factor.max(f64::MIN_POSITIVE));
+        // Sums taken over every sample are their own picked ones.
+        let (picked, zr) = if groups.iter().all(|g| g.noise_factor == 1.0) {
+            (full.clone(), every_r)
+        } else {
+            layout.sums(groups, |g| 1.0 / g.noise_factor.max(f64::MIN_POSITIVE))
+        };
         Self {
             full,
             picked,

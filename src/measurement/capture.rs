@@ -1,7 +1,7 @@
 //! Raw ball-bar captures, as the instrument records them: one CSV per test run (the whole
 //! program: start plateau, feed-in, every direction's circle, feed-out), a deviation sampled at
 //! a fixed rate, and a `captures.toml` naming the scheme, machine, plan, sample rate and each
-//! capture's test. Format documented in the README ("Raw captures").
+//! capture's test. Format documented in docs/file-formats.md ("Raw captures").
 //!
 //! CSV: a header `sample,deviation_um` (the sample's index from the start of the capture; a
 //! gap in the indices is samples the instrument dropped) or `time_s,deviation_um` (seconds

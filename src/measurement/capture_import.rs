@@ -363,7 +363,7 @@ fn timing(c: &Capture, plan: &TestPlan, law: Option<MotionLaw>) -> Result<Timing
         .filter(|f| f.rms_um <= MAX_LAW_RMS_UM && f.ramp_ms.is_finite())
     else {
         return Err(err(format!(
-            "the feed-in and feed-out are not a symmetric jerk-limited move{}: the machine paused, or its controller ramps in a way the import cannot represent (see Raw captures in the README)",
+            "the feed-in and feed-out are not a symmetric jerk-limited move{}: the machine paused, or its controller ramps in a way the import cannot represent (see Raw captures in docs/file-formats.md)",
             fit.as_ref().map_or(String::new(), |f| format!(
                 " (the best such profile leaves {:.1} µm RMS, more than {MAX_LAW_RMS_UM} µm)",
                 f.rms_um

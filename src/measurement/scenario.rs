@@ -1,5 +1,5 @@
-//! The error scenario: what the real machine and the measurement are like (file format in the
-//! README). Random parts are drawn once, from the seed, when the file is read.
+//! The error scenario: what the real machine and the measurement are like (file format in
+//! docs/file-formats.md). Random parts are drawn once, from the seed, when the file is read.
 
 use std::collections::BTreeMap;
 use std::path::Path;

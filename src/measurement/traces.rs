@@ -1,6 +1,6 @@
 //! Measured ball-bar traces and their files: a `manifest.toml` naming each trace's test,
 //! direction, holder, centre and orientation, and one CSV per trace (`angle_deg,deviation_um`).
-//! Format documented in the README; every problem is reported with file, line and column.
+//! Format documented in docs/file-formats.md; every problem is reported with file, line and column.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! The machine description: joints, stroke and joint limits, workspace (file format in the README).
+//! The machine description: joints, stroke and joint limits, workspace (file format in docs/file-formats.md).
 
 use std::path::Path;
 

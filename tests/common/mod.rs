@@ -120,6 +120,18 @@ pub fn measure_plan(
     .expect("simulate")
 }
 
+/// The built-in study's measurement by `scheme` (its machine, plan and scenario, 360 samples a
+/// circle in the plan's directions).
+pub fn builtin_traces(scheme: hexacal::measurement::Scheme) -> hexacal::measurement::TraceSet {
+    measure_plan(
+        &Machine::builtin(),
+        &hexacal::measurement::Scenario::builtin(),
+        scheme,
+        360,
+        hexacal::measurement::TestPlan::builtin().directions.clone(),
+    )
+}
+
 /// Runs the `hexacal` binary in `dir`; asserts it succeeded and returns its standard output.
 pub fn hexacal_ok(args: &[&str], dir: &Path) -> String {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_hexacal"))
