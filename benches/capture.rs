@@ -8,9 +8,9 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexacal::calibration::{ErrorSources, Problem, SolverOptions, identify, identify_validated};
+use hexacal::measurement::capture::import::import_captures;
+use hexacal::measurement::capture::sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
-use hexacal::measurement::capture_import::import_captures;
-use hexacal::measurement::capture_sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::{Scenario, Scheme, TestPlan};
 use hexacal::model::{KinematicParams, Machine};
 use hexacal::study::{StudyInputs, compute_study};

@@ -10,9 +10,9 @@ use std::path::Path;
 mod common;
 
 use hexacal::calibration::{Problem, SolverOptions, identify, identify_validated};
+use hexacal::measurement::capture::import::import_captures;
+use hexacal::measurement::capture::sim::{CaptureOptions, SimulatedCapture, simulate_captures};
 use hexacal::measurement::capture::{CaptureToWrite, read_capture_set, write_capture_set};
-use hexacal::measurement::capture_import::import_captures;
-use hexacal::measurement::capture_sim::{CaptureOptions, SimulatedCapture, simulate_captures};
 use hexacal::measurement::{Scenario, Scheme, TestPlan};
 use hexacal::model::{KinematicParams, Machine};
 
@@ -140,7 +140,7 @@ fn noise_free_captures_import_to_the_truth_and_the_feed_is_recovered() {
 /// observable subspace (12–2,100 nm with the plan's law assumed).
 #[test]
 fn the_machines_own_motion_law_is_estimated_from_each_capture() {
-    use hexacal::measurement::motion_law::MotionLaw;
+    use hexacal::measurement::capture::motion_law::MotionLaw;
     let scenario = Scenario::noise_free("captures", truth());
     let jerk = |a: f64, j: f64| MotionLaw {
         acceleration_mm_s2: a,

@@ -7,9 +7,9 @@ use anyhow::{Result, bail};
 use clap::Args;
 use serde_json::json;
 
+use hexacal::measurement::capture::import::CaptureFindings;
+use hexacal::measurement::capture::sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::capture::{CaptureToWrite, write_capture_set};
-use hexacal::measurement::capture_import::CaptureFindings;
-use hexacal::measurement::capture_sim::{CaptureOptions, simulate_captures};
 use hexacal::measurement::{Scenario, Scheme, TestPlan, TraceSet, write_trace_set};
 use hexacal::model::{KinematicParams, Machine};
 

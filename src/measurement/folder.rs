@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use crate::input::InputError;
+use crate::measurement::capture::import::{CaptureFindings, import_captures};
 use crate::measurement::capture::{is_capture_folder, read_capture_set};
-use crate::measurement::capture_import::{CaptureFindings, import_captures};
 use crate::measurement::plan::TestPlan;
 use crate::measurement::trace_match::read_checked;
 use crate::measurement::traces::TraceSet;

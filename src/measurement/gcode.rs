@@ -1,6 +1,6 @@
 //! The part program of each test's capture, in plain RS-274 as LinuxCNC's interpreter reads it
 //! (mm, absolute, XY plane, exact-path mode, incremental arc centres I J). It runs the timeline
-//! of [`crate::measurement::capture_protocol`]: one rapid to the start pose at `R + f` on +X of
+//! of [`crate::measurement::capture::protocol`]: one rapid to the start pose at `R + f` on +X of
 //! the circle centre with the test's orientation, a stop for the operator to fit the bar and
 //! start the capture, a dwell, the radial feed-in of `f`, a dwell, each direction's full circle
 //! (G03 CCW, G02 CW) from angle 0 with a dwell after it, the feed-out and a dwell, and a stop.

@@ -3,13 +3,9 @@
 
 pub mod ballbar;
 pub mod capture;
-pub mod capture_import;
-pub mod capture_protocol;
-pub mod capture_sim;
 pub mod circle;
 pub mod folder;
 pub mod gcode;
-pub mod motion_law;
 pub mod plan;
 pub mod rng;
 pub mod scenario;

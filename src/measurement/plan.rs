@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::input::{InputError, check_finite, load_toml, parse_toml};
-use crate::measurement::capture_protocol::CaptureSpec;
+use crate::measurement::capture::protocol::CaptureSpec;
 use crate::model::Pose;
 
 /// The most samples a plan may ask for per circle (sampled or raw): above a 1 kHz bar's count

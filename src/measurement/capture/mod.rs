@@ -8,6 +8,11 @@
 //! from the start), then one sample a line; `#` starts a comment line. A reading the instrument
 //! flags as out of range is written as an empty field or `NaN`.
 
+pub mod import;
+pub mod motion_law;
+pub mod protocol;
+pub mod sim;
+
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::measurement::motion_law::MotionLaw;
+pub use crate::measurement::capture::motion_law::MotionLaw;
 
 /// How the capture is run, from the plan's `[capture]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,13 +4,15 @@
 //! profile is the move's midpoint in time), estimates the actual feed from the time between
 //! them (the program's dwells are exact; real feeds are off by up to a per cent), maps each
 //! later sample to the commanded angle through the timeline of
-//! [`crate::measurement::capture_protocol`], and keeps each circle's samples from `trim_deg`
+//! [`crate::measurement::capture::protocol`], and keeps each circle's samples from `trim_deg`
 //! to `360 − trim_deg`, away from the acceleration ramps. What it finds per capture is reported.
 
 use crate::input::InputError;
+use crate::measurement::capture::motion_law::{
+    LawFit, MoveProfile, fit_law, fit_starts, pooled_law,
+};
+use crate::measurement::capture::protocol::{CaptureSpec, MotionLaw, Timeline};
 use crate::measurement::capture::{Capture, CaptureSet};
-use crate::measurement::capture_protocol::{CaptureSpec, MotionLaw, Timeline};
-use crate::measurement::motion_law::{LawFit, MoveProfile, fit_law, fit_starts, pooled_law};
 use crate::measurement::plan::{Direction, TestPlan};
 use crate::measurement::trace_checks::MAX_DEVIATION_UM;
 use crate::measurement::traces::{Trace, TraceSet};

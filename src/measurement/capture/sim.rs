@@ -1,7 +1,7 @@
 //! Raw captures simulated as a ball bar records them: the whole program of each test (start
 //! plateau after a start delay, the feed-in, every direction's circle, the feed-out, the dwells)
 //! on the real machine with the controller on a model, each feed move on the symmetric
-//! acceleration profile of [`crate::measurement::capture_protocol`] at a feed that is off the
+//! acceleration profile of [`crate::measurement::capture::protocol`] at a feed that is off the
 //! programmed one, sampled at the bar's rate with its noise, resolution and length error, and
 //! optionally a burst of samples the instrument dropped. What new users and the tests import.
 
@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::measurement::ballbar::{SimulationError, check_test_reachable, draw_setups};
-use crate::measurement::capture_protocol::{MotionLaw, Timeline};
+use crate::measurement::capture::protocol::{MotionLaw, Timeline};
 use crate::measurement::plan::{Direction, ResolvedTest, TestPlan, circle_poses};
 use crate::measurement::rng::Rng;
 use crate::measurement::scenario::Scenario;
