@@ -313,7 +313,7 @@ fn a_view_chosen_straight_after_an_edit_waits_for_the_schemes_it_shows() {
     // there computes both first.
     h.key_press(egui::Key::Num1);
     h.run_steps(2);
-    h.get_by_label("ISO 230-4 · diagnostics").click();
+    h.get_by_label("ISO 230-4").click();
     h.run_steps(2);
     set_dl1_um(&mut h, 220.0);
     h.run_steps(1);
@@ -466,4 +466,50 @@ fn a_software_rasteriser_window_draws_without_feathering_and_looks_the_same() {
         "{:.3} % of the window changed",
         100.0 * changed
     );
+}
+
+/// Every tab, at the smallest and the usual window size: the tab rows, the right panel's
+/// width and the left panel's widgets stay where they were (a wider tab once widened the
+/// panel, and the rewrapped row moved a tab under the pointer).
+#[test]
+fn the_layout_stays_put_on_every_tab() {
+    for size in [egui::vec2(1280.0, 720.0), egui::vec2(1280.0, 800.0)] {
+        let mut h = Harness::builder()
+            .with_size(size)
+            .wgpu()
+            .build_eframe(|cc| HexacalApp::new(cc, study(), Default::default()));
+        h.run_steps(4);
+        let labels: Vec<&str> = hexacal::app::TAB_ROWS
+            .iter()
+            .flat_map(|row| row.iter().map(|(_, l)| *l))
+            .collect();
+        let where_ = |h: &Harness<'static, HexacalApp>| {
+            let mut r: Vec<egui::Rect> = labels.iter().map(|l| h.get_by_label(l).rect()).collect();
+            r.push(h.get_by_label("test a").rect());
+            r.push(h.get_by_label("Play").rect());
+            r
+        };
+        let before = where_(&h);
+        // Three rows, never more.
+        let rows: std::collections::BTreeSet<i32> = before[..labels.len()]
+            .iter()
+            .map(|r| r.top() as i32)
+            .collect();
+        assert_eq!(rows.len(), 3, "{size:?}: tab rows at {rows:?}");
+        for (tab, label) in hexacal::app::TAB_ROWS.iter().flat_map(|row| row.iter()) {
+            if *tab == PlotTab::Measured {
+                continue; // disabled for a simulated study
+            }
+            h.get_by_label(label).click();
+            for _ in 0..50 {
+                h.run_steps(1);
+                if h.state().study().is_complete() {
+                    break;
+                }
+            }
+            h.run_steps(2);
+            assert_eq!(h.state().tab(), *tab, "{label}");
+            assert_eq!(where_(&h), before, "{size:?}: the layout moved on {label}");
+        }
+    }
 }

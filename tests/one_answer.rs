@@ -65,15 +65,19 @@ fn views_agree(study: Study, scheme: Scheme) {
         );
         // The 3D title.
         let scene = hexacal::app::current_scene(h.state()).expect("scene");
-        let title = format!("centre deviation {cd} µm (CCW + CW, zeroed at a)");
+        let title = format!("centre deviation {cd} µm ·");
         assert!(
-            scene.labels.iter().any(|l| l.text.contains(&title)),
+            scene.labels.iter().any(|l| l.text.starts_with(&title))
+                && scene
+                    .labels
+                    .iter()
+                    .any(|l| l.text == "(jig test, CCW + CW, work offset zeroed at a)"),
             "{what}: 3D title: {:?}",
             scene.labels.iter().map(|l| &l.text).collect::<Vec<_>>()
         );
         // The polar plot's and the ISO tab's captions.
         let caption = format!("centre deviation {cd} µm, circularity");
-        for tab in ["Polar", "ISO 230-4 · diagnostics"] {
+        for tab in ["Polar", "ISO 230-4"] {
             h.get_by_label(tab).click();
             h.run_steps(2);
             assert!(

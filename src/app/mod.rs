@@ -37,7 +37,7 @@ pub use command::Command;
 use derived::Caches;
 pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html, sources_of};
-pub use tabs::division_um;
+pub use tabs::{TAB_ROWS, division_um};
 pub use viewport::OrbitCamera;
 
 /// How the app is started.
@@ -454,11 +454,12 @@ impl eframe::App for HexacalApp {
         // out at all (the plots and the 3D picture of the study being replaced).
         let replaced = self.show_asked_study_now(&ctx, generation);
         if !replaced {
+            let width = tabs::plot_panel_width(ctx.content_rect().width());
             egui::Panel::right("plots")
                 .frame(style::panel_frame(ui.style()))
                 .show_separator_line(false)
-                .resizable(true)
-                .default_size(460.0)
+                .resizable(false)
+                .exact_size(width)
                 .show(ui, |ui| tabs::plot_panel(self, ui));
             // No fill under the 3D picture, which covers it (a software rasteriser pays per
             // layer).

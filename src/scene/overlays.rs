@@ -218,6 +218,16 @@ pub(super) fn add_overlays(
     }
 }
 
+/// `v` rounded with its sign, the minus a true minus sign.
+fn signed(v: f64) -> String {
+    let r = v.round();
+    if r < 0.0 {
+        format!("−{}", -r)
+    } else {
+        format!("+{r}")
+    }
+}
+
 fn fmt_um(v: f32) -> String {
     if v >= 10.0 || v == v.round() {
         format!("{v:.0}")
@@ -255,35 +265,47 @@ fn add_text(
         ),
         (
             format!(
-                "bore {}, Z level {} ({} holder), A {:+.0}°, B {:+.0}°, {} · R {} mm",
-                test.bore,
-                test.z_level,
-                test.holder,
-                test.orientation_deg[0],
-                test.orientation_deg[1],
-                view.direction.as_str().to_uppercase(),
-                study.plan.radius_mm
+                "bore {}, Z level {} ({} holder) · R {} mm",
+                test.bore, test.z_level, test.holder, study.plan.radius_mm
             ),
             15.0,
             grey,
         ),
         (
             format!(
-                "jig test: peak |ΔR| {:.1} µm · centre deviation {:.1} µm (CCW + CW, zeroed at {}) · ×{}",
-                scene.facts.peak_error_um,
-                scene.facts.center_deviation_um,
+                "A {}°, B {}° · {} · errors ×{}",
+                signed(test.orientation_deg[0]),
+                signed(test.orientation_deg[1]),
+                view.direction.as_str().to_uppercase(),
+                fmt_um(m)
+            ),
+            15.0,
+            grey,
+        ),
+        (
+            format!(
+                "centre deviation {:.1} µm · peak |ΔR| {:.1} µm",
+                scene.facts.center_deviation_um, scene.facts.peak_error_um,
+            ),
+            15.0,
+            grey,
+        ),
+        (
+            format!(
+                "(jig test, CCW + CW, work offset zeroed at {})",
                 study
                     .plan
                     .evaluation
                     .positions
                     .first()
                     .map_or("—", String::as_str),
-                fmt_um(m)
             ),
             15.0,
             grey,
         ),
     ];
+    // Each line is short enough (≤ 52 characters at 15 px, about 400 px) for the narrowest 3D
+    // view, 1280 px wide with both panels, so the card never cuts one.
     let mut y = 14.0;
     for (text, size, color) in lines {
         scene.labels.push(Label {

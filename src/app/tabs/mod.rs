@@ -53,6 +53,33 @@ pub(super) fn legend() -> Legend {
     Legend::default().background_alpha(0.85)
 }
 
+/// The tabs, row by row.
+pub const TAB_ROWS: [&[(PlotTab, &str)]; 3] = [
+    &[
+        (PlotTab::Polar, "Polar"),
+        (PlotTab::Convergence, "Convergence"),
+        (PlotTab::Parameters, "Parameters"),
+        (PlotTab::Singular, "Singular values"),
+    ],
+    &[
+        (PlotTab::Table, "Table III"),
+        (PlotTab::Flatness, "Fig. 7"),
+        (PlotTab::Iso, "ISO 230-4"),
+        (PlotTab::Workspace, "Workspace"),
+    ],
+    &[
+        (PlotTab::MonteCarlo, "Monte Carlo"),
+        (PlotTab::Plan, "Plan designer"),
+        (PlotTab::Measured, "Measured fit"),
+    ],
+];
+
+/// The right panel's width for a window `width` px wide: fixed for a window size, whatever the
+/// tab shows (a tab's content wraps or scrolls inside it).
+pub fn plot_panel_width(width: f32) -> f32 {
+    (width * 0.36).clamp(460.0, 760.0)
+}
+
 /// The right panel.
 pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let measured = app.study.measured.is_some();
@@ -60,31 +87,23 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     if app.tab == PlotTab::Measured && !measured {
         app.tab = PlotTab::Polar;
     }
-    ui.horizontal_wrapped(|ui| {
-        for (tab, label) in [
-            (PlotTab::Polar, "Polar"),
-            (PlotTab::Convergence, "Convergence"),
-            (PlotTab::Parameters, "Parameters"),
-            (PlotTab::Singular, "Singular values"),
-            (PlotTab::Table, "Table III"),
-            (PlotTab::Flatness, "Flatness · parallelity"),
-            (PlotTab::Iso, "ISO 230-4 · diagnostics"),
-            (PlotTab::Workspace, "Workspace"),
-            (PlotTab::MonteCarlo, "Monte Carlo"),
-            (PlotTab::Plan, "Plan designer"),
-            (PlotTab::Measured, "Measured fit"),
-        ] {
-            // Every tab is always listed (greyed where it has nothing to show), so that the
-            // row never rewraps and moves the plots when a measurement is opened.
-            let enabled = tab != PlotTab::Measured || measured;
-            let r = ui
-                .add_enabled(enabled, egui::Button::selectable(app.tab == tab, label))
-                .on_disabled_hover_text("open a measurement folder to see its fit");
-            if r.clicked() {
-                app.tab = tab;
+    // Three fixed rows: a row never rewraps, whatever the tab shows or the panel's width, so
+    // a click lands on the tab it was aimed at.
+    for row in TAB_ROWS {
+        ui.horizontal(|ui| {
+            for &(tab, label) in row {
+                // Every tab is always listed (greyed where it has nothing to show), so that the
+                // rows never change when a measurement is opened.
+                let enabled = tab != PlotTab::Measured || measured;
+                let r = ui
+                    .add_enabled(enabled, egui::Button::selectable(app.tab == tab, label))
+                    .on_disabled_hover_text("open a measurement folder to see its fit");
+                if r.clicked() {
+                    app.tab = tab;
+                }
             }
-        }
-    });
+        });
+    }
     super::panel::section_gap(ui);
     let tab = app.tab;
     // The 3D view draws the designed plan on the jig while its tab is shown.
@@ -93,7 +112,11 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     } else {
         None
     };
-    show_tab(app, ui, tab);
+    // Wider content (a table of many columns) scrolls inside the panel instead of widening
+    // it; plots and text fit its width.
+    egui::ScrollArea::horizontal()
+        .auto_shrink([false, true])
+        .show(ui, |ui| show_tab(app, ui, tab));
 }
 
 /// One tab's contents.
