@@ -19,8 +19,48 @@ fn the_contributions_explain_the_uncalibrated_jig_test_and_are_ranked() {
         for w in d.contributions.windows(2) {
             assert!(w[0].rms_um >= w[1].rms_um, "not ranked: {w:?}");
         }
-        let share: f64 = d.contributions.iter().map(|c| c.share_pct).sum();
+        // The parts add up to what was measured: every parameter's and the unexplained part
+        // sum to the jig test's RMS, their shares to 100 %, and each strut's joint part is its
+        // members' sum.
+        assert!(d.of_measurement, "{test}");
+        let parts: f64 =
+            d.contributions.iter().map(|c| c.part_um).sum::<f64>() + d.unexplained_part_um;
+        assert!(
+            (parts - d.measured_rms_um).abs() <= 1e-9 * d.measured_rms_um,
+            "test {test}: parts {parts} µm against {} µm measured",
+            d.measured_rms_um
+        );
+        let share: f64 =
+            d.contributions.iter().map(|c| c.share_pct).sum::<f64>() + d.unexplained_share_pct;
         assert!((share - 100.0).abs() < 1e-6, "shares add to {share}");
+        let struts: f64 = d.struts.iter().map(|s| s.part_um).sum::<f64>();
+        let params: f64 = d.contributions.iter().map(|c| c.part_um).sum::<f64>();
+        assert!((struts - params).abs() < 1e-9 * d.measured_rms_um.max(1.0));
+        for s in &d.struts {
+            let own: f64 = s.members.iter().map(|c| c.share_pct).sum();
+            assert!((own - s.share_pct).abs() < 1e-6, "{s:?}");
+            assert!(
+                s.words.starts_with("mostly ") && s.words.contains(" µm"),
+                "{}",
+                s.words
+            );
+        }
+        for w in d.struts.windows(2) {
+            assert!(
+                w[0].part_um.abs() >= w[1].part_um.abs(),
+                "not ranked: {w:?}"
+            );
+        }
+        println!(
+            "test {test}: {:.1} µm RMS, unexplained {:.2} µm ({:.1} %)",
+            d.measured_rms_um, d.unexplained_part_um, d.unexplained_share_pct
+        );
+        // The identified model explains most of the measured deviation.
+        assert!(
+            d.unexplained_share_pct.abs() < 20.0,
+            "test {test}: {:.1} % unexplained",
+            d.unexplained_share_pct
+        );
         // The identified model reproduces the truth's effect on this test up to the noise and
         // what no scheme sees: most of the error's form and size is explained.
         let left = d.unexplained_rms_um.expect("same sampling");
@@ -40,10 +80,7 @@ fn the_largest_contribution_matches_a_finite_difference_of_the_simulation() {
     let d = hexacal::report::diagnostics(study, Scheme::Proposed, "d", Direction::Ccw)
         .expect("diagnostics");
     let top = &d.contributions[0];
-    assert!(
-        top.rms_um > 0.1 && top.share_pct > 100.0 / PARAM_COUNT as f64,
-        "{top:?}"
-    );
+    assert!(top.rms_um > 0.1, "{top:?}");
     let index = (0..PARAM_COUNT)
         .find(|&i| param_name(i) == top.parameter)
         .expect("a parameter name");

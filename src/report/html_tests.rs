@@ -16,9 +16,9 @@ pub(super) fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, s
         h,
         "<section id=\"tests\">\n<h2>The tests: polar plots, ISO 230-4 and diagnostics</h2>\n<p>\
          Per test: the four schemes' jig tests at one scale (Fig. 6), {} alone at its own \
-         scale, its ISO 230-4 figures, and the parameters that drive the uncalibrated error, \
-         largest first (each one's contribution to the radial deviation, from {}'s \
-         identification).</p>\n",
+         scale, its ISO 230-4 figures, and what makes up the uncalibrated error: each strut's \
+         part of the radial deviation, from {}'s identification, and what the model leaves \
+         unexplained, the parts summing to what was measured.</p>\n",
         scheme.label(),
         scheme.label()
     );
@@ -58,21 +58,39 @@ pub(super) fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, s
         }
         match crate::report::diagnostics(study, scheme, &t.test, Direction::Ccw) {
             Ok(d) => {
-                h.push_str(
-                    "<table class=\"num diag\"><tr><th>parameter</th><th>RMS µm</th>\
-                     <th>centre</th><th>form</th><th>share</th></tr>\n",
+                let _ = writeln!(
+                    h,
+                    "<p>Its radial deviation, {} µm RMS {}, part by part: each strut's length \
+                     and base joint together, and what the model leaves unexplained (the parts \
+                     sum to the RMS, the shares to 100 %).</p>",
+                    fmt_1(d.measured_rms_um),
+                    if d.of_measurement {
+                        "as measured"
+                    } else {
+                        "as the model predicts it"
+                    }
                 );
-                for c in d.contributions.iter().take(6) {
+                h.push_str(
+                    "<table class=\"num diag\"><tr><th>part of</th><th>µm</th><th>share</th>\
+                     <th>what it does</th></tr>\n",
+                );
+                for s in &d.struts {
                     let _ = writeln!(
                         h,
-                        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.0} %</td></tr>",
-                        esc(&c.parameter),
-                        fmt_1(c.rms_um),
-                        fmt_1(c.centre_um),
-                        fmt_1(c.form_um),
-                        c.share_pct
+                        "<tr><td>strut {}</td><td>{}</td><td>{:.0} %</td><td>{}</td></tr>",
+                        s.strut,
+                        fmt_1(s.part_um),
+                        s.share_pct,
+                        esc(&s.words)
                     );
                 }
+                let _ = writeln!(
+                    h,
+                    "<tr><td>unexplained</td><td>{}</td><td>{:.0} %</td><td>set-up, noise, ΔP \
+                     and what the identification missed</td></tr>",
+                    fmt_1(d.unexplained_part_um),
+                    d.unexplained_share_pct
+                );
                 h.push_str("</table>");
             }
             Err(e) => {

@@ -9,7 +9,7 @@ use crate::measurement::plan::Direction;
 use crate::report::fmt_1;
 
 /// Width of the largest contribution's bar, points.
-const BAR_WIDTH: f32 = 160.0;
+const BAR_WIDTH: f32 = 80.0;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let traces = app.traces();
@@ -68,65 +68,79 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         }
     };
     ui.label(format!(
-        "What drives test {}'s error (CCW, uncalibrated), from {}'s identified parameters: \
-         each one's contribution to the radial deviation (µm), largest first",
+        "What makes up test {}'s radial deviation (CCW, uncalibrated: {} µm RMS {}), from {}'s \
+         identified parameters: each strut's part (its length ΔL and base joint ΔQ together, \
+         each parameter's own below it) and what the model leaves unexplained. The parts sum \
+         to the RMS and the shares to 100 %; a negative part works against the rest.",
         diag.test,
+        fmt_1(diag.measured_rms_um),
+        if diag.of_measurement {
+            "as measured"
+        } else {
+            "as the model predicts it"
+        },
         scheme.label()
     ));
-    if let Some(left) = diag.unexplained_rms_um {
-        ui.label(format!(
-            "Together they leave {} µm of the jig test's {} µm RMS (form and size, its centre \
-             removed) unexplained.",
-            fmt_1(left),
-            fmt_1(diag.jig_rms_um)
-        ));
-    }
     let largest = diag
-        .contributions
-        .first()
-        .map_or(1.0, |c| c.rms_um)
+        .struts
+        .iter()
+        .map(|s| s.part_um.abs())
+        .fold(diag.unexplained_part_um.abs(), f64::max)
         .max(1e-9);
     let bar_colour = scheme_colour(scheme);
+    let bar = |ui: &mut egui::Ui, part: f64| {
+        // The part against the largest, as ball-bar software ranks its error sources.
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(BAR_WIDTH, 12.0), egui::Sense::hover());
+        let w = BAR_WIDTH * (part.abs() / largest) as f32;
+        ui.painter().rect_filled(
+            egui::Rect::from_min_size(rect.min, egui::vec2(w.max(1.0), 12.0)),
+            0.0,
+            bar_colour,
+        );
+    };
     egui::ScrollArea::vertical()
         .id_salt("diagnostics table")
         .show(ui, |ui| {
             egui::Grid::new("diagnostics")
                 .striped(true)
-                .num_columns(8)
+                .num_columns(5)
                 .show(ui, |ui| {
-                    for h in [
-                        "parameter",
-                        "RMS contribution, µm",
-                        "",
-                        "value",
-                        "size",
-                        "centre",
-                        "form",
-                        "share",
-                    ] {
+                    for h in ["part of", "µm", "", "share", "what it does"] {
                         ui.strong(h);
                     }
                     ui.end_row();
-                    for c in &diag.contributions {
-                        ui.label(&c.parameter);
-                        // The bar: the contribution against the largest, as ball-bar software
-                        // ranks its error sources.
-                        let (rect, _) = ui
-                            .allocate_exact_size(egui::vec2(BAR_WIDTH, 12.0), egui::Sense::hover());
-                        let w = BAR_WIDTH * (c.rms_um / largest) as f32;
-                        ui.painter().rect_filled(
-                            egui::Rect::from_min_size(rect.min, egui::vec2(w.max(1.0), 12.0)),
-                            0.0,
-                            bar_colour,
-                        );
-                        ui.label(fmt_1(c.rms_um));
-                        ui.label(fmt_1(c.value_um));
-                        ui.label(fmt_1(c.size_um));
-                        ui.label(fmt_1(c.centre_um));
-                        ui.label(fmt_1(c.form_um));
-                        ui.label(format!("{:.0} %", c.share_pct));
+                    for s in &diag.struts {
+                        ui.strong(format!("strut {}", s.strut));
+                        ui.label(fmt_1(s.part_um));
+                        bar(ui, s.part_um);
+                        ui.label(format!("{:.0} %", s.share_pct));
+                        ui.label(&s.words);
                         ui.end_row();
+                        for c in &s.members {
+                            ui.label(format!("   {}", c.parameter));
+                            ui.label(fmt_1(c.part_um));
+                            ui.label("");
+                            ui.label(format!("{:.0} %", c.share_pct));
+                            ui.label(format!(
+                                "identified {} µm; alone {} µm RMS",
+                                fmt_1(c.value_um),
+                                fmt_1(c.rms_um)
+                            ));
+                            ui.end_row();
+                        }
                     }
+                    ui.strong("unexplained");
+                    ui.label(fmt_1(diag.unexplained_part_um));
+                    bar(ui, diag.unexplained_part_um);
+                    ui.label(format!("{:.0} %", diag.unexplained_share_pct));
+                    ui.label("set-up, noise, ΔP and what the identification missed");
+                    ui.end_row();
+                    ui.strong("total");
+                    ui.label(fmt_1(diag.measured_rms_um));
+                    ui.label("");
+                    ui.label("100 %");
+                    ui.label("");
+                    ui.end_row();
                 });
         });
 }
