@@ -51,6 +51,11 @@ fn identification(c: &mut Criterion) {
         weighting: Weighting::Ordinary,
         ..options.clone()
     };
+    // As releases before the weighted step benched it: no budget inputs stated.
+    let unstated = SolverOptions {
+        record_traces: false,
+        ..SolverOptions::default()
+    };
     let mut group = c.benchmark_group("identify_proposed");
     group
         .sample_size(20)
@@ -87,6 +92,9 @@ fn identification(c: &mut Criterion) {
         });
         group.bench_function(format!("{name}_ordinary"), |b| {
             b.iter(|| identify(black_box(&problem), &machine, &ordinary).expect("identify"))
+        });
+        group.bench_function(format!("{name}_no_budget"), |b| {
+            b.iter(|| identify(black_box(&problem), &machine, &unstated).expect("identify"))
         });
     }
     group.finish();
