@@ -47,10 +47,21 @@ fn render(h: &mut Harness<'static, HexacalApp>) -> image::RgbaImage {
     image
 }
 
+/// The harness with Proposed selected (the app opens on the uncalibrated machine).
+fn harness_on_proposed() -> Harness<'static, HexacalApp> {
+    let mut h = harness();
+    h.key_press(egui::Key::Num4);
+    h.run_steps(2);
+    assert_eq!(h.state().view().scheme, Scheme::Proposed);
+    h
+}
+
 #[test]
 fn the_window_matches_its_golden_at_start() {
     let mut h = harness();
-    assert!(h.query_all_by_label_contains("iteration 4 of 4").count() > 0);
+    // It opens on the error the calibration removes: the uncalibrated machine.
+    assert_eq!(h.state().view().scheme, Scheme::Default);
+    assert!(h.query_all_by_label_contains("Test d · Default").count() > 0);
     let image = render(&mut h);
     assert_eq!(image.dimensions(), (1280, 800));
     golden::check("app-start", &image);
@@ -58,7 +69,7 @@ fn the_window_matches_its_golden_at_start() {
 
 #[test]
 fn next_iteration_changes_the_label_and_the_polar_plot() {
-    let mut h = harness();
+    let mut h = harness_on_proposed();
     let last = h.state().iteration();
     assert!(
         last >= 2,
@@ -359,7 +370,7 @@ fn three_presses_in_one_frame_are_three_steps() {
 
 #[test]
 fn at_one_scale_the_last_iteration_polar_plot_differs_visibly_from_iteration_0() {
-    let mut h = harness();
+    let mut h = harness_on_proposed();
     let last = h.state().iteration();
     // The one scale: the test's uncalibrated jig test sets it, for every iteration.
     let test = h.state().view().test.clone();

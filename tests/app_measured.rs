@@ -49,6 +49,9 @@ fn wait_for_measured(h: &mut Harness<'static, HexacalApp>) {
 }
 
 fn check_measured_views(h: &mut Harness<'static, HexacalApp>, folder: &std::path::Path) {
+    // The measured scheme's views (the app opens on the uncalibrated machine's).
+    h.key_press(egui::Key::Num4);
+    h.run_steps(2);
     let m = h.state().study().measured.clone().expect("measured");
     assert!(
         m.source.contains(&folder.display().to_string()),

@@ -237,7 +237,12 @@ impl HexacalApp {
         if options.software_rasteriser {
             egui_ctx.tessellation_options_mut(|t| t.feathering = false);
         }
-        let mut view = ViewState::default();
+        // The app opens on the error the calibration removes: the uncalibrated machine (press
+        // 4 for Proposed's result), not a flat circle at its scale.
+        let mut view = ViewState {
+            scheme: Scheme::Default,
+            ..ViewState::default()
+        };
         let mut tab = PlotTab::Polar;
         if let Some(r) = remembered {
             if study.plan.resolve(&r.test).is_some() {
