@@ -147,7 +147,12 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                             egui::RichText::new(if k == 5 {
                                 "0 µm".to_string()
                             } else {
-                                format!("{value:+} µm")
+                                // A true minus sign, as a printed scale has it.
+                                if value < 0.0 {
+                                    format!("−{} µm", -value)
+                                } else {
+                                    format!("+{value} µm")
+                                }
                             })
                             .size(10.0),
                         )
