@@ -55,6 +55,23 @@ pub(crate) struct GroupSums {
     pub rotation: Matrix3<f64>,
 }
 
+impl GroupSums {
+    /// No sums yet, for the group whose primary trace is `primary`.
+    fn empty(primary: &PreparedTrace, noise_factor: f64) -> Self {
+        Self {
+            test: primary.test.clone(),
+            holder: primary.holder.clone(),
+            gram: Cov::zeros(),
+            cross: SMatrix::zeros(),
+            setup_gram: SMatrix::zeros(),
+            gradient: ParamVector::zeros(),
+            setup_r: SVector::zeros(),
+            noise_factor,
+            rotation: *primary.centre_pose.rotation.matrix(),
+        }
+    }
+}
+
 impl Problem {
     /// The set-up's columns of each of `t`'s samples, packed in a row's place (for Conv-A with
     /// the centre shift projected out, as its rows are).
@@ -112,17 +129,7 @@ impl Problem {
             .par_iter()
             .map(|g| {
                 let primary = &self.traces[g.primary];
-                let mut sums = GroupSums {
-                    test: primary.test.clone(),
-                    holder: primary.holder.clone(),
-                    gram: Cov::zeros(),
-                    cross: SMatrix::zeros(),
-                    setup_gram: SMatrix::zeros(),
-                    gradient: ParamVector::zeros(),
-                    setup_r: SVector::zeros(),
-                    noise_factor: 1.0,
-                    rotation: *primary.centre_pose.rotation.matrix(),
-                };
+                let mut sums = GroupSums::empty(primary, 1.0);
                 let members = std::iter::once(g.primary).chain(g.twins.iter().map(|(i, _)| *i));
                 for i in members.clone() {
                     if let Some(t) = eval.traces.iter().find(|t| t.index == i) {
@@ -199,7 +206,6 @@ impl Problem {
                     rows.push(*row)
                 })
                 .ok()?;
-                let rotation = *sub.centre_pose.rotation.matrix();
                 let setup = self.setup_columns(&sub);
                 // Each member's residual at the picked samples (a twin reads its own sample of
                 // the same command), and its weight: its samples over the picked.
@@ -236,17 +242,8 @@ impl Problem {
                 }
                 let total: f64 = residuals.iter().map(|(w, _)| w).sum();
                 let squares: f64 = residuals.iter().map(|(w, _)| w * w).sum();
-                let mut sums = GroupSums {
-                    test: primary.test.clone(),
-                    holder: primary.holder.clone(),
-                    gram: Cov::zeros(),
-                    cross: SMatrix::zeros(),
-                    setup_gram: SMatrix::zeros(),
-                    gradient: ParamVector::zeros(),
-                    setup_r: SVector::zeros(),
-                    noise_factor: if total > 0.0 { squares / total } else { 1.0 },
-                    rotation,
-                };
+                let mut sums =
+                    GroupSums::empty(primary, if total > 0.0 { squares / total } else { 1.0 });
                 // `AᵀA` as the passes take it (one matrix product); the set-up's few columns by
                 // hand (nalgebra's products of 24-row temporaries, a sample at a time, cost ten
                 // times more).

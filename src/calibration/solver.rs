@@ -283,7 +283,6 @@ fn iterate(
     if observability.rank == 0 {
         return Err(CalibrationError::NothingObservable { free });
     }
-    let rms = |e: &Evaluation| (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3;
     let mut history = vec![IterationRecord {
         iteration: 0,
         params: options.prior,
@@ -337,16 +336,7 @@ fn iterate(
         }
         k = trial_k;
         eval = trial;
-        history.push(IterationRecord {
-            iteration,
-            params: KinematicParams::from_vector(&k),
-            rms_um: rms(&eval),
-            max_abs_um: eval.residual_max * 1e3,
-            step_um: step_inf * 1e3,
-            damping,
-            traces: eval.fits.take(),
-            weighted: false,
-        });
+        history.push(record(iteration, &k, &mut eval, step_inf, damping, false));
         if damping > 0.0 {
             damping = (damping * 0.1).max(1e-12);
         }
@@ -383,16 +373,7 @@ fn iterate(
             options,
         )?;
         k = next;
-        history.push(IterationRecord {
-            iteration,
-            params: KinematicParams::from_vector(&k),
-            rms_um: rms(&eval),
-            max_abs_um: eval.residual_max * 1e3,
-            step_um: step_inf * 1e3,
-            damping: 0.0,
-            traces: eval.fits.take(),
-            weighted: true,
-        });
+        history.push(record(iteration, &k, &mut eval, step_inf, 0.0, true));
     }
     let sigma2 = eval.residual_sq / dof as f64;
     let b = aug.propagate(&est, noise_mm, samples);
@@ -450,6 +431,33 @@ fn iterate(
         samples,
     };
     Ok((id, eval, Setup { at, groups: setup }))
+}
+
+/// RMS of a pass's residual, µm.
+fn rms(e: &Evaluation) -> f64 {
+    (e.residual_sq / e.samples.max(1) as f64).sqrt() * 1e3
+}
+
+/// The state `iteration` reached at `k` by a step of ∞-norm `step_inf` (mm), whose pass is
+/// `eval` (its fits are taken).
+fn record(
+    iteration: usize,
+    k: &ParamVector,
+    eval: &mut Evaluation,
+    step_inf: f64,
+    damping: f64,
+    weighted: bool,
+) -> IterationRecord {
+    IterationRecord {
+        iteration,
+        params: KinematicParams::from_vector(k),
+        rms_um: rms(eval),
+        max_abs_um: eval.residual_max * 1e3,
+        step_um: step_inf * 1e3,
+        damping,
+        traces: eval.fits.take(),
+        weighted,
+    }
 }
 
 /// The pass at `next` after a step `step` from `eval` (whose warm start it takes): predicted on

@@ -81,12 +81,14 @@ pub fn leave_one_test_out(
     options: &SolverOptions,
 ) -> Validation {
     let k = id.params.to_vector();
-    let whole = problem.pass_by_trace(&k, true, &|_| true);
-    // The set-up's sums as the identification takes them (from a pass's kept rows where the
-    // problem is small enough).
-    let groups = match problem.evaluate(&k, None, false) {
-        Ok(eval) => problem.setup_sums(&k, &eval),
-        Err(_) => problem.picked_sums(&k, &[]),
+    // One pass at the solution: its sums per trace, and the set-up's sums as the
+    // identification takes them (from its kept rows where the problem is small enough).
+    let (whole, groups) = match problem.evaluate(&k, None, false) {
+        Ok(eval) => {
+            let groups = problem.setup_sums(&k, &eval);
+            (Ok(eval.traces), groups)
+        }
+        Err(e) => (Err(e), Vec::new()),
     };
     let setup = Setup { at: k, groups };
     downdated(problem, machine, id, whole, &setup, options)
