@@ -3,143 +3,13 @@
 //! print to PDF with A4 pages, the embedded figures equal to `reproduce --json`, and the file
 //! within 5 MB. Without Chromium the test fails: `.ci/run` installs it.
 
-use std::io::{BufRead, BufReader};
-use std::net::TcpStream;
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
 use base64::Engine as _;
 use serde_json::{Value, json};
-use tungstenite::stream::MaybeTlsStream;
-use tungstenite::{Message, WebSocket};
 
-/// A headless Chromium, ended (by its own handle) when dropped.
-struct Browser {
-    child: Child,
-    ws: WebSocket<MaybeTlsStream<TcpStream>>,
-    next_id: u64,
-    session: Option<String>,
-    /// Every event received so far.
-    events: Vec<Value>,
-}
-
-impl Drop for Browser {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-impl Browser {
-    fn start(profile: &Path) -> Self {
-        let mut child = Command::new("chromium")
-            .args([
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--no-first-run",
-                "--remote-debugging-port=0",
-                "--remote-allow-origins=*",
-            ])
-            .arg(format!("--user-data-dir={}", profile.display()))
-            .arg("about:blank")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("chromium must be installed (Debian's `chromium`; .ci/run installs it)");
-        let stderr = child.stderr.take().expect("stderr");
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                if let Some(url) = line.split("DevTools listening on ").nth(1) {
-                    let _ = tx.send(url.trim().to_string());
-                }
-            }
-        });
-        let url = rx
-            .recv_timeout(Duration::from_secs(60))
-            .expect("chromium printed no DevTools address within 60 s");
-        let (ws, _) = tungstenite::connect(url.as_str()).expect("connecting to DevTools");
-        if let MaybeTlsStream::Plain(s) = ws.get_ref() {
-            s.set_read_timeout(Some(Duration::from_secs(60)))
-                .expect("read timeout");
-        }
-        Self {
-            child,
-            ws,
-            next_id: 1,
-            session: None,
-            events: Vec::new(),
-        }
-    }
-
-    /// Sends a command (to the attached page, once there is one) and waits for its answer,
-    /// keeping the events that arrive meanwhile.
-    fn call(&mut self, method: &str, params: Value) -> Value {
-        let id = self.next_id;
-        self.next_id += 1;
-        let mut msg = json!({"id": id, "method": method, "params": params});
-        if let Some(s) = &self.session {
-            msg["sessionId"] = json!(s);
-        }
-        self.ws
-            .send(Message::text(msg.to_string()))
-            .expect("sending to DevTools");
-        loop {
-            let reply: Value = self.read();
-            if reply["id"] == json!(id) {
-                assert!(
-                    reply.get("error").is_none(),
-                    "{method} failed: {}",
-                    reply["error"]
-                );
-                return reply["result"].clone();
-            }
-            self.events.push(reply);
-        }
-    }
-
-    fn read(&mut self) -> Value {
-        loop {
-            match self.ws.read().expect("reading from DevTools") {
-                Message::Text(t) => return serde_json::from_str(t.as_str()).expect("JSON"),
-                Message::Close(_) => panic!("DevTools closed the connection"),
-                _ => continue,
-            }
-        }
-    }
-
-    /// Waits for an event named `method`.
-    fn wait_for(&mut self, method: &str, timeout: Duration) {
-        let started = Instant::now();
-        if self.events.iter().any(|e| e["method"] == json!(method)) {
-            return;
-        }
-        while started.elapsed() < timeout {
-            let e = self.read();
-            let found = e["method"] == json!(method);
-            self.events.push(e);
-            if found {
-                return;
-            }
-        }
-        panic!("no {method} within {timeout:?}");
-    }
-
-    fn evaluate(&mut self, expression: &str) -> Value {
-        let r = self.call(
-            "Runtime.evaluate",
-            json!({"expression": expression, "returnByValue": true, "awaitPromise": true}),
-        );
-        assert!(
-            r.get("exceptionDetails").is_none(),
-            "{expression}: {}",
-            r["exceptionDetails"]
-        );
-        r["result"]["value"].clone()
-    }
-}
+mod common;
+use common::browser::Browser;
 
 /// Where two JSON documents first differ (numbers compared as the doubles a browser reads; a
 /// whole number is the same whether written `-260` or `-260.0`).
@@ -208,20 +78,7 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
         serde_json::from_slice(&hexacal(&["reproduce", "--json"]).stdout).expect("reproduce JSON");
 
     let mut b = Browser::start(&dir.path().join("profile"));
-    let target = b.call("Target.createTarget", json!({"url": "about:blank"}));
-    let attached = b.call(
-        "Target.attachToTarget",
-        json!({"targetId": target["targetId"], "flatten": true}),
-    );
-    b.session = attached["sessionId"].as_str().map(str::to_string);
-    b.call("Page.enable", json!({}));
-    b.call("Runtime.enable", json!({}));
-    b.call("Log.enable", json!({}));
-    b.call(
-        "Page.navigate",
-        json!({"url": format!("file://{report_s}")}),
-    );
-    b.wait_for("Page.loadEventFired", Duration::from_secs(60));
+    b.open(&format!("file://{report_s}"));
 
     // Every image decoded.
     let images = b.evaluate(
@@ -281,13 +138,7 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
         shot.pixels().filter(|p| *p != first).count() > 1000,
         "the screenshot is blank"
     );
-    let pdf = b.call(
-        "Page.printToPDF",
-        json!({"preferCSSPageSize": true, "printBackground": true}),
-    );
-    let pdf = base64::engine::general_purpose::STANDARD
-        .decode(pdf["data"].as_str().expect("data"))
-        .expect("base64");
+    let pdf = b.print_pdf();
     std::fs::write(dir.path().join("report.pdf"), &pdf).expect("writing the PDF");
     let pdf_text = String::from_utf8_lossy(&pdf);
     let pages = pdf_text
@@ -317,15 +168,6 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
     }
 
     // No console message, error or exception from the page.
-    let problems: Vec<&Value> = b
-        .events
-        .iter()
-        .filter(|e| {
-            let m = e["method"].as_str().unwrap_or("");
-            m == "Runtime.exceptionThrown"
-                || (m == "Runtime.consoleAPICalled" && e["params"]["type"] == json!("error"))
-                || (m == "Log.entryAdded" && e["params"]["entry"]["level"] == json!("error"))
-        })
-        .collect();
+    let problems = b.problems();
     assert!(problems.is_empty(), "console errors: {problems:?}");
 }

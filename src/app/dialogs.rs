@@ -20,6 +20,8 @@ pub enum DialogPurpose {
     ExportReport,
     /// Where to save the designed plan.
     SavePlan,
+    /// The certificate's fields and tolerances for the report (TOML).
+    Certificate,
 }
 
 /// The open dialog and what it is for.
@@ -57,6 +59,9 @@ impl HexacalApp {
                 .title("Save the designed plan (TOML)")
                 .default_filename("hexacal-plan-designed.toml".to_string())
                 .initial_path(start_folder(&self.paths[1])),
+            DialogPurpose::Certificate => FileDialog::open_file()
+                .title("Open the report's certificate fields and tolerances (TOML)")
+                .initial_path(start_folder(&self.paths[3])),
             DialogPurpose::ExportReport => FileDialog::save_file()
                 .title("Export the calibration report (HTML)")
                 .default_filename(format!("hexacal-report-{}.html", self.study.machine.name))
@@ -90,6 +95,7 @@ impl HexacalApp {
                     DialogPurpose::SaveScenario => self.push(Command::SaveScenarioTo(path)),
                     DialogPurpose::ExportReport => self.push(Command::ExportReportTo(path)),
                     DialogPurpose::SavePlan => self.push(Command::SavePlanTo(path)),
+                    DialogPurpose::Certificate => self.load_report_meta(&path),
                 }
             }
         } else if !open.dialog.visible() {

@@ -35,9 +35,9 @@ use crate::study::Study;
 use crate::study::StudyInputs;
 pub use command::Command;
 use derived::Caches;
-pub use plot_image::{PlotError, PlotKind, PlotPainter, PlotRequest};
+pub use plot_image::{PLOT_MARGIN_PX, PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html, sources_of};
-pub use tabs::{TAB_ROWS, division_um};
+pub use tabs::{TAB_ROWS, division_um, polar_label_px};
 pub use viewport::OrbitCamera;
 
 /// How the app is started.
@@ -196,6 +196,8 @@ pub struct HexacalApp {
     design_criterion: crate::study::design::Criterion,
     /// The report being written, while it is.
     report_job: Option<job::Job<PathBuf>>,
+    /// The certificate's fields and tolerances the report is written with, and their file.
+    report_meta: Option<(PathBuf, crate::report::ReportMeta)>,
     /// Whether the tabs show their controls (not in a headless plot).
     interactive: bool,
     /// Whether the polar plot overlays the four schemes' jig tests (the paper's Fig. 6).
@@ -300,6 +302,7 @@ impl HexacalApp {
             polar_calibration: false,
             polar_one_scale: true,
             report_job: None,
+            report_meta: None,
             design: None,
             design_overlay: None,
             design_tests: 10,

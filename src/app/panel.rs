@@ -165,12 +165,25 @@ pub fn study_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     app.push(Command::SaveScenario);
                 }
             });
-            if ui
-                .add_enabled(app.report_job.is_none(), egui::Button::new("Export report…"))
-                .on_hover_text("the calibration report: one printable HTML file with every plot and table")
-                .clicked()
-            {
-                app.push(Command::ExportReport);
+            ui.horizontal(|ui| {
+                if ui
+                    .add_enabled(app.report_job.is_none(), egui::Button::new("Export report…"))
+                    .on_hover_text("the calibration report: one printable HTML file with every plot and table")
+                    .clicked()
+                {
+                    app.push(Command::ExportReport);
+                }
+                if ui
+                    .button("Certificate…")
+                    .on_hover_text("the report's certificate fields and tolerances (TOML, as report --meta)")
+                    .clicked()
+                {
+                    app.push(Command::OpenDialog(super::dialogs::DialogPurpose::Certificate));
+                }
+            });
+            if let Some((path, _)) = &app.report_meta {
+                let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+                ui.label(format!("certificate: {name}"));
             }
             ui.label("Or drop machine, plan or scenario files, or a measurement folder, on the window.");
         });

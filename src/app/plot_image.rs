@@ -14,6 +14,10 @@ use crate::render::{AdapterChoice, OffscreenTarget, RenderContext, RenderError};
 const PLOT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 use crate::study::Study;
 
+/// The margin round a plot image, pixels: the plot is this much narrower than the image on
+/// each side.
+pub const PLOT_MARGIN_PX: f32 = 12.0;
+
 /// Which plot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlotKind {
@@ -215,7 +219,7 @@ impl PlotPainter {
         let mut output = None;
         for _ in 0..2 {
             let out = self.egui.run_ui(input.clone(), |ui| {
-                let frame = egui::Frame::central_panel(ui.style()).inner_margin(12.0);
+                let frame = egui::Frame::central_panel(ui.style()).inner_margin(PLOT_MARGIN_PX);
                 egui::CentralPanel::default()
                     .frame(frame)
                     .show(ui, |ui| super::tabs::show_tab(app, ui, tab));

@@ -33,6 +33,8 @@ pub struct ReportOptions {
     pub design: Option<Arc<crate::study::design::Design>>,
     /// Which adapter renders.
     pub adapter: AdapterChoice,
+    /// The certificate's fields and tolerances.
+    pub meta: Option<crate::report::ReportMeta>,
 }
 
 /// Plot sizes, pixels: two polar plots side by side on an A4 page, the others a page wide.
@@ -180,6 +182,7 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         design: options.design.clone().zip(design),
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
+        meta: options.meta.clone(),
         json: serde_json::to_string(&crate::report::json::study_json(&study))
             .unwrap_or_else(|_| "{}".into()),
     };
@@ -308,6 +311,7 @@ impl super::HexacalApp {
         let study = self.study.clone();
         let inputs = self.inputs.clone();
         let scheme = (self.view.scheme != Scheme::Default).then_some(self.view.scheme);
+        let meta = self.report_meta.as_ref().map(|(_, m)| m.clone());
         let job = super::job::Job::spawn(self.worker.context(), move || {
             // A report is of every scheme: those the window had not computed yet, now.
             let study = match study.is_complete() {
@@ -328,6 +332,7 @@ impl super::HexacalApp {
                         montecarlo: None,
                         design: None,
                         adapter: AdapterChoice::Any,
+                        meta,
                     };
                     report_html(study, &options).map_err(|e| e.to_string())
                 })
@@ -339,6 +344,18 @@ impl super::HexacalApp {
         });
         self.status = "writing the report…".into();
         self.report_job = Some(job);
+    }
+
+    /// Reads the certificate's fields and tolerances the next report is written with; a bad
+    /// file keeps the ones before and says why.
+    pub(super) fn load_report_meta(&mut self, path: &std::path::Path) {
+        match crate::report::ReportMeta::load(path) {
+            Ok(meta) => {
+                self.status = format!("certificate from {}", path.display());
+                self.report_meta = Some((path.to_path_buf(), meta));
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
     }
 
     /// Takes the written report's outcome, once there is one.

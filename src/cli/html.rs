@@ -39,6 +39,10 @@ pub struct ReportArgs {
     /// Add a plan of N tests designed for the report's scheme (D-optimal).
     #[arg(long, value_name = "N")]
     design: Option<usize>,
+    /// The certificate: customer, machine serial, operator, ball bar, dates, temperature and
+    /// the tolerances judged PASS or FAIL (TOML: `[certificate]` and `[tolerance]`).
+    #[arg(long, value_name = "FILE")]
+    meta: Option<PathBuf>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -56,7 +60,6 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let mut given = a.files.given();
     given.extend(a.traces.as_deref());
     given.extend(a.after.as_deref());
-    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     if a.out
         .extension()
         .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
@@ -66,6 +69,14 @@ pub fn run(a: ReportArgs) -> Result<()> {
             a.out.display()
         );
     }
+    given.extend(a.meta.as_deref());
+    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
+    // Read before the study: a bad file is refused at once.
+    let meta = a
+        .meta
+        .as_deref()
+        .map(hexacal::report::ReportMeta::load)
+        .transpose()?;
     let started = Instant::now();
     let inputs = a.files.inputs(&a.traces);
     let study = Arc::new(compute_study(&inputs)?);
@@ -145,6 +156,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         } else {
             AdapterChoice::Any
         },
+        meta,
     };
     let html = report_html(study, &options)?;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {

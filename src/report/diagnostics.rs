@@ -306,7 +306,11 @@ fn words(size: f64, centre: f64, centre_deg: f64, form: f64, oval_deg: f64) -> S
             form / 2.0,
             format!("form {form:.1} µm (oval at {oval_deg:.0}°)"),
         ),
-        (size.abs(), format!("size {size:+.1} µm")),
+        // A true minus sign, as printed figures have it.
+        (
+            size.abs(),
+            format!("size {size:+.1} µm").replacen('-', "−", 1),
+        ),
     ];
     effects.sort_by(|a, b| b.0.total_cmp(&a.0));
     let [first, second, third] = effects.map(|(_, w)| w);

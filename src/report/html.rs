@@ -15,7 +15,7 @@ use super::html_parts::{esc, heat_colour, verdict};
 use super::html_tests::tests_part;
 use crate::input::InputFile;
 use crate::measurement::Scheme;
-use crate::report::{VerifyReport, fmt_1};
+use crate::report::{VerifyReport, fmt_1m};
 use crate::study::Study;
 
 /// A PNG to embed.
@@ -76,6 +76,8 @@ pub struct ReportInputs {
     pub after: Option<VerifyReport>,
     /// The compensation as sent to the controller: (what it is, its text).
     pub compensation: Option<(String, String)>,
+    /// The certificate's fields and tolerances (`report --meta`).
+    pub meta: Option<super::ReportMeta>,
     /// The study as JSON.
     pub json: String,
 }
@@ -155,6 +157,7 @@ fn summary(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme,
         let _ = writeln!(h, "<tr><th>{k}</th><td>{}</td></tr>", esc(&v));
     }
     h.push_str("</table>\n");
+    super::html_certificate::certificate_part(h, study, inputs, scheme);
     h.push_str("<h2>Verdict</h2>\n");
     for line in verdict(study, scheme, inputs.after.as_ref()) {
         let _ = writeln!(h, "<p class=\"verdict\">{}</p>", esc(&line));
@@ -167,17 +170,17 @@ fn summary(h: &mut String, study: &Study, inputs: &ReportInputs, scheme: Scheme,
         );
         for r in &after.rows {
             let p = |f: fn(&crate::report::Figures) -> f64| {
-                r.predicted.as_ref().map_or("—".into(), |x| fmt_1(f(x)))
+                r.predicted.as_ref().map_or("—".into(), |x| fmt_1m(f(x)))
             };
             let _ = writeln!(
                 h,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(&r.test),
-                fmt_1(r.before.center_deviation_um),
-                fmt_1(r.after.center_deviation_um),
+                fmt_1m(r.before.center_deviation_um),
+                fmt_1m(r.after.center_deviation_um),
                 p(|x| x.center_deviation_um),
-                fmt_1(r.before.circularity_um),
-                fmt_1(r.after.circularity_um),
+                fmt_1m(r.before.circularity_um),
+                fmt_1m(r.after.circularity_um),
                 p(|x| x.circularity_um),
             );
         }
@@ -230,9 +233,9 @@ fn table3_part(h: &mut String, study: &Study) {
             };
             let _ = write!(h, "<tr{cls}><td>{}</td>", esc(&row.label));
             for c in &row.cells {
-                let v = c.value_um.map_or("—".into(), fmt_1);
+                let v = c.value_um.map_or("—".into(), fmt_1m);
                 let star = if c.best { "★" } else { "" };
-                let paper = c.paper_um.map_or("—".into(), fmt_1);
+                let paper = c.paper_um.map_or("—".into(), fmt_1m);
                 let _ = write!(
                     h,
                     "<td><span class=\"v\">{v}</span>{star} <span class=\"paper\">{paper}</span></td>"
@@ -272,8 +275,8 @@ fn flatness_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
             let _ = write!(
                 h,
                 "<td>{} <span class=\"paper\">{}</span></td>",
-                fmt_1(v),
-                p.map_or("—".into(), fmt_1)
+                fmt_1m(v),
+                p.map_or("—".into(), fmt_1m)
             );
         }
         h.push_str("</tr>\n");
@@ -297,7 +300,7 @@ fn workspace_part(h: &mut String, study: &Study, inputs: &ReportInputs) {
         let Some(m) = crate::report::json::workspace_of(study, s) else {
             continue;
         };
-        let c = |v: Option<f64>| v.map_or("—".into(), fmt_1);
+        let c = |v: Option<f64>| v.map_or("—".into(), fmt_1m);
         let offsets: Vec<String> = m
             .offsets
             .iter()
@@ -388,7 +391,7 @@ fn identification_part(h: &mut String, study: &Study, inputs: &ReportInputs, sch
         } else {
             "not converged"
         },
-        fmt_1(id.uncertainty.residual_sigma_um),
+        fmt_1m(id.uncertainty.residual_sigma_um),
         id.samples,
         id.observability.rank,
         id.observability.free
@@ -419,13 +422,13 @@ fn identification_part(h: &mut String, study: &Study, inputs: &ReportInputs, sch
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td>",
             esc(&r.name),
-            fmt_1(r.value_um),
-            fmt_1(r.std_um),
+            fmt_1m(r.value_um),
+            fmt_1m(r.std_um),
             r.noise_only_std_um,
             esc(&r.main_source_label())
         );
         if let (Some(t), Some(o)) = (r.true_um, r.observable_true_um) {
-            let _ = write!(h, "<td>{}</td><td>{}</td>", fmt_1(t), fmt_1(o));
+            let _ = write!(h, "<td>{}</td><td>{}</td>", fmt_1m(t), fmt_1m(o));
         }
         h.push_str("</tr>\n");
     }
@@ -522,23 +525,32 @@ th, td { padding: 2px 6px; border-bottom: 1px solid #ddd; text-align: left; }
 table.num td { text-align: right; font-variant-numeric: tabular-nums; }
 table.num td:first-child { text-align: left; }
 tr.sum td { font-weight: bold; }
+table.diag td:nth-child(-n+3) { white-space: nowrap; }
+table.diag td:last-child { text-align: left; }
 .paper { color: #888; font-size: 8.5pt; }
 .hash { font-family: monospace; font-size: 7.5pt; word-break: break-all; }
 .verdict { font-size: 11pt; }
+.overall { font-size: 13pt; padding: 4px 8px; border: 2px solid; }
+.overall.pass, td.pass { color: #0a6b2a; }
+.overall.fail, td.fail { color: #b00020; }
+td.pass, td.fail { font-weight: bold; }
 figure { margin: 6px 0; }
 figure img { max-width: 100%; height: auto; display: block; }
 figcaption { font-size: 8.5pt; color: #555; }
 figure.half { display: inline-block; width: 49%; vertical-align: top; }
 figure.wide { width: 100%; }
-.pair { display: flex; gap: 12px; align-items: flex-start; flex-wrap: wrap; }
+.pair { display: flex; gap: 12px; align-items: flex-start; }
+.pair > div.half { flex: 1 1 0; min-width: 0; }
+table.setup th { font-weight: normal; color: #555; }
 table.heat { font-size: 6.5pt; }
 table.heat td { width: 14px; height: 14px; padding: 0; text-align: center; border: 1px solid #fff; }
 table.heat th { padding: 0 2px; font-weight: normal; }
 pre { font-size: 7.5pt; background: #f4f4f4; padding: 6px; white-space: pre-wrap; }
 .note { font-size: 8.5pt; color: #555; }
-section { break-before: page; }
-section#summary { break-before: auto; }
+/* The parts flow on from one another (a forced break leaves a part's last page nearly empty);
+   a test is kept whole, and no heading is left at the foot of a page. */
 article.test { break-inside: avoid; page-break-inside: avoid; }
-figure, table { break-inside: avoid; }
+figure, table, p { break-inside: avoid; }
+h1, h2, h3 { break-after: avoid; page-break-after: avoid; }
 @media print { body { max-width: none; padding: 0; } }
 ";

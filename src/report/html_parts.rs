@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use crate::measurement::Scheme;
-use crate::report::{IsoFigures, VerifyReport, fmt_1};
+use crate::report::{IsoFigures, VerifyReport, fmt_1m};
 use crate::study::Study;
 
 /// `s` with HTML's special characters escaped (text and attribute values).
@@ -39,7 +39,7 @@ pub(super) fn figures_table(h: &mut String, iso: &IsoFigures) {
     for (name, get) in rows {
         let _ = write!(h, "<tr><td>{name}</td>");
         for d in &iso.directions {
-            let _ = write!(h, "<td>{}</td>", fmt_1(get(d)));
+            let _ = write!(h, "<td>{}</td>", fmt_1m(get(d)));
         }
         h.push_str("</tr>\n");
     }
@@ -47,8 +47,8 @@ pub(super) fn figures_table(h: &mut String, iso: &IsoFigures) {
         h,
         "<tr><td>bi-directional G(b)</td><td>{}</td></tr>\n<tr><td>circular hysteresis H</td>\
          <td>{}</td></tr></table>",
-        iso.g_bidirectional_um.map_or("—".into(), fmt_1),
-        iso.hysteresis_um.map_or("—".into(), fmt_1)
+        iso.g_bidirectional_um.map_or("—".into(), fmt_1m),
+        iso.hysteresis_um.map_or("—".into(), fmt_1m)
     );
 }
 
@@ -74,10 +74,10 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             "{} calibration takes the mean centre deviation of the jig tests from {} µm \
              (uncalibrated) to {} µm, and the mean circularity from {} to {} µm{}.",
             scheme.label(),
-            fmt_1(before.mean_center_deviation_um()),
-            fmt_1(with.mean_center_deviation_um()),
-            fmt_1(before.mean_circularity_um()),
-            fmt_1(with.mean_circularity_um()),
+            fmt_1m(before.mean_center_deviation_um()),
+            fmt_1m(with.mean_center_deviation_um()),
+            fmt_1m(before.mean_circularity_um()),
+            fmt_1m(with.mean_circularity_um()),
             if study.measured.is_some() {
                 " (the calibrated figures are the model's prediction for the compensated machine)"
             } else {
@@ -93,7 +93,7 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             Some(format!(
                 "{} {} µm",
                 s.label(),
-                fmt_1(e.mean_center_deviation_um())
+                fmt_1m(e.mean_center_deviation_um())
             ))
         })
         .collect();
@@ -116,22 +116,22 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
         out.push(format!(
             "Measured data: leave-one-test-out, the model predicts a held-out test to {} µm \
              RMS.",
-            fmt_1(m.validation.rms_um)
+            fmt_1m(m.validation.rms_um)
         ));
     }
     if let Some(v) = after {
         let (b, a, p) = v.mean_center_deviation_um;
         let (cb, ca, cp) = v.mean_circularity_um;
         let predicted =
-            |x: Option<f64>| x.map_or(String::new(), |x| format!(", predicted {}", fmt_1(x)));
+            |x: Option<f64>| x.map_or(String::new(), |x| format!(", predicted {}", fmt_1m(x)));
         out.push(format!(
             "Measured again after the compensation: the mean centre deviation went from {} to {} \
              µm{}, the mean circularity from {} to {} µm{}.",
-            fmt_1(b),
-            fmt_1(a),
+            fmt_1m(b),
+            fmt_1m(a),
             predicted(p),
-            fmt_1(cb),
-            fmt_1(ca),
+            fmt_1m(cb),
+            fmt_1m(ca),
             predicted(cp)
         ));
         let (n, m) = v.within_noise;
@@ -151,7 +151,7 @@ pub(super) fn verdict(study: &Study, scheme: Scheme, after: Option<&VerifyReport
             let off = p.map_or(String::new(), |p| {
                 format!(
                     ", {} µm from the prediction on the mean",
-                    fmt_1((a - p).abs())
+                    fmt_1m((a - p).abs())
                 )
             });
             format!(

@@ -7,9 +7,11 @@
 //! A new section is one new file here with a builder from the study, and a formatter where it
 //! is shown.
 
+pub mod certificate;
 pub mod diagnostics;
 pub mod fig7;
 pub mod html;
+mod html_certificate;
 mod html_parts;
 mod html_tests;
 pub mod iso;
@@ -19,6 +21,7 @@ pub mod scale;
 pub mod table3;
 pub mod verify;
 
+pub use certificate::{Judgement, ReportMeta, judge};
 pub use diagnostics::{Contribution, Diagnostics, DiagnosticsError, diagnostics};
 pub use fig7::{Fig7, fig7};
 pub use html::{ReportImage, ReportInputs, TestImages, document, report_scheme};
@@ -28,6 +31,12 @@ pub use parameters::{ParameterRow, ParameterTable, budget_summary, parameter_tab
 pub use scale::{round_1_2_5, round_up_1_2_5};
 pub use table3::{Cell, Table3, Table3Row, Table3Section, table3};
 pub use verify::{Figures, VerifyReport, VerifyRow, verify};
+
+/// [`fmt_1`] with a true minus sign (−), as printed figures have it: for pages and images,
+/// not for text a script parses.
+pub fn fmt_1m(v: f64) -> String {
+    fmt_1(v).replacen('-', "−", 1)
+}
 
 /// `v` with one decimal, never "-0.0" (a value that rounds to zero reads 0.0).
 pub fn fmt_1(v: f64) -> String {

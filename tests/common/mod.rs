@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: machines and truths the shipped assets do not contain.
 #![allow(dead_code)]
 
+pub mod browser;
 pub mod golden;
 
 /// The built-in study (machine, Table II plan, default scenario), computed once per test binary.

@@ -113,14 +113,14 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         ui.strong(format!("strut {}", s.strut));
                         ui.label(fmt_1(s.part_um));
                         bar(ui, s.part_um);
-                        ui.label(format!("{:.0} %", s.share_pct));
+                        ui.label(format!("{:.0} %", s.share_pct).replacen('-', "−", 1));
                         ui.label(&s.words);
                         ui.end_row();
                         for c in &s.members {
                             ui.label(format!("   {}", c.parameter));
                             ui.label(fmt_1(c.part_um));
                             ui.label("");
-                            ui.label(format!("{:.0} %", c.share_pct));
+                            ui.label(format!("{:.0} %", c.share_pct).replacen('-', "−", 1));
                             ui.label(format!(
                                 "identified {} µm; alone {} µm RMS",
                                 fmt_1(c.value_um),

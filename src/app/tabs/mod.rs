@@ -11,6 +11,7 @@ mod montecarlo;
 mod parameters;
 mod plan;
 mod polar;
+pub use polar::polar_label_px;
 mod singular;
 mod table3;
 mod workspace;

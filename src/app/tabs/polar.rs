@@ -87,7 +87,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // the fewest of its points that keep it within a quarter of a pixel of every sample: a
     // software rasteriser pays for each short segment it sets up.
     let height = ui.available_height().min(520.0);
-    let px_per_um = ui.available_width().min(height) / (20.0 * 1.1 * div as f32);
+    let px_per_um = ui.available_width().min(height) / (22.0 * 1.1 * div as f32);
     let tolerance_um = 0.25 / f64::from(px_per_um.max(1e-6));
     let trace_points = |theta: &[f64], d: &[f64]| -> Vec<[f64; 2]> {
         let points: Vec<[f64; 2]> = theta
@@ -98,7 +98,9 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         simplify_polyline(&points, tolerance_um)
     };
     let selected = app.view.scheme;
-    plot("polar")
+    let label_px = polar_label_px(ui.available_width());
+    let labels = ring_labels(div);
+    let response = plot("polar")
         .data_aspect(1.0)
         .show_axes(false)
         .show_grid(false)
@@ -122,6 +124,11 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             })
         })
         .height(height)
+        // Room for the angle labels outside the outer ring.
+        .include_x(11.0 * div)
+        .include_x(-11.0 * div)
+        .include_y(11.0 * div)
+        .include_y(-11.0 * div)
         .show(ui, |plot| {
             for k in 1..=9 {
                 let r = f64::from(k) * div;
@@ -135,44 +142,6 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                         .width(w)
                         .color(c)
                         .allow_hover(false),
-                );
-                // Every other ring named by its deviation from the reference circle.
-                if k % 2 == 1 {
-                    let a = 62f64.to_radians();
-                    let value = f64::from(k - 5) * div;
-                    plot.text(
-                        egui_plot::Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(r * a.cos(), r * a.sin()),
-                            egui::RichText::new(if k == 5 {
-                                "0 µm".to_string()
-                            } else {
-                                // A true minus sign, as a printed scale has it.
-                                if value < 0.0 {
-                                    format!("−{} µm", -value)
-                                } else {
-                                    format!("+{value} µm")
-                                }
-                            })
-                            .size(10.0),
-                        )
-                        .color(Color32::from_gray(150))
-                        .allow_hover(false),
-                    );
-                }
-            }
-            // The angle round the circle, from +X counter-clockwise, outside the outer ring.
-            for deg in (0..360).step_by(45) {
-                let a = f64::from(deg).to_radians();
-                let r = 10.0 * div;
-                plot.text(
-                    egui_plot::Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(r * a.cos(), r * a.sin()),
-                        egui::RichText::new(format!("{deg}°")).size(10.0),
-                    )
-                    .color(Color32::from_gray(150))
-                    .allow_hover(false),
                 );
             }
             if let Some(schemes) = &schemes {
@@ -235,6 +204,53 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 }
             }
         });
+    // Drawn over the plot on a background of the panel's colour, so that neither a ring nor a
+    // trace strikes through a label.
+    let painter = ui.painter_at(response.response.rect);
+    let fill = ui.visuals().panel_fill.gamma_multiply(0.85);
+    let text = ui.visuals().text_color();
+    for (at, label) in labels {
+        let pos = response.transform.position_from_point(&at);
+        let galley = painter.layout_no_wrap(label, egui::FontId::proportional(label_px), text);
+        let rect = egui::Align2::CENTER_CENTER.anchor_size(pos, galley.size());
+        painter.rect_filled(rect.expand(1.5), 2.0, fill);
+        painter.galley(rect.min, galley, text);
+    }
+}
+
+/// The size of the polar plot's ring and angle labels, pixels, for a plot `width` pixels wide:
+/// a fixed share of the plot, so that a printed plot's labels keep their size on the page.
+pub fn polar_label_px(width: f32) -> f32 {
+    (width / 34.0).clamp(10.0, 18.0)
+}
+
+/// Every other ring named by its deviation from the reference circle (at 298°, between two
+/// angle labels and away from the legend's corner), and the angle round the circle from +X counter-clockwise outside the outer
+/// ring: (where, what).
+fn ring_labels(div: f64) -> Vec<(egui_plot::PlotPoint, String)> {
+    let at = |r: f64, deg: f64| {
+        let a = deg.to_radians();
+        egui_plot::PlotPoint::new(r * a.cos(), r * a.sin())
+    };
+    let mut labels: Vec<(egui_plot::PlotPoint, String)> = (1..=9)
+        .step_by(2)
+        .map(|k| {
+            let value = f64::from(k - 5) * div;
+            // A true minus sign, as a printed scale has it.
+            let text = match k {
+                5 => "0 µm".to_string(),
+                _ if value < 0.0 => format!("−{} µm", -value),
+                _ => format!("+{value} µm"),
+            };
+            (at(f64::from(k) * div, 298.0), text)
+        })
+        .collect();
+    labels.extend(
+        (0..360)
+            .step_by(45)
+            .map(|deg| (at(10.0 * div, f64::from(deg)), format!("{deg}°"))),
+    );
+    labels
 }
 
 /// What the polar plot shows and at which scale.
