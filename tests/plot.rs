@@ -209,9 +209,15 @@ fn a_report_on_measured_data_with_an_after_measurement_compares_them_and_names_i
             "after",
         ],
         vec![
-            "report", "--cpu", "--traces", "before", "--after", "after", "--out", "r.html",
+            "report", "--cpu", "--traces", "before", "--after", "after", "--meta", "m.toml",
+            "--out", "r.html",
         ],
     ] {
+        std::fs::write(
+            d.join("m.toml"),
+            "[tolerance]\ncircularity_um = 5\ncentre_deviation_um = 10\nflatness_um = 5\n",
+        )
+        .expect("meta");
         let (code, _, err) = hexacal(&args, d);
         assert_eq!(code, 0, "{args:?}: {err}");
     }
@@ -223,6 +229,11 @@ fn a_report_on_measured_data_with_an_after_measurement_compares_them_and_names_i
         "no improvement factor in the verdict"
     );
     assert!(html.contains("<h3>Before and after the compensation</h3>"));
+    // The certificate judges what was measured after the compensation, and says what nothing
+    // measured.
+    assert!(html.contains("the values are measured after the compensation"));
+    assert!(html.contains("Not judged: flatness: not measured"));
+    assert!(html.contains("<th>after, measured</th>"));
     // Every input file with its SHA-256, before and after.
     for file in ["before/d-ccw.csv", "after/manifest.toml"] {
         let sha = hexacal::input::sha256_hex(&d.join(file)).expect("sha");
