@@ -35,7 +35,7 @@ use crate::study::Study;
 use crate::study::StudyInputs;
 pub use command::Command;
 use derived::Caches;
-pub use plot_image::{PLOT_MARGIN_PX, PlotError, PlotKind, PlotPainter, PlotRequest};
+pub use plot_image::{DrawnText, PLOT_MARGIN_PX, PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html, sources_of};
 pub use tabs::{TAB_ROWS, division_um, polar_label_px};
 pub use viewport::OrbitCamera;

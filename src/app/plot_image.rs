@@ -121,6 +121,38 @@ pub struct PlotRequest {
     pub one_scale: bool,
 }
 
+/// A text a plot draws: what it says, where (pixels) and the rectangle it is clipped to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawnText {
+    /// The text.
+    pub text: String,
+    /// Where it is drawn, pixels.
+    pub rect: egui::Rect,
+    /// What it is clipped to, pixels.
+    pub clip: egui::Rect,
+}
+
+fn collect_texts(shape: &egui::Shape, clip: egui::Rect, out: &mut Vec<DrawnText>) {
+    match shape {
+        egui::Shape::Text(t) => {
+            let text = t.galley.text().to_string();
+            if !text.trim().is_empty() {
+                out.push(DrawnText {
+                    text,
+                    rect: t.galley.rect.translate(t.pos.to_vec2()),
+                    clip,
+                });
+            }
+        }
+        egui::Shape::Vec(shapes) => {
+            for s in shapes {
+                collect_texts(s, clip, out);
+            }
+        }
+        _ => {}
+    }
+}
+
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -191,53 +223,7 @@ impl PlotPainter {
 
     /// Draws one plot.
     pub fn render(&mut self, request: &PlotRequest) -> Result<image::RgbaImage, PlotError> {
-        self.set_up(request)?;
-        let (w, h) = request.size;
-        let max = self.gpu.max_size();
-        if !(64..=max.min(8192)).contains(&w) || !(64..=max.min(8192)).contains(&h) {
-            return Err(PlotError::Request(format!(
-                "size {w}×{h}: expected 64 to {} pixels a side",
-                max.min(8192)
-            )));
-        }
-        self.egui.set_theme(if request.dark {
-            egui::Theme::Dark
-        } else {
-            egui::Theme::Light
-        });
-        let input = egui::RawInput {
-            screen_rect: Some(egui::Rect::from_min_size(
-                egui::Pos2::ZERO,
-                egui::vec2(w as f32, h as f32),
-            )),
-            ..Default::default()
-        };
-        let tab = request.kind.tab();
-        let app = &mut self.app;
-        // The first pass lays out text and fills the font atlas; the second draws at the sizes
-        // the first found (as a window's second frame would).
-        let mut output = None;
-        for _ in 0..2 {
-            let out = self.egui.run_ui(input.clone(), |ui| {
-                let frame = egui::Frame::central_panel(ui.style()).inner_margin(PLOT_MARGIN_PX);
-                egui::CentralPanel::default()
-                    .frame(frame)
-                    .show(ui, |ui| super::tabs::show_tab(app, ui, tab));
-            });
-            for (id, deltas) in &out.textures_delta.set {
-                for delta in deltas {
-                    self.renderer
-                        .update_texture(&self.gpu.device, &self.gpu.queue, *id, delta);
-                }
-            }
-            for id in &out.textures_delta.free {
-                self.renderer.free_texture(id);
-            }
-            output = Some(out);
-        }
-        let Some(output) = output else {
-            return Err(PlotError::Request("no pass was run".into()));
-        };
+        let (output, (w, h)) = self.run(request)?;
         let ppp = output.pixels_per_point;
         let primitives = self.egui.tessellate(output.shapes, ppp);
         if self.target.as_ref().is_none_or(|t| t.size() != (w, h)) {
@@ -302,6 +288,84 @@ impl PlotPainter {
             .queue
             .submit(buffers.into_iter().chain(std::iter::once(encoder.finish())));
         Ok(target.read_rgba(&self.gpu)?)
+    }
+
+    /// Every text the plot draws, where, and the rectangle it is clipped to, with the image's
+    /// size: the plot's own layout, for checks a person makes by eye (is every tick labelled,
+    /// is a label cut off).
+    pub fn texts(
+        &mut self,
+        request: &PlotRequest,
+    ) -> Result<(Vec<DrawnText>, (u32, u32)), PlotError> {
+        let (output, size) = self.run(request)?;
+        let mut texts = Vec::new();
+        for clipped in &output.shapes {
+            collect_texts(&clipped.shape, clipped.clip_rect, &mut texts);
+        }
+        Ok((texts, size))
+    }
+
+    /// Lays the plot out and returns egui's output and the image's size: the size asked for,
+    /// made taller where the tab's content (a table's last rows) would not fit in it.
+    fn run(&mut self, request: &PlotRequest) -> Result<(egui::FullOutput, (u32, u32)), PlotError> {
+        self.set_up(request)?;
+        let (w, mut h) = request.size;
+        let max = self.gpu.max_size();
+        if !(64..=max.min(8192)).contains(&w) || !(64..=max.min(8192)).contains(&h) {
+            return Err(PlotError::Request(format!(
+                "size {w}×{h}: expected 64 to {} pixels a side",
+                max.min(8192)
+            )));
+        }
+        self.egui.set_theme(if request.dark {
+            egui::Theme::Dark
+        } else {
+            egui::Theme::Light
+        });
+        let tab = request.kind.tab();
+        let limit = max.min(8192);
+        // The first pass lays out text and fills the font atlas; the second draws at the sizes
+        // the first found (as a window's second frame would). A tab whose content runs past
+        // the foot is laid out again on a taller image.
+        let mut output = None;
+        for attempt in 0..2 {
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(w as f32, h as f32),
+                )),
+                ..Default::default()
+            };
+            let mut bottom = 0.0f32;
+            for _ in 0..2 {
+                let app = &mut self.app;
+                let out = self.egui.run_ui(input.clone(), |ui| {
+                    let frame = egui::Frame::central_panel(ui.style()).inner_margin(PLOT_MARGIN_PX);
+                    egui::CentralPanel::default().frame(frame).show(ui, |ui| {
+                        super::tabs::show_tab(app, ui, tab);
+                        bottom = ui.min_rect().bottom();
+                    });
+                });
+                for (id, deltas) in &out.textures_delta.set {
+                    for delta in deltas {
+                        self.renderer
+                            .update_texture(&self.gpu.device, &self.gpu.queue, *id, delta);
+                    }
+                }
+                for id in &out.textures_delta.free {
+                    self.renderer.free_texture(id);
+                }
+                output = Some(out);
+            }
+            let needed = (bottom + PLOT_MARGIN_PX).ceil() as u32;
+            if attempt == 0 && needed > h && needed <= limit {
+                h = needed;
+            } else {
+                break;
+            }
+        }
+        let output = output.ok_or_else(|| PlotError::Request("no pass was run".into()))?;
+        Ok((output, (w, h)))
     }
 
     /// Puts the app in the state the request asks for.

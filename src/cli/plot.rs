@@ -166,11 +166,12 @@ pub fn run(a: PlotArgs) -> Result<()> {
     if let Some(kind) = kind {
         let image = painter.render(&request(kind, a.test.clone()))?;
         hexacal::snapshot::write_png(&image, &a.out)?;
+        // A table taller than the size asked for is drawn whole: the image says its own size.
         println!(
             "{} ({}x{}, {:.2} s, {})",
             a.out.display(),
-            size.0,
-            size.1,
+            image.width(),
+            image.height(),
             started.elapsed().as_secs_f64(),
             painter.context().describe()
         );

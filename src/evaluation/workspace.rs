@@ -123,6 +123,14 @@ impl WorkspaceMap {
         )
     }
 
+    /// The top of the colour scale every view of the map uses, µm: the largest value shown
+    /// rounded up to 1, 2 or 5 of its decade. The scale starts at zero, so that a spread of a
+    /// few µm over a large error does not look like a large spread.
+    pub fn colour_scale_um(&self, sigma: bool) -> Option<f64> {
+        let (_, top) = self.shown_range_um(sigma)?;
+        Some(crate::report::round_up_1_2_5(top.max(1e-3)))
+    }
+
     /// Worst, RMS and worst ±1σ of the points of one tool and orientation, µm.
     pub fn figures_of(&self, tool_mm: f64, ab_deg: [f64; 2]) -> [Option<f64>; 3] {
         let of = |p: &&WorkspacePoint| p.tool_mm == tool_mm && p.ab_deg == ab_deg;

@@ -72,19 +72,19 @@ pub(super) fn tests_part(h: &mut String, study: &Study, inputs: &ReportInputs, s
                 for s in &d.struts {
                     let _ = writeln!(
                         h,
-                        "<tr><td>strut {}</td><td>{}</td><td>{} %</td><td>{}</td></tr>",
+                        "<tr><td>strut {}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                         s.strut,
                         fmt_1m(s.part_um),
-                        format!("{:.0}", s.share_pct).replacen('-', "−", 1),
+                        crate::report::fmt_pct(s.share_pct),
                         esc(&s.words)
                     );
                 }
                 let _ = writeln!(
                     h,
-                    "<tr><td>unexplained</td><td>{}</td><td>{:.0} %</td><td>set-up, noise, ΔP \
+                    "<tr><td>unexplained</td><td>{}</td><td>{}</td><td>set-up, noise, ΔP \
                      and what the identification missed</td></tr>",
                     fmt_1m(d.unexplained_part_um),
-                    d.unexplained_share_pct
+                    crate::report::fmt_pct(d.unexplained_share_pct)
                 );
                 h.push_str("</table>");
             }

@@ -38,6 +38,12 @@ pub fn fmt_1m(v: f64) -> String {
     fmt_1(v).replacen('-', "−", 1)
 }
 
+/// A share in per cent, whole, with a true minus sign and never "−0".
+pub fn fmt_pct(v: f64) -> String {
+    let r = v.round();
+    format!("{:.0} %", if r == 0.0 { 0.0 } else { r }).replacen('-', "−", 1)
+}
+
 /// `v` with one decimal, never "-0.0" (a value that rounds to zero reads 0.0).
 pub fn fmt_1(v: f64) -> String {
     if !v.is_finite() {

@@ -1,7 +1,8 @@
 //! The workspace accuracy map in the 3D view: a flat tile at each grid position of the map, on
 //! the planes through the Z range, coloured by the worst over the plan's tools and orientations
-//! there, from blue (the smallest zeroed tip error of the scheme's model) to red (the largest),
-//! or by the ±1σ for measured data; its range in the legend.
+//! there, from pale yellow (zero) to dark red (the top of the map's scale, its largest value
+//! rounded up), by the zeroed tip error of the scheme's model or the ±1σ for measured data; its
+//! scale and the values' span in the legend.
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 
@@ -17,10 +18,11 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
         return;
     };
     let measured = study.measured.is_some();
-    let Some((low, top)) = map.shown_range_um(measured) else {
+    let (Some((low, top)), Some(scale)) =
+        (map.shown_range_um(measured), map.colour_scale_um(measured))
+    else {
         return;
     };
-    let span = (top - low).max(1e-6);
     // A tile per grid position: the largest over the plan's tools and orientations there.
     for (xyz, v) in map.worst_per_position(measured) {
         let c = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
@@ -32,7 +34,7 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
                 c,
             ),
             material: Material {
-                color: heat_srgb(((v - low) / span) as f32).map(|c| c.powf(2.2)),
+                color: heat_srgb((v / scale) as f32).map(|c| c.powf(2.2)),
                 roughness: 0.9,
             },
         });
@@ -40,8 +42,9 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
     if view.layers.labels {
         scene.labels.push(Label {
             text: format!(
-                "workspace {} (work offset zeroed, worst over tools and A/B): {:.1} µm (blue) → {:.1} µm (red)",
+                "workspace {} (work offset zeroed, worst over tools and A/B): 0 µm (pale) → {} µm (dark red); the tiles span {:.1}–{:.1} µm",
                 if measured { "±1σ" } else { "tip error" },
+                scale,
                 low,
                 top
             ),
@@ -53,24 +56,20 @@ pub fn add_workspace(scene: &mut Scene, study: &Study, view: &ViewState) {
     }
 }
 
-/// The colour of `t` (0 → blue, 0.5 → yellow, 1 → red) on a map's scale, sRGB 0–1: the
-/// workspace tiles and the Workspace tab share it.
+/// The colour of `t` (0 → pale yellow, 0.5 → orange, 1 → dark red) on a map's scale from
+/// zero, sRGB 0–1: one hue rising, as a magnitude reads (a map from blue to red reads as a
+/// sign). The workspace tiles and the Workspace tab share it.
 pub fn heat_srgb(t: f32) -> [f32; 3] {
     let t = t.clamp(0.0, 1.0);
     let lerp = |a: f32, b: f32, u: f32| a + (b - a) * u;
-    if t < 0.5 {
-        let u = t * 2.0;
-        [
-            lerp(0.16, 0.94, u),
-            lerp(0.35, 0.82, u),
-            lerp(0.86, 0.16, u),
-        ]
+    let (from, to, u) = if t < 0.5 {
+        ([0.99, 0.92, 0.55], [0.95, 0.55, 0.15], t * 2.0)
     } else {
-        let u = (t - 0.5) * 2.0;
-        [
-            lerp(0.94, 0.82, u),
-            lerp(0.82, 0.16, u),
-            lerp(0.16, 0.12, u),
-        ]
-    }
+        ([0.95, 0.55, 0.15], [0.55, 0.04, 0.08], (t - 0.5) * 2.0)
+    };
+    [
+        lerp(from[0], to[0], u),
+        lerp(from[1], to[1], u),
+        lerp(from[2], to[2], u),
+    ]
 }

@@ -3,21 +3,25 @@
 
 use egui_plot::{Line, Points};
 
-use super::{legend, plot, scheme_colour, scheme_width};
+use super::axes::{Mark, legend_row};
+use super::{plot, scheme_colour, scheme_entries, scheme_width};
 use crate::app::HexacalApp;
 use crate::report::fmt_1;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let fig = crate::report::fig7(&app.study);
     // Both plots share what is left above the table.
-    let height = ((ui.available_height() - 110.0) / 2.0).clamp(120.0, 300.0);
+    let height = ((ui.available_height() - 170.0) / 2.0).clamp(120.0, 300.0);
     ui.label(
         "Fig. 7(a): flatness — the height of each point of the plane (µm) against the point, \
          relative to the reference point",
     );
+    let schemes = || fig.schemes.iter().map(|s| s.scheme);
+    legend_row(ui, &scheme_entries(schemes(), Mark::LineDots));
     plot("flatness")
-        .legend(legend())
         .x_axis_label("flatness point")
+        // Every point numbered where there is room.
+        .x_grid_spacer(|input| super::axes::linear(input, 28.0))
         .y_axis_label("height, µm")
         .height(height)
         .show(ui, |plot| {
@@ -41,8 +45,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
         });
     ui.label("Fig. 7(b): parallelity — the Y deviation (µm) along the +X move (mm)");
+    legend_row(ui, &scheme_entries(schemes(), Mark::Line));
     plot("parallelity")
-        .legend(legend())
         .x_axis_label("X, mm")
         .y_axis_label("Y deviation, µm")
         .height(height)

@@ -6,7 +6,7 @@ use super::scheme_colour;
 use crate::app::HexacalApp;
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;
-use crate::report::fmt_1;
+use crate::report::{fmt_1, fmt_1m, fmt_pct};
 
 /// Width of the largest contribution's bar, points.
 const BAR_WIDTH: f32 = 80.0;
@@ -36,13 +36,13 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
             ui.end_row();
             let rows: [(&str, crate::report::IsoField<String>); 5] = [
-                ("circular deviation G", |d| fmt_1(d.g_um)),
-                ("radial deviation F max", |d| fmt_1(d.f_max_um)),
-                ("radial deviation F min", |d| fmt_1(d.f_min_um)),
+                ("circular deviation G", |d| fmt_1m(d.g_um)),
+                ("radial deviation F max", |d| fmt_1m(d.f_max_um)),
+                ("radial deviation F min", |d| fmt_1m(d.f_min_um)),
                 ("centre x, y", |d| {
-                    format!("{}, {}", fmt_1(d.centre_um[0]), fmt_1(d.centre_um[1]))
+                    format!("{}, {}", fmt_1m(d.centre_um[0]), fmt_1m(d.centre_um[1]))
                 }),
-                ("mean radial (size)", |d| fmt_1(d.mean_radial_um)),
+                ("mean radial (size)", |d| fmt_1m(d.mean_radial_um)),
             ];
             for (name, value) in rows {
                 ui.label(name);
@@ -98,51 +98,52 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             bar_colour,
         );
     };
-    egui::ScrollArea::vertical()
-        .id_salt("diagnostics table")
-        .show(ui, |ui| {
-            egui::Grid::new("diagnostics")
-                .striped(true)
-                .num_columns(5)
-                .show(ui, |ui| {
-                    for h in ["part of", "µm", "", "share", "what it does"] {
-                        ui.strong(h);
-                    }
+    super::long_table(app.interactive, ui, "diagnostics table", |ui| {
+        egui::Grid::new("diagnostics")
+            .striped(true)
+            .num_columns(5)
+            .show(ui, |ui| {
+                for h in ["part of", "µm", "", "share", "what it does"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for s in &diag.struts {
+                    ui.strong(format!("strut {}", s.strut));
+                    ui.label(fmt_1m(s.part_um));
+                    bar(ui, s.part_um);
+                    ui.label(fmt_pct(s.share_pct));
+                    wrapped(ui, &s.words);
                     ui.end_row();
-                    for s in &diag.struts {
-                        ui.strong(format!("strut {}", s.strut));
-                        ui.label(fmt_1(s.part_um));
-                        bar(ui, s.part_um);
-                        ui.label(format!("{:.0} %", s.share_pct).replacen('-', "−", 1));
-                        ui.label(&s.words);
-                        ui.end_row();
-                        for c in &s.members {
-                            ui.label(format!("   {}", c.parameter));
-                            ui.label(fmt_1(c.part_um));
-                            ui.label("");
-                            ui.label(format!("{:.0} %", c.share_pct).replacen('-', "−", 1));
-                            ui.label(format!(
+                    for c in &s.members {
+                        ui.label(format!("   {}", c.parameter));
+                        ui.label(fmt_1m(c.part_um));
+                        ui.label("");
+                        ui.label(fmt_pct(c.share_pct));
+                        wrapped(
+                            ui,
+                            &format!(
                                 "identified {} µm; alone {} µm RMS",
-                                fmt_1(c.value_um),
+                                fmt_1m(c.value_um),
                                 fmt_1(c.rms_um)
-                            ));
-                            ui.end_row();
-                        }
+                            ),
+                        );
+                        ui.end_row();
                     }
-                    ui.strong("unexplained");
-                    ui.label(fmt_1(diag.unexplained_part_um));
-                    bar(ui, diag.unexplained_part_um);
-                    ui.label(format!("{:.0} %", diag.unexplained_share_pct));
-                    ui.label("set-up, noise, ΔP and what the identification missed");
-                    ui.end_row();
-                    ui.strong("total");
-                    ui.label(fmt_1(diag.measured_rms_um));
-                    ui.label("");
-                    ui.label("100 %");
-                    ui.label("");
-                    ui.end_row();
-                });
-        });
+                }
+                ui.strong("unexplained");
+                ui.label(fmt_1(diag.unexplained_part_um));
+                bar(ui, diag.unexplained_part_um);
+                ui.label(fmt_pct(diag.unexplained_share_pct));
+                wrapped(ui, "set-up, noise, ΔP and what the identification missed");
+                ui.end_row();
+                ui.strong("total");
+                ui.label(fmt_1(diag.measured_rms_um));
+                ui.label("");
+                ui.label("100 %");
+                ui.label("");
+                ui.end_row();
+            });
+    });
 }
 
 /// The scheme whose identification the diagnostics use: the selected one, or for Default
@@ -155,4 +156,14 @@ pub(in crate::app) fn diagnosing_scheme(app: &HexacalApp) -> Scheme {
         .measured
         .as_ref()
         .map_or(Scheme::Proposed, |m| m.scheme)
+}
+
+/// The words of a row, wrapped to what is left of the panel's width (a long one is not cut off
+/// at the panel's edge).
+fn wrapped(ui: &mut egui::Ui, text: &str) {
+    let width = ui.available_width().max(140.0);
+    ui.scope(|ui| {
+        ui.set_max_width(width);
+        ui.add(egui::Label::new(text).wrap());
+    });
 }

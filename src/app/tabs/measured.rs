@@ -45,7 +45,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     ui.label(
         "Per test: the fit residual (the model's prediction against this measurement) and, left out of the fit, how the identification from the other tests predicts it: the honest measure of how the model will do on the machine.",
     );
-    egui::ScrollArea::vertical().show(ui, |ui| {
+    super::long_table(app.interactive, ui, "measured fit", |ui| {
         egui::Grid::new("measured-fit").show(ui, |ui| {
             ui.strong("test");
             ui.strong("fit RMS, µm");

@@ -3,6 +3,7 @@
 //! [`crate::report`] and the study hold; it computes no figure of its own. A new tab is one
 //! new file here, a [`PlotTab`] variant and its line in [`plot_panel`].
 
+pub(super) mod axes;
 mod convergence;
 mod fig7;
 mod iso;
@@ -17,14 +18,15 @@ mod table3;
 mod workspace;
 
 use egui::Color32;
-use egui_plot::{Legend, Plot};
+use egui_plot::Plot;
 
 use super::{HexacalApp, PlotTab};
 use crate::measurement::Scheme;
 
 pub(super) fn scheme_colour(s: Scheme) -> Color32 {
     match s {
-        Scheme::Default => Color32::from_rgb(120, 120, 120),
+        // A mid grey reads on the dark theme as on the light one.
+        Scheme::Default => Color32::from_rgb(135, 135, 135),
         Scheme::ConvA => Color32::from_rgb(220, 120, 20),
         Scheme::ConvB => Color32::from_rgb(150, 60, 170),
         Scheme::Proposed => Color32::from_rgb(20, 90, 220),
@@ -35,7 +37,11 @@ pub(super) fn scheme_colour(s: Scheme) -> Color32 {
 /// and Conv-B often coincide, so Conv-A is drawn wide under Conv-B and shows as its border; the
 /// selected scheme is bolder.
 pub(super) fn scheme_width(s: Scheme, selected: Scheme) -> f32 {
-    let base = if s == Scheme::ConvA { 4.5 } else { 1.5 };
+    let base = match s {
+        Scheme::ConvA => 4.5,
+        Scheme::Default => 2.0,
+        _ => 1.5,
+    };
     if s == selected { base + 1.0 } else { base }
 }
 
@@ -46,12 +52,44 @@ pub(super) fn plot(id: &str) -> Plot<'static> {
     Plot::new(id)
         .show_background(false)
         .grid_spacing(egui::Rangef::new(40.0, 300.0))
+        // Every tick the spacers give is labelled at full strength.
+        .custom_x_axes(vec![
+            egui_plot::AxisHints::new_x().label_spacing(egui::Rangef::new(30.0, 40.0)),
+        ])
+        .custom_y_axes(vec![
+            egui_plot::AxisHints::new_y().label_spacing(egui::Rangef::new(14.0, 20.0)),
+        ])
+        .x_grid_spacer(axes::linear_x)
+        .y_grid_spacer(axes::linear_y)
+        .x_axis_formatter(axes::tick_label)
+        .y_axis_formatter(axes::tick_label)
 }
 
-/// A legend on a background, so that the lines behind it do not run through its text (a box of
-/// a few thousand pixels: little for a software rasteriser).
-pub(super) fn legend() -> Legend {
-    Legend::default().background_alpha(0.85)
+/// A long table: in the window it scrolls; in an exported image it is laid out whole (the image
+/// grows to hold it), so that no row is cut off.
+pub(super) fn long_table(
+    interactive: bool,
+    ui: &mut egui::Ui,
+    id: &str,
+    add: impl FnOnce(&mut egui::Ui),
+) {
+    if interactive {
+        egui::ScrollArea::vertical().id_salt(id).show(ui, add);
+    } else {
+        add(ui);
+    }
+}
+
+/// Every scheme's legend entry, in the schemes' order, drawn as `mark`.
+pub(super) fn scheme_entries(
+    schemes: impl IntoIterator<Item = Scheme>,
+    mark: axes::Mark,
+) -> Vec<(axes::Mark, Color32, String)> {
+    let mut s: Vec<Scheme> = schemes.into_iter().collect();
+    s.sort_by_key(|s| s.index());
+    s.into_iter()
+        .map(|s| (mark, scheme_colour(s), s.label().to_string()))
+        .collect()
 }
 
 /// The tabs, row by row.

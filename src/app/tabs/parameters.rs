@@ -6,9 +6,13 @@
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, MarkerShape, Points};
 
-use super::{identification_or_say, legend, plot, scheme_colour};
+use super::axes::{Mark, legend_row};
+use super::{identification_or_say, plot, scheme_colour};
 use crate::app::HexacalApp;
 use crate::model::params::PARAM_COUNT;
+
+/// The injected truth's dots.
+const TRUE_COLOUR: Color32 = Color32::from_rgb(220, 30, 30);
 
 /// The row of parameter `j`, the first at the top.
 fn row_y(j: usize) -> f64 {
@@ -62,7 +66,13 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         .flat_map(|r| [Some(r.value_um + r.std_um), r.true_um, r.observable_true_um])
         .flatten()
         .fold(0.0f64, f64::max);
-    let name_x = left - 0.04 * (right - left).max(1e-3);
+    // The names take the left 62 px of the plot, whatever its width: the range is widened by
+    // that much, so that no name is clipped at the plot's edge.
+    let label_px = 62.0;
+    let width = f64::from(ui.available_width()).max(240.0);
+    let range = (right - left).max(1e-3) / (1.0 - label_px / width);
+    let name_x = left - range * 4.0 / width;
+    let names_left = left - range * label_px / width;
     let bars: Vec<Bar> = table
         .rows
         .iter()
@@ -71,13 +81,50 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         .collect();
     // The ±1σ bars in the strong text colour: they read on a dark theme as on a light one.
     let strong = ui.visuals().strong_text_color();
+    let panel = ui.visuals().panel_fill;
+    let mut entries = vec![
+        (
+            Mark::Bar,
+            scheme_colour(app.view.scheme),
+            "identified".to_string(),
+        ),
+        (Mark::Whisker, strong, "±1σ".to_string()),
+    ];
+    if truth.is_some() {
+        entries.push((Mark::Dot, TRUE_COLOUR, "injected truth".to_string()));
+        entries.push((
+            Mark::HollowDiamond,
+            strong,
+            "its observable part".to_string(),
+        ));
+    }
+    legend_row(ui, &entries);
     plot("parameters")
-        .legend(legend().position(egui_plot::Corner::RightBottom))
+        // Rows are named by text beside them: a horizontal grid line would strike through it.
+        .show_grid([true, false])
         .show_y(false)
         .y_axis_formatter(|_, _| String::new())
         .x_axis_label("µm")
+        .include_x(names_left)
         .height((ui.available_height() - 40.0).clamp(240.0, 560.0))
         .show(ui, |plot| {
+            // The names' column on the panel's own colour: no grid line runs through a name.
+            let (top, bottom) = (PARAM_COUNT as f64, -1.0);
+            let column_right = left - range * 2.0 / width;
+            plot.polygon(
+                egui_plot::Polygon::new(
+                    "",
+                    vec![
+                        [names_left, bottom],
+                        [column_right, bottom],
+                        [column_right, top],
+                        [names_left, top],
+                    ],
+                )
+                .fill_color(panel)
+                .stroke(egui::Stroke::NONE)
+                .allow_hover(false),
+            );
             for (j, r) in table.rows.iter().enumerate() {
                 plot.text(
                     egui_plot::Text::new(
@@ -119,7 +166,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             plot.points(
                 Points::new("true", points(|r| r.true_um))
                     .radius(3.5)
-                    .color(Color32::from_rgb(220, 30, 30)),
+                    .color(TRUE_COLOUR),
             );
             plot.points(
                 Points::new(
@@ -132,9 +179,12 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 .color(strong),
             );
         });
-    egui::CollapsingHeader::new("Correlations (heat map)")
-        .default_open(false)
-        .show(ui, |ui| correlation_heat_map(ui, &table));
+    // An exported image shows no control to open.
+    if app.interactive {
+        egui::CollapsingHeader::new("Correlations (heat map)")
+            .default_open(false)
+            .show(ui, |ui| correlation_heat_map(ui, &table));
+    }
 }
 
 /// The correlation matrix at the solution, one cell a pair, blue −1 … red +1.

@@ -4,7 +4,8 @@
 use egui::Color32;
 use egui_plot::HoverPosition;
 
-use super::{division_um, legend, plot, simplify_polyline};
+use super::axes::{Mark, legend_row};
+use super::{division_um, plot, scheme_entries, simplify_polyline};
 use crate::app::HexacalApp;
 use crate::app::curves::Curve;
 
@@ -86,7 +87,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // The rings reach nine divisions out; egui_plot adds a margin. A trace is drawn through
     // the fewest of its points that keep it within a quarter of a pixel of every sample: a
     // software rasteriser pays for each short segment it sets up.
-    let height = ui.available_height().min(520.0);
+    // The legend row above the plot takes a line.
+    let height = (ui.available_height() - 24.0).clamp(120.0, 520.0);
     let px_per_um = ui.available_width().min(height) / (22.0 * 1.1 * div as f32);
     let tolerance_um = 0.25 / f64::from(px_per_um.max(1e-6));
     let trace_points = |theta: &[f64], d: &[f64]| -> Vec<[f64; 2]> {
@@ -100,11 +102,33 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let selected = app.view.scheme;
     let label_px = polar_label_px(ui.available_width());
     let labels = ring_labels(div);
+    let ccw = Color32::from_rgb(20, 90, 230);
+    let cw = Color32::from_rgb(30, 160, 70);
+    let prediction = Color32::from_rgb(240, 110, 10);
+    let calibration = Color32::from_rgb(130, 20, 150);
+    let entries = match &schemes {
+        Some(s) => scheme_entries(s.iter().map(|(s, _)| *s), Mark::Line),
+        None => {
+            let mut e = vec![
+                (Mark::Line, ccw, "jig test, CCW".to_string()),
+                (Mark::Line, cw, "jig test, CW".to_string()),
+            ];
+            if with_calibration {
+                e.push((Mark::Line, calibration, "calibration trace".to_string()));
+                e.push((
+                    Mark::Line,
+                    prediction,
+                    "the model's prediction of it".to_string(),
+                ));
+            }
+            e
+        }
+    };
+    legend_row(ui, &entries);
     let response = plot("polar")
         .data_aspect(1.0)
         .show_axes(false)
         .show_grid(false)
-        .legend(legend())
         // In the plot's own terms, the angle and the deviation, not the plotted x and y.
         .label_formatter(move |pos| {
             let (name, p) = match pos {
@@ -160,14 +184,10 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
             for (d, v) in traces.iter() {
                 let (name, colour) = match d {
-                    crate::measurement::plan::Direction::Ccw => (
-                        "jig test with this model, CCW",
-                        Color32::from_rgb(20, 90, 230),
-                    ),
-                    crate::measurement::plan::Direction::Cw => (
-                        "jig test with this model, CW",
-                        Color32::from_rgb(30, 160, 70),
-                    ),
+                    crate::measurement::plan::Direction::Ccw => {
+                        ("jig test with this model, CCW", ccw)
+                    }
+                    crate::measurement::plan::Direction::Cw => ("jig test with this model, CW", cw),
                 };
                 plot.add(
                     Curve::new(name, trace_points(&v.theta, &v.measured_um), gpu.clone())
@@ -188,7 +208,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                             gpu.clone(),
                         )
                         .width(1.5)
-                        .color(Color32::from_rgb(240, 110, 10)),
+                        .color(prediction),
                     );
                 }
                 if !v.calibration_um.is_empty() && with_calibration {
@@ -199,7 +219,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                             gpu.clone(),
                         )
                         .width(1.0)
-                        .color(Color32::from_rgb(130, 20, 150)),
+                        .color(calibration),
                     );
                 }
             }

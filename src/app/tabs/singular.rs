@@ -4,6 +4,7 @@
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line};
 
+use super::axes::{Mark, legend_row, log_y, power_label};
 use super::{identification_or_say, plot, scheme_colour};
 use crate::app::HexacalApp;
 
@@ -14,13 +15,13 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     };
     let o = &id.observability;
     ui.label(format!(
-        "{}: rank {} of {} · condition number {:.3e} · σ_min {:.3e} · noise amplification σ_min²/σ_max {:.3e}",
+        "{}: rank {} of {} · condition number {} · σ_min {} · noise amplification σ_min²/σ_max {}",
         app.view.scheme.label(),
         o.rank,
         o.free,
-        o.condition_number,
-        o.min_singular_value,
-        o.noise_amplification
+        readable(o.condition_number),
+        readable(o.min_singular_value),
+        readable(o.noise_amplification)
     ));
     let max = o
         .singular_values
@@ -28,13 +29,28 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         .cloned()
         .fold(0.0f64, f64::max)
         .max(1e-300);
+    // Bars rise from below the smallest value: the taller, the better the direction is seen.
+    let logs: Vec<f64> = o
+        .singular_values
+        .iter()
+        .map(|s| (s / max).max(1e-18).log10())
+        .collect();
+    let floor = (logs
+        .iter()
+        .copied()
+        .fold(0.0f64, f64::min)
+        .min(o.relative_threshold.log10()))
+    .floor()
+        - 0.5;
     let bars: Vec<Bar> = o
         .singular_values
         .iter()
+        .zip(&logs)
         .enumerate()
-        .map(|(i, s)| {
-            let v = (s / max).max(1e-18).log10();
-            let bar = Bar::new(i as f64, v).width(0.7);
+        .map(|(i, (s, v))| {
+            let bar = Bar::new((i + 1) as f64, v - floor)
+                .base_offset(floor)
+                .width(0.7);
             if s / max < o.relative_threshold {
                 bar.fill(Color32::from_rgb(220, 40, 40))
             } else {
@@ -42,8 +58,25 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             }
         })
         .collect();
+    let colour = scheme_colour(app.view.scheme);
+    legend_row(
+        ui,
+        &[
+            (Mark::Bar, colour, "singular value, σ / σ_max".into()),
+            (
+                Mark::FilledBar,
+                Color32::from_rgb(220, 40, 40),
+                "below the threshold: blind".into(),
+            ),
+            (Mark::Line, Color32::RED, "rank threshold".into()),
+        ],
+    );
     plot("singular")
-        .y_axis_label("log₁₀ σ / σ_max")
+        .x_axis_label("singular value, largest first")
+        .x_grid_spacer(super::axes::integers_x)
+        .y_axis_label("σ / σ_max (log scale)")
+        .y_grid_spacer(log_y)
+        .y_axis_formatter(power_label)
         .height((ui.available_height() - 120.0).clamp(160.0, 360.0))
         .show(ui, |plot| {
             plot.bar_chart(
@@ -53,7 +86,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             plot.line(
                 Line::new(
                     "threshold",
-                    vec![[-0.5, t], [o.singular_values.len() as f64, t]],
+                    vec![[0.5, t], [o.singular_values.len() as f64 + 0.5, t]],
                 )
                 .color(Color32::RED),
             );
@@ -70,7 +103,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     }
     // Each direction on the machine: it moves along it (×M) and its ball-bar reading stays.
     let shown = crate::scene::shown_directions(&study, app.view.scheme);
-    if !shown.is_empty() {
+    // Buttons of the window: an exported image has none.
+    if !shown.is_empty() && app.interactive {
         ui.strong("On the machine (3D view)");
         ui.horizontal_wrapped(|ui| {
             let playing = app.play.blind.map(|(d, _)| d);
@@ -91,4 +125,25 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ));
         }
     }
+}
+
+/// A figure as a person writes it: 996, 0.141, 1.4 × 10⁻⁴.
+fn readable(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-2..4).contains(&e) {
+        let decimals = (2 - e).max(0) as usize;
+        return format!("{v:.decimals$}");
+    }
+    let m = v / 10f64.powi(e);
+    let exponent = super::axes::power_label(
+        egui_plot::GridMark {
+            value: f64::from(e),
+            step_size: 1.0,
+        },
+        &(0.0..=1.0),
+    );
+    format!("{m:.1} × {exponent}")
 }

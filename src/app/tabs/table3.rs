@@ -10,7 +10,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let table = crate::report::table3(&app.study);
     ui.label("Table III after each scheme's calibration: this study | the paper (µm); ★ best of the row.");
     ui.label(RichText::new(table.note()).small());
-    egui::ScrollArea::vertical().show(ui, |ui| {
+    super::long_table(app.interactive, ui, "table3", |ui| {
         for section in &table.sections {
             ui.strong(section.title);
             egui::Grid::new(section.key).show(ui, |ui| {
