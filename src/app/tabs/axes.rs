@@ -27,17 +27,24 @@ pub(super) fn linear_y(input: GridInput) -> Vec<GridMark> {
     linear(input, Y_TICK_PX)
 }
 
+/// How near an end of its axis a tick may be, pixels: its label is centred on it, and half a
+/// label past the plot's edge is cut off.
+const X_END_PX: f64 = 16.0;
+const Y_END_PX: f64 = 8.0;
+
 /// Whole numbers (an iteration, an index) on an X axis, in round steps.
 pub(super) fn integers_x(input: GridInput) -> Vec<GridMark> {
     steps(input, X_TICK_PX, 1.0)
 }
 
-/// Multiples of the smallest 1-2-5 step at least `min_px` apart.
+/// Multiples of the smallest 1-2-5 step at least `min_px` apart (on an X axis when `min_px`
+/// is a label's width or more, else on a Y axis).
 pub(super) fn linear(input: GridInput, min_px: f64) -> Vec<GridMark> {
     steps(input, min_px, 0.0)
 }
 
-/// Multiples of the smallest 1-2-5 step at least `min_px` apart and at least `min_step`.
+/// Multiples of the smallest 1-2-5 step at least `min_px` apart and at least `min_step`, none
+/// so near an end that its label would be cut.
 fn steps(input: GridInput, min_px: f64, min_step: f64) -> Vec<GridMark> {
     let (lo, hi) = input.bounds;
     if !(lo.is_finite() && hi.is_finite() && hi > lo && input.base_step_size > 0.0) {
@@ -45,8 +52,14 @@ fn steps(input: GridInput, min_px: f64, min_step: f64) -> Vec<GridMark> {
     }
     let per_px = input.base_step_size / BASE_SPACING_PX;
     let step = round_up_1_2_5(per_px * min_px).max(min_step);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
+    let end = per_px
+        * if min_px > Y_TICK_PX {
+            X_END_PX
+        } else {
+            Y_END_PX
+        };
+    let first = ((lo + end) / step).ceil() as i64;
+    let last = ((hi - end) / step).floor() as i64;
     if last - first > 1000 {
         return Vec::new();
     }
@@ -226,12 +239,18 @@ mod tests {
 
     #[test]
     fn linear_ticks_are_round_labelled_and_far_enough_apart() {
-        // 0–217 µm over 300 px: steps of 50 (56 px need ≥ 41 µm; the next 1-2-5 is 50).
-        let marks = linear_x(input(-3.0, 217.0, 300.0));
+        // −20–217 µm over 300 px: steps of 50 (56 px need ≥ 44 µm).
+        let marks = linear_x(input(-20.0, 217.0, 300.0));
         let values: Vec<f64> = marks.iter().map(|m| m.value).collect();
         assert_eq!(values, vec![0.0, 50.0, 100.0, 150.0, 200.0]);
         let labels: Vec<String> = marks.iter().map(|m| tick_label(*m, &(0.0..=1.0))).collect();
         assert_eq!(labels, ["0", "50", "100", "150", "200"]);
+        // No tick so near an end that its label would be cut.
+        let values: Vec<f64> = linear_x(input(-3.0, 217.0, 300.0))
+            .iter()
+            .map(|m| m.value)
+            .collect();
+        assert_eq!(values, vec![50.0, 100.0, 150.0, 200.0]);
         // An iteration axis never has a fractional tick.
         let marks = integers_x(input(-0.2, 4.2, 800.0));
         let values: Vec<f64> = marks.iter().map(|m| m.value).collect();

@@ -6,12 +6,12 @@ use egui_plot::{Line, Points};
 use super::axes::{Mark, legend_row};
 use super::{plot, scheme_colour, scheme_entries, scheme_width};
 use crate::app::HexacalApp;
-use crate::report::fmt_1;
+use crate::report::fmt_1m;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let fig = crate::report::fig7(&app.study);
     // Both plots share what is left above the table.
-    let height = ((ui.available_height() - 170.0) / 2.0).clamp(120.0, 300.0);
+    let height = ((ui.available_height() - 230.0) / 2.0).clamp(120.0, 300.0);
     ui.label(
         "Fig. 7(a): flatness — the height of each point of the plane (µm) against the point, \
          relative to the reference point",
@@ -59,23 +59,26 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 );
             }
         });
-    egui::Grid::new("fig7").show(ui, |ui| {
-        ui.label("µm: this study | the paper");
+    // A scheme a row: four columns of "this | paper" would not fit a narrow panel.
+    egui::Grid::new("fig7").striped(true).show(ui, |ui| {
+        for h in ["µm: this study | the paper", "flatness", "parallelity"] {
+            ui.strong(h);
+        }
+        ui.end_row();
         for s in &fig.schemes {
+            let paper = |p: Option<f64>| p.map_or("—".into(), fmt_1m);
             ui.label(s.scheme.label());
+            ui.label(format!(
+                "{} | {}",
+                fmt_1m(s.flatness_um),
+                paper(s.paper_flatness_um)
+            ));
+            ui.label(format!(
+                "{} | {}",
+                fmt_1m(s.parallelity_um),
+                paper(s.paper_parallelity_um)
+            ));
+            ui.end_row();
         }
-        ui.end_row();
-        ui.label("flatness");
-        for s in &fig.schemes {
-            let paper = s.paper_flatness_um.map_or("—".into(), fmt_1);
-            ui.label(format!("{} | {paper}", fmt_1(s.flatness_um)));
-        }
-        ui.end_row();
-        ui.label("parallelity");
-        for s in &fig.schemes {
-            let paper = s.paper_parallelity_um.map_or("—".into(), fmt_1);
-            ui.label(format!("{} | {paper}", fmt_1(s.parallelity_um)));
-        }
-        ui.end_row();
     });
 }

@@ -4,7 +4,7 @@
 //! Table III are predicted under the identified model).
 
 use crate::app::HexacalApp;
-use crate::report::fmt_1;
+use crate::report::fmt_1m;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let study = app.study.clone();
@@ -55,11 +55,11 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             ui.end_row();
             for (test, rms) in &m.residual_rms_um {
                 ui.label(test);
-                ui.label(fmt_1(*rms));
+                ui.label(fmt_1m(*rms));
                 match m.validation.tests.iter().find(|t| &t.test == test) {
                     Some(v) if v.failed.is_none() => {
-                        ui.label(fmt_1(v.rms_um));
-                        ui.label(fmt_1(v.max_um));
+                        ui.label(fmt_1m(v.rms_um));
+                        ui.label(fmt_1m(v.max_um));
                         ui.label(format!("{}", v.rank));
                     }
                     Some(v) => {
@@ -79,7 +79,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         });
         ui.label(format!(
             "held-out RMS over all tests: {} µm",
-            fmt_1(m.validation.rms_um)
+            fmt_1m(m.validation.rms_um)
         ));
     });
 }

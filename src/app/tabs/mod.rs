@@ -155,7 +155,15 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // it; plots and text fit its width.
     egui::ScrollArea::horizontal()
         .auto_shrink([false, true])
-        .show(ui, |ui| show_tab(app, ui, tab));
+        .show(ui, |ui| {
+            // A plot's Y-axis label is drawn a few pixels left of the plot: room for it.
+            egui::Frame::NONE
+                .inner_margin(egui::Margin {
+                    left: 6,
+                    ..Default::default()
+                })
+                .show(ui, |ui| show_tab(app, ui, tab));
+        });
 }
 
 /// One tab's contents.

@@ -4,7 +4,7 @@
 use egui::{Color32, RichText};
 
 use crate::app::HexacalApp;
-use crate::report::fmt_1;
+use crate::report::fmt_1m;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let table = crate::report::table3(&app.study);
@@ -27,8 +27,8 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 for row in section.rows.iter().chain([&section.mean, &section.max]) {
                     ui.label(&row.label);
                     for (s, c) in table.schemes.iter().zip(&row.cells) {
-                        let ours = c.value_um.map_or("—".into(), fmt_1);
-                        let theirs = c.paper_um.map_or("—".into(), fmt_1);
+                        let ours = c.value_um.map_or("—".into(), fmt_1m);
+                        let theirs = c.paper_um.map_or("—".into(), fmt_1m);
                         let mut text = if c.best {
                             RichText::new(format!("★ {ours} | {theirs}"))
                                 .color(Color32::from_rgb(40, 160, 60))

@@ -12,7 +12,7 @@ use egui_plot::{MarkerShape, Points};
 use super::plot;
 use crate::app::HexacalApp;
 use crate::measurement::Scheme;
-use crate::report::fmt_1;
+use crate::report::fmt_1m;
 
 pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let measured = app.study.measured.is_some();
@@ -25,7 +25,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
          work offset is zeroed, when the controller runs each scheme's model, over the plan's \
          tools and tool orientations; ±1σ from each identification's covariance"
     });
-    let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1);
+    let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1m);
     egui::Grid::new("workspace figures")
         .striped(true)
         .num_columns(4)
@@ -90,7 +90,7 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     .show(ui, |plot| {
                         for (xyz, v) in values.iter().filter(|(xyz, _)| xyz[2] == z) {
                             plot.points(
-                                Points::new(format!("{} µm", fmt_1(*v)), vec![[xyz[0], xyz[1]]])
+                                Points::new(format!("{} µm", fmt_1m(*v)), vec![[xyz[0], xyz[1]]])
                                     .shape(MarkerShape::Square)
                                     .radius(radius)
                                     .filled(true)
@@ -148,8 +148,8 @@ fn colour_bar(ui: &mut egui::Ui, scale: f64, (low, top): (f64, f64), interactive
     ui.label(format!(
         "The scale starts at 0 µm; the points span {}–{} µm (the worst over the tools and \
          orientations at each point). X and Y in mm{}.",
-        fmt_1(low),
-        fmt_1(top),
+        fmt_1m(low),
+        fmt_1m(top),
         if interactive {
             "; hover a point for its value"
         } else {
@@ -167,7 +167,7 @@ fn heat(t: f64) -> Color32 {
 /// The selected scheme's figures per tool and orientation, and the offset each tool's touch-off
 /// removes, behind a header that opens them.
 fn per_pose(ui: &mut egui::Ui, scheme: Scheme, map: &crate::evaluation::workspace::WorkspaceMap) {
-    let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1);
+    let cell = |v: Option<f64>| v.map_or("—".into(), fmt_1m);
     ui.collapsing(
         format!("{} per tool and orientation", scheme.label()),
         |ui| {
@@ -193,7 +193,7 @@ fn per_pose(ui: &mut egui::Ui, scheme: Scheme, map: &crate::evaluation::workspac
             for o in &map.offsets {
                 let xyz = |v: Option<[f64; 3]>| {
                     v.map_or("—".into(), |v| {
-                        format!("{}, {}, {}", fmt_1(v[0]), fmt_1(v[1]), fmt_1(v[2]))
+                        format!("{}, {}, {}", fmt_1m(v[0]), fmt_1m(v[1]), fmt_1m(v[2]))
                     })
                 };
                 ui.label(format!(
