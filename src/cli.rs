@@ -75,7 +75,8 @@ enum Command {
     Plot(Box<plot::PlotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
     App(AppArgs),
-    /// Open the app in demo mode: it walks through the tests and iterations with a slow orbit.
+    /// Open the app in demo mode: the study's story for a customer (uncalibrated, the
+    /// conventional schemes, Proposed iteration by iteration), in captions with its figures.
     Demo(AppArgs),
 }
 

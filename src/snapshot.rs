@@ -202,6 +202,14 @@ pub fn write_gif(
     delay_ms: u32,
     path: &Path,
 ) -> Result<(), SnapshotError> {
+    write_gif_timed(frames.into_iter().map(|f| (f, delay_ms)).collect(), path)
+}
+
+/// Writes `frames` as an endlessly looping GIF, each held for its own milliseconds.
+pub fn write_gif_timed(
+    frames: Vec<(image::RgbaImage, u32)>,
+    path: &Path,
+) -> Result<(), SnapshotError> {
     use image::codecs::gif::{GifEncoder, Repeat};
     let fail = |reason: String| SnapshotError::Write {
         path: path.to_path_buf(),
@@ -215,13 +223,10 @@ pub fn write_gif(
     encoder
         .set_repeat(Repeat::Infinite)
         .map_err(|e| fail(e.to_string()))?;
-    let delay = image::Delay::from_numer_denom_ms(delay_ms, 1);
     encoder
-        .encode_frames(
-            frames
-                .into_iter()
-                .map(|f| image::Frame::from_parts(f, 0, 0, delay)),
-        )
+        .encode_frames(frames.into_iter().map(|(f, ms)| {
+            image::Frame::from_parts(f, 0, 0, image::Delay::from_numer_denom_ms(ms, 1))
+        }))
         .map_err(|e| fail(e.to_string()))
 }
 

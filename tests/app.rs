@@ -417,7 +417,7 @@ fn at_one_scale_the_last_iteration_polar_plot_differs_visibly_from_iteration_0()
 }
 
 #[test]
-fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopped() {
+fn the_demo_tells_the_story_in_its_own_layout_in_full_quality_and_gives_back_the_users_view() {
     let mut h = harness();
     // The user's own view: another test, the prior, a turned camera.
     h.key_press(egui::Key::ArrowDown);
@@ -427,37 +427,74 @@ fn the_demo_holds_still_in_full_quality_and_gives_back_the_users_view_when_stopp
     h.run_steps(2);
     let view = h.state().view().clone();
     let camera = h.state().orbit_camera();
+    assert!(h.query_by_label("Files").is_some());
     h.get_by_label("Demo").click();
-    let (mut moved_coarse, mut still_full, mut changed) = (false, false, false);
+    // Its own layout: no study panel, no tabs, no editor, no telemetry.
+    h.run_steps(2);
+    assert!(h.state().demo_state().0, "the demo did not start");
+    for gone in ["Files", "Scheme", "Convergence", "Scenario (what-if)"] {
+        assert!(h.query_by_label(gone).is_none(), "the demo shows `{gone}`");
+    }
+    assert!(
+        h.query_all_by_label_contains("frame ").next().is_none(),
+        "the demo shows the frame time"
+    );
+    // The story: its first caption gives Table III's uncalibrated mean, every picture is
+    // drawn in full, and it goes on to the next step.
+    let table = hexacal::report::table3(h.state().study());
+    let col = table
+        .schemes
+        .iter()
+        .position(|s| *s == Scheme::Default)
+        .expect("Default");
+    let mean = table.sections[0].mean.cells[col].value_um.expect("a mean");
+    let (mut first, mut next) = (None, None);
     let started = std::time::Instant::now();
-    while started.elapsed() < std::time::Duration::from_secs(6)
-        && !(moved_coarse && still_full && changed)
-    {
+    while started.elapsed() < std::time::Duration::from_secs(15) && next.is_none() {
         h.run_steps(1);
-        let (on, moving) = h.state().demo_state();
+        let (on, step) = h.state().demo_state();
         assert!(on, "the demo stopped by itself");
-        match (moving, h.state().picture_in_full()) {
-            (true, Some(false)) => moved_coarse = true,
-            (false, Some(true)) => still_full = true,
+        assert_ne!(
+            h.state().picture_in_full(),
+            Some(false),
+            "a coarse frame in the demo"
+        );
+        match step {
+            Some(0) if first.is_none() => first = h.state().view().caption.clone(),
+            Some(k) if k > 0 => next = Some((k, h.state().view().clone())),
             _ => {}
         }
-        changed |=
-            h.state().view().test != view.test || h.state().view().iteration != view.iteration;
-        std::thread::sleep(std::time::Duration::from_millis(40));
+        std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    assert!(moved_coarse, "the demo never moved");
+    let first = first.expect("the story never showed its first step");
+    assert!(first[0].contains("uncalibrated"), "{first:?}");
+    let figure = format!("{} µm on average", hexacal::report::fmt_1(mean));
     assert!(
-        still_full,
-        "the demo never held a still picture in full quality"
+        first.join(" ").contains(&figure),
+        "{first:?} lacks `{figure}`"
     );
-    assert!(changed, "the demo showed nothing else");
-    h.get_by_label("Stop demo").click();
+    let (k, shown) = next.expect("the story never moved on");
+    assert_eq!(k, 1);
+    assert_eq!(shown.scheme, Scheme::ConvA);
+    // Any key gives back the user's view, camera and layout.
+    h.key_press(egui::Key::Escape);
     h.run_steps(2);
-    assert!(!h.state().demo_state().0, "the demo still runs");
+    assert!(!h.state().demo_state().0, "the demo still runs after a key");
     assert_eq!(h.state().view().test, view.test);
     assert_eq!(h.state().view().iteration, view.iteration);
     assert_eq!(h.state().view().scheme, view.scheme);
+    assert_eq!(h.state().view().caption, None);
     assert_eq!(h.state().orbit_camera(), camera);
+    assert!(h.query_by_label("Files").is_some());
+    // So does its button.
+    h.get_by_label("Demo").click();
+    h.run_steps(2);
+    h.get_by_label("Stop demo").click();
+    h.run_steps(2);
+    assert!(
+        !h.state().demo_state().0,
+        "the demo still runs after Stop demo"
+    );
 }
 
 /// On a software rasteriser egui's shapes go without feathered edges; the window looks the

@@ -141,7 +141,9 @@ fn the_box_plots_come_as_a_plot_and_in_the_report() {
     );
     assert_eq!(code, 0, "{err}");
     let img = image::open(d.join("mc.png")).expect("png").to_rgba8();
-    assert_eq!(img.dimensions(), (480, 360));
+    // The width asked for; the box plots' rows drawn whole, the image taller where they need.
+    let (w, h) = img.dimensions();
+    assert!(w == 480 && h >= 360, "{w}×{h}");
     let (code, _, err) = hexacal(
         &["report", "--cpu", "--montecarlo", "4", "--out", "r.html"],
         d,

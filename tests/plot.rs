@@ -76,7 +76,9 @@ fn plot_all_writes_every_plot_and_each_tests_plots() {
         "workspace.png",
     ] {
         let img = image::open(d.join("all").join(f)).expect(f).to_rgba8();
-        assert_eq!(img.dimensions(), (480, 400), "{f}");
+        // The size asked for; a table taller than it is drawn whole, on a taller image.
+        let (w, h) = img.dimensions();
+        assert!(w == 480 && h >= 400, "{f}: {w}×{h}");
         assert!(colours(&img) > 20, "{f} is blank");
     }
     assert!(!d.join("all/measured.png").exists());
@@ -281,4 +283,55 @@ fn the_blind_animation_shows_each_blind_direction_then_the_weakest_seen() {
         &["identifies nothing"],
     );
     assert!(!d.join("x.gif").exists());
+}
+
+#[test]
+fn the_demo_gif_tells_the_apps_story_step_by_step_with_its_holds() {
+    use image::AnimationDecoder as _;
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let (code, out, err) = hexacal(
+        &[
+            "snapshot",
+            "--animate",
+            "demo",
+            "--cpu",
+            "--size",
+            "640x360",
+            "--out",
+            "demo.gif",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let steps = hexacal::report::demo::story(common::builtin_study());
+    assert!(out.starts_with(&format!("{} steps", steps.len())), "{out}");
+    let file = std::fs::File::open(d.join("demo.gif")).expect("the GIF");
+    let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(file))
+        .expect("a GIF")
+        .into_frames()
+        .collect_frames()
+        .expect("its frames");
+    assert_eq!(frames.len(), steps.len());
+    for (f, s) in frames.iter().zip(&steps) {
+        let (n, d) = f.delay().numer_denom_ms();
+        assert_eq!(n / d, (s.hold_s * 1000.0) as u32);
+        assert_eq!(f.buffer().dimensions(), (640, 360));
+    }
+    // The uncalibrated machine first and Proposed's result last: the polar plot (the right
+    // 40 %) differs between them.
+    let plot =
+        |k: usize| image::imageops::crop_imm(frames[k].buffer(), 384, 0, 256, 360).to_image();
+    let (first, last) = (plot(0), plot(frames.len() - 1));
+    let differ = first
+        .pixels()
+        .zip(last.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(differ > 2000, "{differ} pixels of the polar plot differ");
+    assert_eq!(steps[0].scheme, hexacal::measurement::Scheme::Default);
+    assert_eq!(
+        steps.last().map(|s| s.scheme),
+        Some(hexacal::measurement::Scheme::Proposed)
+    );
 }

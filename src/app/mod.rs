@@ -4,6 +4,8 @@
 
 mod command;
 mod curves;
+mod demo;
+mod demo_frames;
 mod derived;
 mod design_job;
 pub(crate) mod dialogs;
@@ -34,6 +36,7 @@ use crate::study::Study;
 
 use crate::study::StudyInputs;
 pub use command::Command;
+pub use demo_frames::demo_frames;
 use derived::Caches;
 pub use plot_image::{DrawnText, PLOT_MARGIN_PX, PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html, sources_of};
@@ -131,9 +134,9 @@ struct Playback {
     demo: bool,
     /// When it started.
     demo_started: Instant,
-    /// Whether the demo's picture moves in this frame (it holds still between its moves, and
-    /// is then drawn at full quality).
-    demo_moving: bool,
+    /// The story the demo plays (computed once every scheme is), and the step shown.
+    demo_story: Option<Arc<Vec<crate::report::demo::DemoStep>>>,
+    demo_step: Option<usize>,
     /// The user's view and camera from before the demo, given back when it stops.
     demo_saved: Option<(ViewState, OrbitCamera)>,
     /// The direction the machine is shown moving along (see `scene::BlindView`), and since when.
@@ -279,7 +282,8 @@ impl HexacalApp {
                 last_step: Instant::now(),
                 demo: options.demo,
                 demo_started: Instant::now(),
-                demo_moving: false,
+                demo_story: None,
+                demo_step: None,
                 demo_saved: None,
                 blind: None,
                 turntable,
@@ -344,9 +348,9 @@ impl HexacalApp {
         &mut self.camera
     }
 
-    /// Whether the demo runs, and whether its picture moves in this frame.
-    pub fn demo_state(&self) -> (bool, bool) {
-        (self.play.demo, self.play.demo_moving)
+    /// Whether the demo runs, and the step of its story shown (once it has started).
+    pub fn demo_state(&self) -> (bool, Option<usize>) {
+        (self.play.demo, self.play.demo_step)
     }
 
     /// Whether the 3D picture shown was drawn in full (not at the moving view's reduced
@@ -445,9 +449,23 @@ impl eframe::App for HexacalApp {
         self.take_report_result();
         self.take_montecarlo_result();
         self.handle_dropped_files(&ctx);
-        self.keyboard(&ctx);
+        // A key that stops the demo does only that.
+        let demo = self.play.demo;
+        self.demo_stops_on_input(&ctx);
+        if !demo {
+            self.keyboard(&ctx);
+        }
         if first_pass {
             self.animate(&ctx);
+        }
+        if self.play.demo {
+            self.demo_layout(ui);
+            self.show_dialog(&ctx);
+            self.apply_commands();
+            self.complete_for_view(&ctx);
+            self.complete_pending();
+            self.screenshot_flow(&ctx);
+            return;
         }
         panel::top_bar(self, ui);
         // No separator lines either: the 3D picture's edge divides the window.

@@ -9,11 +9,6 @@ use super::{Command, HexacalApp, viewport};
 use crate::measurement::Scheme;
 use crate::scene::IterationSel;
 
-/// A demo step: a move, then the picture holds still.
-const DEMO_PHASE_S: f32 = 2.0;
-/// The moving part of a step.
-const DEMO_MOVE_S: f32 = 0.6;
-
 impl HexacalApp {
     /// Iterations available for the current scheme.
     pub(super) fn iterations(&self) -> usize {
@@ -136,23 +131,6 @@ impl HexacalApp {
         }
     }
 
-    /// Starts the demo, keeping the user's view and camera to give back.
-    pub(super) fn start_demo(&mut self) {
-        self.play.demo = true;
-        self.play.demo_started = Instant::now();
-        self.play.demo_saved = Some((self.view.clone(), self.camera));
-    }
-
-    /// Stops the demo and gives back the test, scheme, iteration and camera from before it.
-    pub(super) fn stop_demo(&mut self) {
-        self.play.demo = false;
-        self.play.demo_moving = false;
-        if let Some((view, camera)) = self.play.demo_saved.take() {
-            self.view = view;
-            self.camera = camera;
-        }
-    }
-
     pub(super) fn animate(&mut self, ctx: &egui::Context) {
         let now = Instant::now();
         if self.play.playing && now - self.play.last_step > Duration::from_millis(700) {
@@ -167,38 +145,8 @@ impl HexacalApp {
             let dt = ctx.input(|i| i.stable_dt).min(0.1);
             self.view.angle_deg = (self.view.angle_deg + 60.0 * dt) % 360.0;
         }
-        let mut still_for = None;
-        if self.play.demo {
-            if self.play.demo_saved.is_none() {
-                self.play.demo_saved = Some((self.view.clone(), self.camera));
-            }
-            // Every two seconds a short move (a turn of the orbit and along the circle), then
-            // the picture holds still, drawn in full, on a new test or iteration.
-            let t = self.play.demo_started.elapsed().as_secs_f32();
-            let phase = (t / DEMO_PHASE_S) as usize;
-            let within = t - phase as f32 * DEMO_PHASE_S;
-            self.play.demo_moving = within < DEMO_MOVE_S;
-            if self.play.demo_moving {
-                let dt = ctx.input(|i| i.stable_dt).min(0.1);
-                self.camera.yaw_deg += 6.0 * DEMO_PHASE_S / DEMO_MOVE_S * dt;
-                self.view.angle_deg = (self.view.angle_deg + 60.0 * dt) % 360.0;
-            } else {
-                still_for = Some(Duration::from_secs_f32(DEMO_PHASE_S - within));
-            }
-            let tests = self.study.plan.test_names();
-            let per_test = self.iterations() + 2;
-            if !tests.is_empty() {
-                let test = &tests[(phase / per_test) % tests.len()];
-                if *test != self.view.test {
-                    self.view.test = test.clone();
-                    self.camera
-                        .set_target(viewport::focus_of(&self.study, test));
-                }
-                let i = phase % per_test;
-                self.view.iteration = IterationSel::Index(i.min(self.iterations()));
-                self.view.scheme = Scheme::Proposed;
-            }
-        }
+        // The demo holds each step still, drawn in full, until the next.
+        let still_for = self.demo_tick();
         if let Some((direction, since)) = self.play.blind {
             // Back and forth along the direction once every four seconds, round the circle.
             let t = since.elapsed().as_secs_f32();
@@ -215,10 +163,8 @@ impl HexacalApp {
         // Nothing repaints while a study is computed: a frame on a software rasteriser takes
         // both cores for tens of milliseconds, which the study needs (the worker wakes the
         // window when its answer is ready).
-        let demo_moves = self.play.demo && still_for.is_none();
         if self.play.playing
             || self.play.playing_motion
-            || demo_moves
             || self.play.turntable
             || self.play.blind.is_some()
         {

@@ -275,24 +275,27 @@ fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 /// The viewport in the central panel.
 pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     let mut preset = None;
-    ui.horizontal(|ui| {
-        ui.label("Camera:");
-        for (label, p) in [
-            ("Iso", CameraPreset::Iso),
-            ("Top", CameraPreset::Top),
-            ("Front", CameraPreset::Front),
-            ("Jig", CameraPreset::Jig),
-        ] {
-            if ui.button(label).clicked() {
-                preset = Some(p);
+    // The demo shows the picture alone: its camera is the story's.
+    if !app.play.demo {
+        ui.horizontal(|ui| {
+            ui.label("Camera:");
+            for (label, p) in [
+                ("Iso", CameraPreset::Iso),
+                ("Top", CameraPreset::Top),
+                ("Front", CameraPreset::Front),
+                ("Jig", CameraPreset::Jig),
+            ] {
+                if ui.button(label).clicked() {
+                    preset = Some(p);
+                }
             }
-        }
-        if ui.button("Frame (F)").clicked() {
-            app.camera = OrbitCamera::framing(focus_of(&app.study, &app.view.test));
-        }
-        ui.checkbox(&mut app.play.turntable, "Turntable")
-            .on_hover_text("turn the camera slowly round the machine");
-    });
+            if ui.button("Frame (F)").clicked() {
+                app.camera = OrbitCamera::framing(focus_of(&app.study, &app.view.test));
+            }
+            ui.checkbox(&mut app.play.turntable, "Turntable")
+                .on_hover_text("turn the camera slowly round the machine");
+        });
+    }
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     // Orbit with the primary button, pan with the secondary or middle, zoom with the wheel.
@@ -338,11 +341,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
             false
         }
     };
-    let moving = response.dragged()
-        || (app.play.demo && app.play.demo_moving)
-        || app.play.playing_motion
-        || app.play.turntable
-        || previewing;
+    let moving = response.dragged() || app.play.playing_motion || app.play.turntable || previewing;
     let ppp = ui.ctx().pixels_per_point() * if moving { 0.5 } else { 1.0 };
     let size = (
         ((rect.width() * ppp) as u32).clamp(16, 8192),

@@ -60,6 +60,8 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let mut given = a.files.given();
     given.extend(a.traces.as_deref());
     given.extend(a.after.as_deref());
+    given.extend(a.meta.as_deref());
+    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     if a.out
         .extension()
         .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
@@ -69,8 +71,6 @@ pub fn run(a: ReportArgs) -> Result<()> {
             a.out.display()
         );
     }
-    given.extend(a.meta.as_deref());
-    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
     // Read before the study: a bad file is refused at once.
     let meta = a
         .meta

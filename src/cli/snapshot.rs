@@ -79,7 +79,8 @@ pub struct SnapshotArgs {
     /// Render every test × scheme into the folder given by --out.
     #[arg(long, conflicts_with = "animate")]
     all: bool,
-    /// Write an animated GIF: `motion` (the circular test), `iterations` (the calibration) or
+    /// Write an animated GIF: `demo` (the customer demo's story, the polar plot beside the 3D
+    /// view), `motion` (the circular test), `iterations` (the calibration) or
     /// `blind` (the machine moved along each blind direction of the scheme, then along the
     /// weakest one it sees, with the ball-bar reading beside it).
     #[arg(long, value_name = "KIND")]
@@ -210,6 +211,7 @@ fn parse_view(a: &SnapshotArgs) -> Result<ViewState> {
         layers: parse_layers(&a.hide, &a.show)?,
         blind: None,
         plan: None,
+        caption: None,
     })
 }
 
@@ -241,12 +243,14 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
     // Everything the user typed is checked before any work or any file is touched.
     let view = parse_view(&a)?;
     let size = parse_size(&a.size)?;
+    // The demo's story is the app's (its polar plot beside the 3D view), not one view's.
+    let demo = a.animate.as_deref() == Some("demo");
     let animation = match a.animate.as_deref() {
         None => None,
         Some("motion") => Some(Animation::Motion),
-        Some("iterations") => Some(Animation::Iterations),
+        Some("iterations") | Some("demo") => Some(Animation::Iterations),
         Some("blind") => Some(Animation::Blind),
-        Some(k) => bail!("--animate: expected motion, iterations or blind, found `{k}`"),
+        Some(k) => bail!("--animate: expected motion, iterations, blind or demo, found `{k}`"),
     };
     if a.frames < 2 || a.frames > 720 {
         bail!("--frames: expected 2 to 720, found {}", a.frames);
@@ -298,11 +302,26 @@ pub fn run(a: SnapshotArgs) -> Result<()> {
             &d.candidates,
         )));
     }
-    let mut shots = Snapshotter::new(if a.cpu {
+    let adapter = if a.cpu {
         AdapterChoice::Cpu
     } else {
         AdapterChoice::Any
-    })?;
+    };
+    if demo {
+        let frames = hexacal::app::demo_frames(std::sync::Arc::new(study), size, adapter)?;
+        let (n, seconds) = (
+            frames.len(),
+            frames.iter().map(|(_, ms)| f64::from(*ms)).sum::<f64>() / 1e3,
+        );
+        hexacal::snapshot::write_gif_timed(frames, &a.out)?;
+        println!(
+            "{n} steps, {seconds:.1} s a loop → {} ({:.1} s)",
+            a.out.display(),
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
+    let mut shots = Snapshotter::new(adapter)?;
     tracing::info!(adapter = %shots.context().describe(), "rendering");
     if a.all {
         let tests = study.plan.test_names();

@@ -8,6 +8,7 @@
 //! is shown.
 
 pub mod certificate;
+pub mod demo;
 pub mod diagnostics;
 pub mod fig7;
 pub mod html;

@@ -270,6 +270,8 @@ pub struct ViewState {
     pub blind: Option<BlindView>,
     /// A designed plan drawn on the jig, when shown.
     pub plan: Option<std::sync::Arc<PlanOverlay>>,
+    /// A caption that takes the title card's place (the demo's story): a title, then lines.
+    pub caption: Option<Vec<String>>,
 }
 
 /// Default magnification: 100 µm reads as 50 mm against the 150 mm circle.
@@ -290,6 +292,7 @@ impl Default for ViewState {
             layers: Layers::default(),
             blind: None,
             plan: None,
+            caption: None,
         }
     }
 }

@@ -305,7 +305,22 @@ fn add_text(
         ),
     ];
     // Each line is short enough (≤ 52 characters at 15 px, about 400 px) for the narrowest 3D
-    // view, 1280 px wide with both panels, so the card never cuts one.
+    // view, 1280 px wide with both panels, so the card never cuts one. A caption (the demo's
+    // story, its lines as short) takes the card's place, in larger type.
+    let lines: Vec<(String, f32, [u8; 4])> = match &view.caption {
+        Some(caption) => caption
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                (
+                    l.clone(),
+                    if k == 0 { 26.0 } else { 18.0 },
+                    if k == 0 { dark } else { grey },
+                )
+            })
+            .collect(),
+        None => lines.into_iter().collect(),
+    };
     let mut y = 14.0;
     for (text, size, color) in lines {
         scene.labels.push(Label {

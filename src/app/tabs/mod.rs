@@ -208,8 +208,10 @@ impl HexacalApp {
     /// compares them. The uncalibrated machine's jig views, every view's reference, need no
     /// result. A what-if edit computes these first.
     pub(crate) fn schemes_shown(&self) -> Vec<Scheme> {
-        let every =
-            self.tab.shows_every_scheme() || (self.tab == PlotTab::Polar && self.polar_schemes);
+        // The demo's story tells every scheme's figures.
+        let every = self.tab.shows_every_scheme()
+            || (self.tab == PlotTab::Polar && self.polar_schemes)
+            || self.play.demo;
         let diagnosed = (self.tab == PlotTab::Iso).then(|| iso::diagnosing_scheme(self));
         Scheme::ALL
             .into_iter()
