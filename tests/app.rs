@@ -519,45 +519,6 @@ fn a_software_rasteriser_window_draws_without_feathering_and_looks_the_same() {
 /// Every tab, at the smallest and the usual window size: the tab rows, the right panel's
 /// width and the left panel's widgets stay where they were (a wider tab once widened the
 /// panel, and the rewrapped row moved a tab under the pointer).
-/// Every text egui draws that its clip shows only in part, left or right.
-fn cut_texts(output: &egui::FullOutput) -> Vec<(String, egui::Rect, egui::Rect)> {
-    fn walk(
-        shape: &egui::Shape,
-        clip: egui::Rect,
-        out: &mut Vec<(String, egui::Rect, egui::Rect)>,
-    ) {
-        match shape {
-            egui::Shape::Text(t) => {
-                // A rotated text (an axis's label) covers its rectangle turned about its origin.
-                let local = t.galley.rect;
-                let rot = egui::emath::Rot2::from_angle(t.angle);
-                let rect = egui::Rect::from_points(
-                    &[
-                        local.left_top(),
-                        local.right_top(),
-                        local.left_bottom(),
-                        local.right_bottom(),
-                    ]
-                    .map(|p| t.pos + rot * p.to_vec2()),
-                );
-                let shown = clip.intersects(rect);
-                let sideways = rect.left() < clip.left() - 1.0 || rect.right() > clip.right() + 1.0;
-                let rows = rect.top() >= clip.top() - 1.0 && rect.bottom() <= clip.bottom() + 1.0;
-                if shown && sideways && rows && !t.galley.text().trim().is_empty() {
-                    out.push((t.galley.text().to_string(), rect, clip));
-                }
-            }
-            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, clip, out)),
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    for c in &output.shapes {
-        walk(&c.shape, c.clip_rect, &mut out);
-    }
-    out
-}
-
 #[test]
 fn the_layout_stays_put_on_every_tab() {
     for size in [egui::vec2(1280.0, 720.0), egui::vec2(1280.0, 800.0)] {
@@ -599,7 +560,7 @@ fn the_layout_stays_put_on_every_tab() {
             assert_eq!(where_(&h), before, "{size:?}: the layout moved on {label}");
             // No text cut off at its side: a label, a tick or a title shown in part. (A row
             // scrolled half out of a list's foot is a list, not a cut.)
-            let cut = cut_texts(h.output());
+            let cut = common::layout::cut_texts(h.output());
             assert!(
                 cut.is_empty(),
                 "{size:?}, {label}: cut off at a side: {cut:?}"
