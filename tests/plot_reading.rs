@@ -230,8 +230,10 @@ fn every_plot_labels_two_ticks_per_axis_and_cuts_no_text_at_any_size() {
     use hexacal::app::{PlotKind, PlotPainter, PlotRequest};
     let study =
         std::sync::Arc::new(hexacal::study::compute_study(&Default::default()).expect("study"));
+    let mc = hexacal::study::montecarlo::monte_carlo_of_study(&study, 4, 1).expect("runs");
     let mut painter =
         PlotPainter::new(study, hexacal::render::AdapterChoice::Cpu).expect("a CPU adapter");
+    painter.set_montecarlo(std::sync::Arc::new(mc));
     // (plot, whether it has a numbered X axis and a numbered Y axis)
     let kinds = [
         (PlotKind::Convergence, true, true),
@@ -243,6 +245,7 @@ fn every_plot_labels_two_ticks_per_axis_and_cuts_no_text_at_any_size() {
         (PlotKind::Schemes, false, false),
         (PlotKind::Iso, false, false),
         (PlotKind::Table3, false, false),
+        (PlotKind::MonteCarlo, false, true),
     ];
     // A report's plot, and the narrowest right panel the window gives at 1280 px (460 px).
     for size in [(900, 700), (460, 620)] {
@@ -271,12 +274,9 @@ fn every_plot_labels_two_ticks_per_axis_and_cuts_no_text_at_any_size() {
                     size.1,
                     if dark { ", dark" } else { "" }
                 );
+                // An image does not scroll: every text must be in it, whole.
                 for t in &texts {
                     let visible = t.clip.intersect(image);
-                    // Wholly hidden (scrolled away) is not cut; partly shown is.
-                    if !visible.intersects(t.rect) {
-                        continue;
-                    }
                     assert!(
                         visible.expand(1.0).contains_rect(t.rect),
                         "{at}: `{}` is cut off: drawn at {:?}, visible within {:?}",

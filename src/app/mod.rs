@@ -505,13 +505,15 @@ impl eframe::App for HexacalApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        // During the demo the user's own view is the one kept aside, not the story's.
+        let view = self.play.demo_saved.as_ref().map_or(&self.view, |(v, _)| v);
         eframe::set_value(
             storage,
             eframe::APP_KEY,
             &Remembered {
-                test: self.view.test.clone(),
-                scheme: self.view.scheme,
-                magnification: self.view.magnification,
+                test: view.test.clone(),
+                scheme: view.scheme,
+                magnification: view.magnification,
                 tab: self.tab,
             },
         );

@@ -326,9 +326,10 @@ impl PlotPainter {
         let limit = max.min(8192);
         // The first pass lays out text and fills the font atlas; the second draws at the sizes
         // the first found (as a window's second frame would). A tab whose content runs past
-        // the foot is laid out again on a taller image.
+        // the foot is laid out again on a taller image (again, where a plot that fills the
+        // height took some of it: plots stop growing at their largest height).
         let mut output = None;
-        for attempt in 0..2 {
+        for attempt in 0..4 {
             let input = egui::RawInput {
                 screen_rect: Some(egui::Rect::from_min_size(
                     egui::Pos2::ZERO,
@@ -358,7 +359,7 @@ impl PlotPainter {
                 output = Some(out);
             }
             let needed = (bottom + PLOT_MARGIN_PX).ceil() as u32;
-            if attempt == 0 && needed > h && needed <= limit {
+            if attempt < 3 && needed > h && needed <= limit {
                 h = needed;
             } else {
                 break;

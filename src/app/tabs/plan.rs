@@ -49,17 +49,18 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         );
         return;
     };
+    let signed = |v: f64| format!("{v:.3}").replacen('-', "−", 1);
     ui.label(format!(
         "{} tests for {} from {} candidates · rank {} (this study's plan, {} tests: {}) · index \
-         {:.3} (theirs {:.3})",
+         {} (theirs {})",
         d.chosen.len(),
         d.scheme.label(),
         d.candidates.len(),
         d.rank,
         app.study.plan.tests.len(),
         d.reference_rank,
-        d.criterion_final,
-        d.criterion_reference
+        signed(d.criterion_final),
+        signed(d.criterion_reference)
     ));
     let half = (ui.available_width() / 2.0 - 8.0).max(120.0);
     let height = ((ui.available_height() - 40.0) / 2.0).clamp(140.0, 320.0);
@@ -175,12 +176,12 @@ pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         ui,
         &[
             (
-                Mark::Bar,
+                Mark::FilledBar,
                 Color32::from_rgb(20, 90, 220),
                 "designed".to_string(),
             ),
             (
-                Mark::Bar,
+                Mark::FilledBar,
                 Color32::from_gray(150),
                 "this study's plan".to_string(),
             ),
