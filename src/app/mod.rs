@@ -520,7 +520,9 @@ impl eframe::App for HexacalApp {
     }
 }
 
-/// Opens the window on `study` and runs until it is closed.
+/// Opens the window on `study` and runs until it is closed (a desktop window: a page starts
+/// eframe's web runner instead).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(study: Study, mut options: AppOptions) -> eframe::Result {
     if yield_drawing_to_studies() {
         options.software_rasteriser = true;
@@ -553,6 +555,7 @@ pub fn run(study: Study, mut options: AppOptions) -> eframe::Result {
 /// drew). When nothing is computed frames run as before; with a GPU nothing changes. The
 /// study's thread pool is started first, under the normal policy. Returns whether the adapter
 /// is a CPU one.
+#[cfg(not(target_arch = "wasm32"))]
 fn yield_drawing_to_studies() -> bool {
     let cpu = crate::render::RenderContext::default_adapter_is_cpu();
     #[cfg(target_os = "linux")]
