@@ -2,7 +2,8 @@
 //! out; [`HexacalApp::apply_commands`] runs them at the end of the pass, so that no widget
 //! changes the study or the selection under another one drawn later in the same pass.
 
-use std::time::Instant;
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use super::{HexacalApp, OrbitCamera, viewport};
 use crate::measurement::{Scenario, Scheme};

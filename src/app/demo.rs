@@ -4,7 +4,10 @@
 //! user's own view, camera and layout.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use super::{HexacalApp, PlotTab, viewport};
 use crate::report::demo::{step_at, story};

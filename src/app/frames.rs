@@ -2,7 +2,8 @@
 //! status line and the figure the app logs when it takes its screenshot.
 
 use std::collections::VecDeque;
-use std::time::Instant;
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 /// How many intervals are kept.
 const KEPT: usize = 240;

@@ -13,10 +13,15 @@ impl<T: Send + 'static> Job<T> {
         work: impl FnOnce() -> Result<T, String> + Send + 'static,
     ) -> Self {
         let (sender, receiver) = channel();
-        std::thread::spawn(move || {
+        let run = move || {
             let _ = sender.send(work());
             ctx.request_repaint();
-        });
+        };
+        // A page has no threads to spawn: there the work runs on its own thread, now.
+        #[cfg(not(target_arch = "wasm32"))]
+        std::thread::spawn(run);
+        #[cfg(target_arch = "wasm32")]
+        run();
         Self(receiver)
     }
 

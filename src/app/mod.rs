@@ -27,7 +27,10 @@ mod worker;
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use crate::measurement::Scheme;
 use crate::measurement::plan::Direction;

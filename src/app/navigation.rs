@@ -1,7 +1,10 @@
 //! Moving through a study: iterations, tests and schemes, the keys, the viewport snapshot, and
 //! what animates (playing the iterations, moving round the circle, the demo, the turntable).
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use egui::Key;
 

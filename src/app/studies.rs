@@ -3,7 +3,8 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Instant;
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use super::{HexacalApp, worker};
 use crate::measurement::Scheme;

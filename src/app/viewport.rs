@@ -187,7 +187,7 @@ impl Viewport {
                 bind_group: bind_group.clone(),
             });
         }
-        let started = std::time::Instant::now();
+        let started = web_time::Instant::now();
         let ctx = &gpu.ctx;
         let renderer = if moving {
             &mut gpu.moving
@@ -329,7 +329,7 @@ pub fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
     // While the picture moves, and while new studies come (see `STILL_AFTER`), half
     // resolution and no MSAA (a small part of the software rasteriser's work); full resolution
     // with MSAA once it is still.
-    let now = std::time::Instant::now();
+    let now = web_time::Instant::now();
     let previewing = match app.preview_until {
         Some(until) if now < until => {
             // The full picture follows when the edits pause.

@@ -6,7 +6,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+// The browser has no `std::time::Instant`; `web_time` is it on the desktop.
+use web_time::Instant;
 
 use crate::measurement::Scheme;
 use crate::study::progress::Progress;
@@ -166,7 +169,7 @@ impl Worker {
         let slot = self.progress.clone();
         // On the study's thread pool itself, so that no other thread (one at the window's
         // priority, say) stands between its parallel parts.
-        rayon::spawn(move || {
+        off_the_ui(move || {
             let started = Instant::now();
             // A panic in a pool job would end the process: it becomes an error the UI shows,
             // and the study shown stays.
@@ -265,6 +268,15 @@ impl Worker {
             }
         }
     }
+}
+
+/// Runs `work` on the study's thread pool; a page has no threads to spawn (its pool is the
+/// page's own thread, which runs a spawned job only when it waits), so there it runs now.
+fn off_the_ui(work: impl FnOnce() + Send + 'static) {
+    #[cfg(not(target_arch = "wasm32"))]
+    rayon::spawn(work);
+    #[cfg(target_arch = "wasm32")]
+    work();
 }
 
 #[cfg(test)]
