@@ -15,6 +15,7 @@ mod job;
 mod labels;
 mod montecarlo_job;
 mod navigation;
+mod page;
 mod panel;
 pub mod plot_image;
 mod report_export;
@@ -437,6 +438,11 @@ impl eframe::App for HexacalApp {
                     ),
                 };
                 tracing::info!(target: "hexacal", "{}", self.status);
+            }
+            // In a page, its title names the study drawn (the first frame is the one before).
+            #[cfg(target_arch = "wasm32")]
+            if self.frames >= 2 {
+                page::set_title(&page::title(&self.study));
             }
             // The first frames set up the device, fonts and shaders: not the app's frame time.
             if self.frames == 5 {

@@ -16,6 +16,10 @@ fn main() {
             web_sys::console::error_1(&"hexacal: the page has no <canvas id=\"hexacal\">".into());
             return;
         };
+        // `?demo` in the address starts the customer demo.
+        let demo = web_sys::window()
+            .and_then(|w| w.location().search().ok())
+            .is_some_and(|q| q.trim_start_matches('?').split('&').any(|p| p == "demo"));
         let study = match hexacal::study::compute_study(&Default::default()) {
             Ok(s) => s,
             Err(e) => {
@@ -31,7 +35,10 @@ fn main() {
                     Ok(Box::new(hexacal::app::HexacalApp::new(
                         cc,
                         study,
-                        hexacal::app::AppOptions::default(),
+                        hexacal::app::AppOptions {
+                            demo,
+                            ..Default::default()
+                        },
                     )))
                 }),
             )
