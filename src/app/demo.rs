@@ -51,7 +51,7 @@ impl HexacalApp {
             return Some(Duration::from_millis(250));
         };
         let t = self.play.demo_started.elapsed().as_secs_f32();
-        let (k, step) = step_at(&steps, t)?;
+        let (k, step, left) = step_at(&steps, t)?;
         if step.test != self.view.test {
             self.view.test = step.test.clone();
             self.camera
@@ -63,9 +63,6 @@ impl HexacalApp {
         self.view.blind = None;
         self.view.plan = None;
         self.play.demo_step = Some(k);
-        let total: f32 = steps.iter().map(|s| s.hold_s).sum();
-        let into: f32 = steps[..k].iter().map(|s| s.hold_s).sum();
-        let left = step.hold_s - (t.rem_euclid(total) - into);
         Some(Duration::from_secs_f32(left.max(0.02)))
     }
 

@@ -349,11 +349,19 @@ pub fn judge(
             }
         }
     }
-    let machine_wide = [
-        ("flatness", tol.flatness_um),
-        ("parallelity", tol.parallelity_um),
+    // Fig. 7 once, for both of its figures, and only where one is judged.
+    let fig = (study.measured.is_none()
+        && (tol.flatness_um.is_some() || tol.parallelity_um.is_some()))
+    .then(|| crate::report::fig7(study));
+    let ours = fig
+        .as_ref()
+        .and_then(|f| f.schemes.iter().find(|s| s.scheme == scheme));
+    type Get = fn(&crate::report::fig7::Fig7Scheme) -> f64;
+    let machine_wide: [(&'static str, Option<f64>, Get); 2] = [
+        ("flatness", tol.flatness_um, |s| s.flatness_um),
+        ("parallelity", tol.parallelity_um, |s| s.parallelity_um),
     ];
-    for (figure, limit) in machine_wide {
+    for (figure, limit, get) in machine_wide {
         let Some(limit) = limit else {
             continue;
         };
@@ -365,16 +373,8 @@ pub fn judge(
             ));
             continue;
         }
-        let fig = crate::report::fig7(study);
-        match fig.schemes.iter().find(|s| s.scheme == scheme) {
-            Some(s) => {
-                let v = if figure == "flatness" {
-                    s.flatness_um
-                } else {
-                    s.parallelity_um
-                };
-                rows.push(judged(None, figure, v, limit));
-            }
+        match ours {
+            Some(s) => rows.push(judged(None, figure, get(s), limit)),
             None => not_judged.push(format!("{figure}: {} was not evaluated", scheme.label())),
         }
     }

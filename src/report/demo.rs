@@ -182,8 +182,9 @@ pub fn story(study: &Study) -> Vec<DemoStep> {
     steps
 }
 
-/// The step shown `t` seconds into the story, looping.
-pub fn step_at(steps: &[DemoStep], t: f32) -> Option<(usize, &DemoStep)> {
+/// The step shown `t` seconds into the story, looping: its index, the step, and the seconds
+/// it still holds.
+pub fn step_at(steps: &[DemoStep], t: f32) -> Option<(usize, &DemoStep, f32)> {
     let total: f32 = steps.iter().map(|s| s.hold_s).sum();
     if steps.is_empty() || total <= 0.0 {
         return None;
@@ -191,11 +192,11 @@ pub fn step_at(steps: &[DemoStep], t: f32) -> Option<(usize, &DemoStep)> {
     let mut t = t.rem_euclid(total);
     for (k, s) in steps.iter().enumerate() {
         if t < s.hold_s {
-            return Some((k, s));
+            return Some((k, s, s.hold_s - t));
         }
         t -= s.hold_s;
     }
-    steps.last().map(|s| (steps.len() - 1, s))
+    steps.last().map(|s| (steps.len() - 1, s, 0.0))
 }
 
 #[cfg(test)]
@@ -220,7 +221,7 @@ mod tests {
             hold_s,
         };
         let steps = [step(1.0), step(2.0)];
-        assert_eq!(step_at(&steps, 0.5).map(|s| s.0), Some(0));
+        assert_eq!(step_at(&steps, 0.5).map(|s| (s.0, s.2)), Some((0, 0.5)));
         assert_eq!(step_at(&steps, 1.5).map(|s| s.0), Some(1));
         assert_eq!(step_at(&steps, 3.2).map(|s| s.0), Some(0));
         assert!(step_at(&[], 1.0).is_none());

@@ -31,24 +31,19 @@ pub(super) fn certificate_part(
 
 fn fields(h: &mut String, meta: &ReportMeta) {
     let c = &meta.certificate;
-    let ballbar = [c.ballbar_model.as_deref(), c.ballbar_serial.as_deref()]
-        .into_iter()
-        .flatten()
-        .collect::<Vec<_>>();
+    let ballbar = match (&c.ballbar_model, &c.ballbar_serial) {
+        (Some(m), Some(n)) => Some(format!("{m}, serial {n}")),
+        (Some(m), None) => Some(m.clone()),
+        (None, Some(n)) => Some(format!("serial {n}")),
+        (None, None) => None,
+    };
     let rows: Vec<(&str, String)> = [
         ("Customer", c.customer.clone()),
         ("Site", c.site.clone()),
         ("Machine serial", c.machine_serial.clone()),
         ("Controller", c.controller.clone()),
         ("Operator", c.operator.clone()),
-        (
-            "Ball bar",
-            (!ballbar.is_empty()).then(|| match (&c.ballbar_model, &c.ballbar_serial) {
-                (Some(m), Some(s)) => format!("{m}, serial {s}"),
-                (None, Some(s)) => format!("serial {s}"),
-                _ => ballbar.join(", "),
-            }),
-        ),
+        ("Ball bar", ballbar),
         ("Ball bar calibrated", c.ballbar_calibrated.clone()),
         (
             "Ball bar uncertainty",
