@@ -13,6 +13,7 @@ mod report;
 mod snapshot;
 mod solver_args;
 mod verify;
+mod web;
 
 use snapshot::SnapshotArgs;
 use solver_args::SolverArgs;

@@ -9,6 +9,7 @@ mod demo_frames;
 mod derived;
 mod design_job;
 pub(crate) mod dialogs;
+mod dropped;
 mod focus;
 mod frames;
 mod job;
@@ -215,6 +216,8 @@ pub struct HexacalApp {
     cache: Caches,
     /// Whether the window has been given the keyboard focus, or need not be (see `focus`).
     focus_settled: bool,
+    /// Files dropped on a page, once it has read them.
+    incoming: dropped::Incoming,
 }
 
 impl HexacalApp {
@@ -324,6 +327,7 @@ impl HexacalApp {
             polar_division_um: None,
             cache: Caches::default(),
             focus_settled: false,
+            incoming: Default::default(),
         }
     }
 
@@ -371,6 +375,11 @@ impl HexacalApp {
     /// The error shown in the UI, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
+    }
+
+    /// Shows `message` as the UI's error (what went wrong before the app started).
+    pub fn show_error(&mut self, message: String) {
+        self.error = Some(message);
     }
 
     /// Opens study files (as the Files section and drag and drop do): the study is recomputed

@@ -35,6 +35,8 @@ pub struct ReportOptions {
     pub adapter: AdapterChoice,
     /// The certificate's fields and tolerances.
     pub meta: Option<crate::report::ReportMeta>,
+    /// The study's input files, carried in the report's JSON so that the page opens it.
+    pub bundle: Option<crate::study::bundle::Bundle>,
 }
 
 /// Plot sizes, pixels: two polar plots side by side on an A4 page, the others a page wide.
@@ -183,10 +185,18 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
         meta: options.meta.clone(),
-        json: serde_json::to_string(&crate::report::json::study_json(&study))
-            .unwrap_or_else(|_| "{}".into()),
+        json: report_json(&study, options),
     };
     Ok(crate::report::document(&study, &inputs))
+}
+
+/// The study's JSON, with the input files that remake it where they are given.
+fn report_json(study: &Study, options: &ReportOptions) -> String {
+    let mut json = crate::report::json::study_json(study);
+    if let (Some(b), Some(map)) = (&options.bundle, json.as_object_mut()) {
+        map.insert("study_bundle".into(), b.embedded_json());
+    }
+    serde_json::to_string(&json).unwrap_or_else(|_| "{}".into())
 }
 
 fn encoded(image: &image::RgbaImage, caption: String) -> Result<ReportImage, PlotError> {
@@ -324,6 +334,8 @@ impl super::HexacalApp {
             study
                 .and_then(|study| Ok((study, sources_of(&inputs).map_err(|e| e.to_string())?)))
                 .and_then(|(study, sources)| {
+                    let bundle =
+                        crate::study::bundle::Bundle::of(&inputs).map_err(|e| e.to_string())?;
                     let options = ReportOptions {
                         scheme,
                         command: "hexacal app: Export report".into(),
@@ -333,6 +345,7 @@ impl super::HexacalApp {
                         design: None,
                         adapter: AdapterChoice::Any,
                         meta,
+                        bundle: Some(bundle),
                     };
                     report_html(study, &options).map_err(|e| e.to_string())
                 })

@@ -1,5 +1,5 @@
 //! How new studies reach the screen: the worker's answers, the wait for the study a pass asked
-//! for, and the files opened or dropped on the window.
+//! for, and the files opened (those dropped: `dropped.rs`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -143,34 +143,6 @@ impl HexacalApp {
         self.accept(answer, ctx);
         ctx.request_discard("the study this pass asked for has arrived");
         true
-    }
-
-    pub(super) fn handle_dropped_files(&mut self, ctx: &egui::Context) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| {
-            i.raw
-                .dropped_files
-                .iter()
-                .map(|f| f.path().to_path_buf())
-                .collect()
-        });
-        for path in dropped {
-            // A folder of traces or captures is a measurement; a file says what it is by its
-            // own fields.
-            let slot = if crate::measurement::folder::is_measurement(&path) {
-                3
-            } else {
-                let text = crate::input::read_text(&path).unwrap_or_default();
-                if text.contains("base_joints_mm") {
-                    0
-                } else if text.contains("[[tests]]") {
-                    1
-                } else {
-                    2
-                }
-            };
-            self.paths[slot] = path.display().to_string();
-            self.load_files();
-        }
     }
 
     /// Recomputes with the files named in the fields; errors leave the current study.

@@ -1,6 +1,65 @@
 //! hexacal in a browser: the app started by eframe's web runner on the page's canvas
-//! (`<canvas id="hexacal">`), on the built-in study computed in the page. Built for
+//! (`<canvas id="hexacal">`). The study is the one the page's folder carries (`study/`, as
+//! `hexacal report --web` writes it), else the built-in one, computed in the page. Built for
 //! `wasm32-unknown-unknown` by `web/build.sh`.
+
+#[cfg(target_arch = "wasm32")]
+mod page {
+    use wasm_bindgen::JsCast as _;
+    use wasm_bindgen_futures::JsFuture;
+
+    use hexacal::study::StudyInputs;
+    use hexacal::study::bundle::{BUNDLE_NAME, Bundle, parse_manifest};
+
+    /// The bytes at `url` (relative to the page); `None` when there is nothing there.
+    async fn fetch(url: &str) -> Result<Option<Vec<u8>>, String> {
+        let window = web_sys::window().ok_or("no window")?;
+        let response = JsFuture::from(window.fetch_with_str(url))
+            .await
+            .map_err(|e| format!("{url}: {e:?}"))?;
+        let response: web_sys::Response = response
+            .dyn_into()
+            .map_err(|_| format!("{url}: not a response"))?;
+        if response.status() == 404 {
+            return Ok(None);
+        }
+        if !response.ok() {
+            return Err(format!("{url}: HTTP {}", response.status()));
+        }
+        let buffer = response
+            .array_buffer()
+            .map_err(|e| format!("{url}: {e:?}"))?;
+        let buffer = JsFuture::from(buffer)
+            .await
+            .map_err(|e| format!("{url}: {e:?}"))?;
+        Ok(Some(js_sys::Uint8Array::new(&buffer).to_vec()))
+    }
+
+    /// The inputs of the study the page's folder carries, its files mounted in memory; the
+    /// built-in study's when it carries none.
+    pub async fn carried_study() -> Result<StudyInputs, String> {
+        let manifest_url = format!("study/{BUNDLE_NAME}");
+        let Some(bytes) = fetch(&manifest_url).await? else {
+            return Ok(StudyInputs::default());
+        };
+        let text =
+            String::from_utf8(bytes).map_err(|_| format!("{manifest_url}: not UTF-8 text"))?;
+        let manifest = parse_manifest(std::path::Path::new(&manifest_url), &text)
+            .map_err(|e| e.to_string())?;
+        let mut files = Vec::new();
+        for name in &manifest.files {
+            let url = format!("study/{name}");
+            let bytes = fetch(&url)
+                .await?
+                .ok_or_else(|| format!("{url}: named in {manifest_url} but not there"))?;
+            files.push((name.clone(), bytes));
+        }
+        let root = Bundle { manifest, files }
+            .mount("study")
+            .map_err(|e| e.to_string())?;
+        hexacal::study::bundle::inputs_of(&root).map_err(|e| e.to_string())
+    }
+}
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
@@ -20,11 +79,25 @@ fn main() {
         let demo = web_sys::window()
             .and_then(|w| w.location().search().ok())
             .is_some_and(|q| q.trim_start_matches('?').split('&').any(|p| p == "demo"));
-        let study = match hexacal::study::compute_study(&Default::default()) {
+        // A study the folder carries that cannot be read or computed is said on the page, over
+        // the built-in study.
+        let mut problem = None;
+        let mut inputs = page::carried_study().await.unwrap_or_else(|e| {
+            problem = Some(e);
+            Default::default()
+        });
+        let study = match hexacal::study::compute_study(&inputs) {
             Ok(s) => s,
             Err(e) => {
-                web_sys::console::error_1(&format!("hexacal: {e}").into());
-                return;
+                problem = Some(e.to_string());
+                inputs = Default::default();
+                match hexacal::study::compute_study(&inputs) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        web_sys::console::error_1(&format!("hexacal: {e}").into());
+                        return;
+                    }
+                }
             }
         };
         let started = eframe::WebRunner::new()
@@ -32,14 +105,19 @@ fn main() {
                 canvas,
                 eframe::WebOptions::default(),
                 Box::new(move |cc| {
-                    Ok(Box::new(hexacal::app::HexacalApp::new(
+                    let mut app = hexacal::app::HexacalApp::new(
                         cc,
                         study,
                         hexacal::app::AppOptions {
                             demo,
+                            inputs,
                             ..Default::default()
                         },
-                    )))
+                    );
+                    if let Some(p) = problem {
+                        app.show_error(p);
+                    }
+                    Ok(Box::new(app))
                 }),
             )
             .await;

@@ -43,6 +43,14 @@ pub struct ReportArgs {
     /// the tolerances judged PASS or FAIL (TOML: `[certificate]` and `[tolerance]`).
     #[arg(long, value_name = "FILE")]
     meta: Option<PathBuf>,
+    /// Write a folder instead: the web app (`web/build.sh`'s site), the study's input files
+    /// and the report as `report.html`; served, the page opens on this study.
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    web: Option<PathBuf>,
+    /// The built web app to copy with --web (default: `target/web` beside the executable's
+    /// folder, else under the current folder).
+    #[arg(long, value_name = "DIR", requires = "web")]
+    site: Option<PathBuf>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -61,14 +69,23 @@ pub fn run(a: ReportArgs) -> Result<()> {
     given.extend(a.traces.as_deref());
     given.extend(a.after.as_deref());
     given.extend(a.meta.as_deref());
-    hexacal::input::refuse_overwriting_inputs(&a.out, &given)?;
-    if a.out
+    // With --web the folder is checked (new or empty, a site to copy) before any work.
+    let site = match &a.web {
+        Some(dir) => Some(super::web::check_target(dir, a.site.as_deref())?),
+        None => None,
+    };
+    let out = match &a.web {
+        Some(dir) => dir.join("report.html"),
+        None => a.out.clone(),
+    };
+    hexacal::input::refuse_overwriting_inputs(&out, &given)?;
+    if out
         .extension()
         .is_none_or(|e| !e.eq_ignore_ascii_case("html"))
     {
         bail!(
             "--out {}: the report is HTML; name the file .html",
-            a.out.display()
+            out.display()
         );
     }
     // Read before the study: a bad file is refused at once.
@@ -157,16 +174,27 @@ pub fn run(a: ReportArgs) -> Result<()> {
             AdapterChoice::Any
         },
         meta,
+        bundle: Some(hexacal::study::bundle::Bundle::of(&inputs)?),
     };
     let html = report_html(study, &options)?;
-    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+    if let (Some(dir), Some(site), Some(bundle)) = (&a.web, &site, &options.bundle) {
+        super::web::write_site(dir, site, bundle)?;
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
-    std::fs::write(&a.out, &html).with_context(|| format!("{}: cannot write", a.out.display()))?;
+    std::fs::write(&out, &html).with_context(|| format!("{}: cannot write", out.display()))?;
+    if let Some(dir) = &a.web {
+        println!(
+            "{}: the web app on this study; serve it with: python3 -m http.server -d {}",
+            dir.display(),
+            dir.display()
+        );
+    }
     println!(
         "{} ({:.1} MB, {:.1} s)",
-        a.out.display(),
+        out.display(),
         html.len() as f64 / 1e6,
         started.elapsed().as_secs_f64()
     );

@@ -39,9 +39,8 @@ pub fn read_measurement(
 /// Whether `path` is a measurement folder (or a manifest of one).
 pub fn is_measurement(path: &Path) -> bool {
     is_capture_folder(path)
-        || if path.is_dir() {
-            path.join(crate::measurement::traces::MANIFEST_NAME)
-                .is_file()
+        || if crate::input::is_dir(path) {
+            crate::input::is_file(&path.join(crate::measurement::traces::MANIFEST_NAME))
         } else {
             path.file_name()
                 .is_some_and(|n| n == crate::measurement::traces::MANIFEST_NAME)

@@ -80,7 +80,13 @@ pub fn read_trace_csv(path: &Path) -> Result<TraceSamples, InputError> {
 /// trimmed), opened with its header read.
 pub(crate) fn open_csv(
     path: &Path,
-) -> Result<(csv::Reader<std::io::BufReader<std::fs::File>>, Vec<String>), InputError> {
+) -> Result<
+    (
+        csv::Reader<std::io::BufReader<crate::input::UserFile>>,
+        Vec<String>,
+    ),
+    InputError,
+> {
     let file = crate::input::open_regular(path, crate::input::MAX_DATA_BYTES)?;
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))

@@ -244,7 +244,7 @@ pub fn write_trace_set(dir: &Path, set: &TraceSet) -> Result<(), InputError> {
 
 /// The manifest of a trace folder (or the manifest file itself).
 pub fn manifest_path(path: &Path) -> PathBuf {
-    if path.is_dir() {
+    if crate::input::is_dir(path) {
         path.join(MANIFEST_NAME)
     } else {
         path.to_path_buf()
@@ -255,7 +255,7 @@ pub fn manifest_path(path: &Path) -> PathBuf {
 /// the traces are used with: `trace_match::read_checked` checks those.
 pub fn read_trace_set(path: &Path) -> Result<TraceSet, InputError> {
     let manifest_path = manifest_path(path);
-    if !manifest_path.exists() {
+    if !crate::input::exists(&manifest_path) {
         return Err(InputError::new(
             &manifest_path,
             "no such file: expected a trace folder with a manifest.toml",

@@ -1,6 +1,7 @@
 //! One study: a machine, a test plan and an error scenario, with the measurement, identification
 //! and evaluation of every scheme — the whole Section IV experiment, and what the app shows.
 
+pub mod bundle;
 pub mod design;
 mod figures;
 mod inputs;

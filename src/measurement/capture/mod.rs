@@ -111,8 +111,8 @@ struct Entry {
 
 /// Whether `path` is a capture folder (or its manifest).
 pub fn is_capture_folder(path: &Path) -> bool {
-    if path.is_dir() {
-        path.join(CAPTURES_NAME).is_file()
+    if crate::input::is_dir(path) {
+        crate::input::is_file(&path.join(CAPTURES_NAME))
     } else {
         path.file_name().is_some_and(|n| n == CAPTURES_NAME)
     }
@@ -120,7 +120,7 @@ pub fn is_capture_folder(path: &Path) -> bool {
 
 /// Reads a capture folder (or its `captures.toml`).
 pub fn read_capture_set(path: &Path) -> Result<CaptureSet, InputError> {
-    let manifest = if path.is_dir() {
+    let manifest = if crate::input::is_dir(path) {
         path.join(CAPTURES_NAME)
     } else {
         path.to_path_buf()

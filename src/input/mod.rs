@@ -4,6 +4,9 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub mod archive;
+pub mod memory;
+
 /// A problem with a user-supplied file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub struct InputError {
@@ -57,10 +60,74 @@ pub const MAX_TOML_BYTES: u64 = 4 << 20;
 /// bytes.
 pub const MAX_DATA_BYTES: u64 = 256 << 20;
 
+/// A user's file opened for reading: on disk, or held in [`memory`].
+#[derive(Debug)]
+pub enum UserFile {
+    Disk(std::fs::File),
+    Memory(std::io::Cursor<std::sync::Arc<[u8]>>),
+}
+
+impl std::io::Read for UserFile {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            Self::Disk(f) => f.read(buf),
+            Self::Memory(c) => c.read(buf),
+        }
+    }
+}
+
+/// Whether `path` is a regular file (links followed), on disk or in [`memory`].
+pub fn is_file(path: &Path) -> bool {
+    memory::is_file(path) || path.is_file()
+}
+
+/// Whether `path` is a folder, on disk or in [`memory`].
+pub fn is_dir(path: &Path) -> bool {
+    memory::is_dir(path) || path.is_dir()
+}
+
+/// Whether anything is at `path`, on disk or in [`memory`].
+pub fn exists(path: &Path) -> bool {
+    memory::is_file(path) || memory::is_dir(path) || path.exists()
+}
+
+/// The regular files directly in the folder `dir`, sorted.
+pub fn files_in(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    if memory::is_dir(dir) {
+        return Ok(memory::files_in(dir));
+    }
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| InputError::new(dir, format!("cannot read folder: {e}")))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
 /// Opens a user's file for reading: a regular file (symbolic links followed) of at most
 /// `max_bytes`. A FIFO, a device or a folder is refused rather than read (a FIFO would block
 /// forever, `/dev/zero` would never end), and so is a file over the cap.
-pub fn open_regular(path: &Path, max_bytes: u64) -> Result<std::fs::File, InputError> {
+pub fn open_regular(path: &Path, max_bytes: u64) -> Result<UserFile, InputError> {
+    if let Some(bytes) = memory::bytes(path) {
+        if bytes.len() as u64 > max_bytes {
+            return Err(InputError::new(
+                path,
+                format!(
+                    "the file is {} bytes; at most {max_bytes} are read",
+                    bytes.len()
+                ),
+            ));
+        }
+        return Ok(UserFile::Memory(std::io::Cursor::new(bytes)));
+    }
+    if memory::is_dir(path) {
+        return Err(InputError::new(
+            path,
+            "expected a regular file, found a folder",
+        ));
+    }
     let meta = std::fs::metadata(path)
         .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))?;
     if !meta.is_file() {
@@ -83,23 +150,30 @@ pub fn open_regular(path: &Path, max_bytes: u64) -> Result<std::fs::File, InputE
             ),
         ));
     }
-    std::fs::File::open(path).map_err(|e| InputError::new(path, format!("cannot read file: {e}")))
+    std::fs::File::open(path)
+        .map(UserFile::Disk)
+        .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))
 }
 
 /// Reads a whole text file (a regular file of at most [`MAX_TOML_BYTES`]), naming it in the
 /// error.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
+    read_capped_text(path, MAX_TOML_BYTES)
+}
+
+/// Reads a whole text file of at most `max_bytes`, naming it in the error.
+pub fn read_capped_text(path: &Path, max_bytes: u64) -> Result<String, InputError> {
     use std::io::Read as _;
-    let file = open_regular(path, MAX_TOML_BYTES)?;
+    let file = open_regular(path, max_bytes)?;
     let mut text = String::new();
     // The cap holds even if the file grows after it was measured.
-    file.take(MAX_TOML_BYTES + 1)
+    file.take(max_bytes + 1)
         .read_to_string(&mut text)
         .map_err(|e| InputError::new(path, format!("cannot read file: {e}")))?;
-    if text.len() as u64 > MAX_TOML_BYTES {
+    if text.len() as u64 > max_bytes {
         return Err(InputError::new(
             path,
-            format!("the file is over {MAX_TOML_BYTES} bytes"),
+            format!("the file is over {max_bytes} bytes"),
         ));
     }
     Ok(text)
@@ -178,20 +252,14 @@ pub struct InputFile {
 /// The files of a measurement folder (its `.toml` manifest and `.csv` data, sorted by name)
 /// with their SHA-256; a file given instead of a folder is taken with its folder.
 pub fn folder_inputs(path: &Path) -> Result<Vec<InputFile>, InputError> {
-    let dir = if path.is_dir() {
+    let dir = if is_dir(path) {
         path.to_path_buf()
     } else {
         path.parent().map(Path::to_path_buf).unwrap_or_default()
     };
-    let entries = std::fs::read_dir(&dir)
-        .map_err(|e| InputError::new(&dir, format!("cannot read folder: {e}")))?;
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "toml" || x == "csv"))
-        .collect();
-    files.sort();
-    files
+    files_in(&dir)?
         .iter()
+        .filter(|p| p.extension().is_some_and(|x| x == "toml" || x == "csv"))
         .map(|f| {
             Ok(InputFile {
                 file: f.display().to_string(),
@@ -224,8 +292,9 @@ pub fn refuse_overwriting_inputs(out: &Path, inputs: &[&Path]) -> Result<(), Inp
 
 /// Today's UTC date, `YYYY-MM-DD`.
 pub fn utc_date_today() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
+    // `std::time::SystemTime` panics in a browser; `web_time` is it on the desktop.
+    let secs = web_time::SystemTime::now()
+        .duration_since(web_time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     utc_date(secs)
 }
