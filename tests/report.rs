@@ -97,8 +97,15 @@ fn the_report_opens_in_a_real_browser_prints_to_a4_and_holds_the_reproduced_figu
         );
     }
 
-    // The embedded figures are reproduce's, and the page shows them.
-    let embedded = b.evaluate("JSON.parse(document.getElementById('hexacal-data').textContent)");
+    // The embedded figures are reproduce's, and the page shows them; beside them, the input
+    // files that remake the study.
+    let mut embedded =
+        b.evaluate("JSON.parse(document.getElementById('hexacal-data').textContent)");
+    let bundle = embedded
+        .as_object_mut()
+        .and_then(|m| m.remove("study_bundle"))
+        .expect("the report carries its study");
+    assert_eq!(bundle["format"], json!("hexacal-study-1"));
     if let Some(at) = first_difference(&embedded, &reproduced, "") {
         panic!("the report's figures differ from reproduce --json at {at}");
     }

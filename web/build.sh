@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the app for the browser into target/web/: the wasm build of hexacal-web, its
-# JavaScript glue (wasm-bindgen, the version the lock names), wasm-opt where it is installed,
-# and web/index.html beside them. Any static file server serves the folder:
+# JavaScript glue (wasm-bindgen, the version the lock names) and web/index.html beside them.
+# Any static file server serves the folder:
 #   python3 -m http.server -d target/web
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,9 +20,8 @@ out=target/web
 rm -rf "$out"
 mkdir -p "$out"
 wasm-bindgen --target web --no-typescript --out-dir "$out" "$built"
-if command -v wasm-opt >/dev/null 2>&1; then
-    wasm-opt -O2 --enable-bulk-memory --enable-nontrapping-float-to-int \
-        "$out/hexacal-web_bg.wasm" -o "$out/hexacal-web_bg.wasm"
-fi
+# wasm-opt is not run: on this build the page it optimises stops at load with Debian 12's
+# binaryen 108 (wasm-bindgen's table of JavaScript values made a table of functions) and draws
+# no frame with binaryen 132, for 5.4 → 5.1 MB gzip.
 cp web/index.html "$out/"
 echo "$out: $(du -sh "$out" | cut -f1); serve it with: python3 -m http.server -d $out"

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use super::HexacalApp;
+use super::studies::path_text;
 use crate::study::bundle::{Bundle, inputs_of, is_bundle};
 
 /// One drop's files, read in a page: names and bytes, or why they could not be read.
@@ -143,12 +144,11 @@ impl HexacalApp {
 
     /// Recomputes on `inputs` (every file named anew), showing their paths in the Files fields.
     fn open_inputs(&mut self, inputs: crate::study::StudyInputs) {
-        let text = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
         self.paths = [
-            text(&inputs.machine).unwrap_or_default(),
-            text(&inputs.plan).unwrap_or_default(),
-            text(&inputs.scenario).unwrap_or_default(),
-            text(&inputs.traces).unwrap_or_default(),
+            path_text(&inputs.machine),
+            path_text(&inputs.plan),
+            path_text(&inputs.scenario),
+            path_text(&inputs.traces),
         ];
         self.load_files();
     }

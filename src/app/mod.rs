@@ -45,6 +45,7 @@ pub use demo_frames::demo_frames;
 use derived::Caches;
 pub use plot_image::{DrawnText, PLOT_MARGIN_PX, PlotError, PlotKind, PlotPainter, PlotRequest};
 pub use report_export::{ReportOptions, report_html, sources_of};
+use studies::path_text;
 pub use tabs::{TAB_ROWS, division_um, polar_label_px};
 pub use viewport::OrbitCamera;
 
@@ -218,6 +219,8 @@ pub struct HexacalApp {
     focus_settled: bool,
     /// Files dropped on a page, once it has read them.
     incoming: dropped::Incoming,
+    /// The graphics API the window is drawn with (a page's is chosen at start).
+    drawn_with: String,
 }
 
 impl HexacalApp {
@@ -280,6 +283,7 @@ impl HexacalApp {
             inputs: options.inputs.clone(),
             view,
             camera: OrbitCamera::framing(focus),
+            drawn_with: page::drawn_with(render_state.as_ref()),
             viewport: viewport::Viewport::new(render_state),
             worker: worker::Worker::new(egui_ctx.clone()),
             tab,
@@ -381,43 +385,6 @@ impl HexacalApp {
     pub fn show_error(&mut self, message: String) {
         self.error = Some(message);
     }
-
-    /// Opens study files (as the Files section and drag and drop do): the study is recomputed
-    /// off the UI thread, and kept as it is if a file is bad.
-    pub fn open_files(
-        &mut self,
-        machine: Option<PathBuf>,
-        plan: Option<PathBuf>,
-        scenario: Option<PathBuf>,
-    ) {
-        self.paths = [
-            path_text(&machine),
-            path_text(&plan),
-            path_text(&scenario),
-            String::new(),
-        ];
-        self.load_files();
-    }
-
-    /// Sets one of the Files fields (0 machine, 1 plan, 2 scenario, 3 traces), as typing does.
-    pub fn set_path_field(&mut self, slot: usize, text: &str) {
-        if let Some(p) = self.paths.get_mut(slot) {
-            *p = text.to_string();
-        }
-    }
-
-    /// Opens a measurement folder (traces or raw captures) on the machine and plan of the
-    /// Files fields, as the Files section, the dialog and drag and drop do.
-    pub fn open_measurement(&mut self, folder: PathBuf) {
-        self.paths[3] = folder.display().to_string();
-        self.load_files();
-    }
-}
-
-fn path_text(p: &Option<PathBuf>) -> String {
-    p.as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default()
 }
 
 impl eframe::App for HexacalApp {

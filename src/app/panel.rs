@@ -32,15 +32,21 @@ pub fn top_bar(app: &mut HexacalApp, ui: &mut egui::Ui) {
                 ));
                 ui.separator();
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    // In a page the API was chosen at start from what the browser has.
+                    #[cfg(target_arch = "wasm32")]
+                    ui.label(&app.drawn_with).on_hover_text(
+                        "what the page draws with: WebGPU where the browser has it, else WebGL2",
+                    );
                     if let Some(ms) = app.frame_times.quantile(0.5) {
                         ui.label(format!(
                             "frame {ms:.0} ms · 3D {:.1} ms",
                             app.viewport.draw_ms
                         ))
-                        .on_hover_text(
+                        .on_hover_text(format!(
                             "median time between frames while the window repaints, and the time \
-                         to record the 3D view's last redraw",
-                        );
+                         to record the 3D view's last redraw (drawn with {})",
+                            app.drawn_with
+                        ));
                     }
                     let demo = if app.play.demo { "Stop demo" } else { "Demo" };
                     if ui.button(demo).clicked() {

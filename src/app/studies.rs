@@ -161,4 +161,42 @@ impl HexacalApp {
         self.worker
             .submit(inputs, Some(self.study.clone()), &Scheme::ALL);
     }
+
+    /// Opens study files (as the Files section and drag and drop do): the study is recomputed
+    /// off the UI thread, and kept as it is if a file is bad.
+    pub fn open_files(
+        &mut self,
+        machine: Option<PathBuf>,
+        plan: Option<PathBuf>,
+        scenario: Option<PathBuf>,
+    ) {
+        self.paths = [
+            path_text(&machine),
+            path_text(&plan),
+            path_text(&scenario),
+            String::new(),
+        ];
+        self.load_files();
+    }
+
+    /// Sets one of the Files fields (0 machine, 1 plan, 2 scenario, 3 traces), as typing does.
+    pub fn set_path_field(&mut self, slot: usize, text: &str) {
+        if let Some(p) = self.paths.get_mut(slot) {
+            *p = text.to_string();
+        }
+    }
+
+    /// Opens a measurement folder (traces or raw captures) on the machine and plan of the
+    /// Files fields, as the Files section, the dialog and drag and drop do.
+    pub fn open_measurement(&mut self, folder: PathBuf) {
+        self.paths[3] = folder.display().to_string();
+        self.load_files();
+    }
+}
+
+/// A path as the Files fields show it (empty: none).
+pub(super) fn path_text(p: &Option<PathBuf>) -> String {
+    p.as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default()
 }

@@ -1,5 +1,5 @@
 //! hexacal in a browser: the app started by eframe's web runner on the page's canvas
-//! (`<canvas id="hexacal">`). The study is the one the page's folder carries (`study/`, as
+//! (`<canvas id="hexacal">`). The study is the one the page names (a folder beside it, as
 //! `hexacal report --web` writes it), else the built-in one, computed in the page. Built for
 //! `wasm32-unknown-unknown` by `web/build.sh`.
 
@@ -35,20 +35,29 @@ mod page {
         Ok(Some(js_sys::Uint8Array::new(&buffer).to_vec()))
     }
 
-    /// The inputs of the study the page's folder carries, its files mounted in memory; the
-    /// built-in study's when it carries none.
+    /// The inputs of the study the page names (`<meta name="hexacal-study" content="study/">`),
+    /// its files fetched and mounted in memory; the built-in study's when it names none.
     pub async fn carried_study() -> Result<StudyInputs, String> {
-        let manifest_url = format!("study/{BUNDLE_NAME}");
-        let Some(bytes) = fetch(&manifest_url).await? else {
+        let folder = web_sys::window()
+            .and_then(|w| w.document())
+            .and_then(|d| d.query_selector("meta[name=hexacal-study]").ok().flatten())
+            .and_then(|m| m.get_attribute("content"))
+            .unwrap_or_default();
+        let folder = folder.trim().trim_end_matches('/');
+        if folder.is_empty() {
             return Ok(StudyInputs::default());
-        };
+        }
+        let manifest_url = format!("{folder}/{BUNDLE_NAME}");
+        let bytes = fetch(&manifest_url)
+            .await?
+            .ok_or_else(|| format!("{manifest_url}: the study the page names is not there"))?;
         let text =
             String::from_utf8(bytes).map_err(|_| format!("{manifest_url}: not UTF-8 text"))?;
         let manifest = parse_manifest(std::path::Path::new(&manifest_url), &text)
             .map_err(|e| e.to_string())?;
         let mut files = Vec::new();
         for name in &manifest.files {
-            let url = format!("study/{name}");
+            let url = format!("{folder}/{name}");
             let bytes = fetch(&url)
                 .await?
                 .ok_or_else(|| format!("{url}: named in {manifest_url} but not there"))?;
@@ -86,6 +95,7 @@ fn main() {
             problem = Some(e);
             Default::default()
         });
+        let computing = web_time::Instant::now();
         let study = match hexacal::study::compute_study(&inputs) {
             Ok(s) => s,
             Err(e) => {
@@ -100,6 +110,16 @@ fn main() {
                 }
             }
         };
+        web_sys::console::info_1(
+            &format!(
+                "hexacal: study computed in the page in {:.0} ms",
+                computing.elapsed().as_secs_f64() * 1e3
+            )
+            .into(),
+        );
+        if let Some(p) = &problem {
+            web_sys::console::error_1(&format!("hexacal: {p}").into());
+        }
         let started = eframe::WebRunner::new()
             .start(
                 canvas,

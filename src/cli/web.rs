@@ -38,7 +38,7 @@ pub fn check_target(dir: &Path, site: Option<&Path>) -> Result<PathBuf> {
                 .collect()
         }
     };
-    candidates
+    let site = candidates
         .iter()
         .find(|c| SITE_FILES.iter().all(|f| c.join(f).is_file()))
         .cloned()
@@ -51,14 +51,28 @@ pub fn check_target(dir: &Path, site: Option<&Path>) -> Result<PathBuf> {
                     .collect::<Vec<_>>()
                     .join(" or ")
             )
-        })
+        })?;
+    let index = site.join("index.html");
+    let html = std::fs::read_to_string(&index)
+        .with_context(|| format!("{}: cannot read", index.display()))?;
+    if !html.contains(UNNAMED_STUDY) {
+        bail!(
+            "{}: no <meta name=\"hexacal-study\"> to name the study in (a site of another version?); rebuild it with web/build.sh",
+            index.display()
+        );
+    }
+    Ok(site)
 }
 
-/// Copies the site's files into `dir` and writes the study's bundle under `dir/study/`.
+/// The page's mark of the study it opens on, empty: the built-in one.
+const UNNAMED_STUDY: &str = "<meta name=\"hexacal-study\" content=\"\">";
+
+/// Copies the site's files into `dir`, its page naming the study, and writes the study's
+/// bundle under `dir/study/`.
 pub fn write_site(dir: &Path, site: &Path, bundle: &Bundle) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-    for f in SITE_FILES {
+    for f in SITE_FILES.iter().filter(|f| **f != "index.html") {
         std::fs::copy(site.join(f), dir.join(f)).with_context(|| {
             format!(
                 "{}: cannot copy into {}",
@@ -67,6 +81,15 @@ pub fn write_site(dir: &Path, site: &Path, bundle: &Bundle) -> Result<()> {
             )
         })?;
     }
+    let index = site.join("index.html");
+    let html = std::fs::read_to_string(&index)
+        .with_context(|| format!("{}: cannot read", index.display()))?
+        .replace(
+            UNNAMED_STUDY,
+            "<meta name=\"hexacal-study\" content=\"study/\">",
+        );
+    std::fs::write(dir.join("index.html"), html)
+        .with_context(|| format!("{}: cannot write", dir.join("index.html").display()))?;
     bundle.write(&dir.join("study"))?;
     Ok(())
 }

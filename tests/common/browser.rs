@@ -30,16 +30,22 @@ impl Drop for Browser {
 }
 
 impl Browser {
+    /// A browser with no GPU at all (documents, print).
     pub fn start(profile: &Path) -> Self {
+        Self::start_with(profile, &["--disable-gpu"])
+    }
+
+    /// A browser with `flags` besides the headless ones (which graphics it offers a page).
+    pub fn start_with(profile: &Path, flags: &[&str]) -> Self {
         let mut child = Command::new("chromium")
             .args([
                 "--headless",
                 "--no-sandbox",
-                "--disable-gpu",
                 "--no-first-run",
                 "--remote-debugging-port=0",
                 "--remote-allow-origins=*",
             ])
+            .args(flags)
             .arg(format!("--user-data-dir={}", profile.display()))
             .arg("about:blank")
             .stdout(Stdio::null())
@@ -163,6 +169,47 @@ impl Browser {
         base64::engine::general_purpose::STANDARD
             .decode(pdf["data"].as_str().expect("data"))
             .expect("base64")
+    }
+
+    /// The page as it is on screen, PNG decoded.
+    pub fn screenshot(&mut self) -> image::RgbaImage {
+        let shot = self.call("Page.captureScreenshot", json!({"format": "png"}));
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(shot["data"].as_str().expect("data"))
+            .expect("base64");
+        image::load_from_memory(&png).expect("PNG").to_rgba8()
+    }
+
+    /// Presses and releases a key: its DOM `key` and `code` (`"4"`, `"Digit4"`) and key code.
+    pub fn press_key(&mut self, key: &str, code: &str, key_code: u32) {
+        for kind in ["rawKeyDown", "keyUp"] {
+            self.call(
+                "Input.dispatchKeyEvent",
+                json!({"type": kind, "key": key, "code": code, "windowsVirtualKeyCode": key_code}),
+            );
+        }
+    }
+
+    /// The text of every console message of `level` (`log`, `info`, `error`, …) so far.
+    pub fn console(&self, level: &str) -> Vec<String> {
+        self.events
+            .iter()
+            .filter(|e| {
+                e["method"] == json!("Runtime.consoleAPICalled")
+                    && e["params"]["type"] == json!(level)
+            })
+            .map(|e| {
+                e["params"]["args"]
+                    .as_array()
+                    .map(|a| {
+                        a.iter()
+                            .map(|v| v["value"].as_str().unwrap_or("").to_string())
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    })
+                    .unwrap_or_default()
+            })
+            .collect()
     }
 
     /// The console errors and exceptions the page raised so far.

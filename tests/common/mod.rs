@@ -4,6 +4,7 @@
 pub mod browser;
 pub mod golden;
 pub mod layout;
+pub mod serve;
 
 /// The built-in study (machine, Table II plan, default scenario), computed once per test binary.
 pub fn builtin_study() -> &'static hexacal::study::Study {
