@@ -4,6 +4,7 @@
 mod capture;
 mod design;
 mod export;
+mod history;
 mod html;
 mod kinematics;
 mod montecarlo;
@@ -72,6 +73,8 @@ enum Command {
     Plan(design::PlanCommand),
     /// Write the calibration report: one self-contained, printable HTML file.
     Report(Box<html::ReportArgs>),
+    /// The machine history: records listed, two calibrations compared, parameters trended.
+    History(history::HistoryArgs),
     /// Render one of the app's plots (or all of them) to PNG with no window.
     Plot(Box<plot::PlotArgs>),
     /// Open the interactive app (what `hexacal` with no command does).
@@ -268,6 +271,8 @@ struct CalibrateArgs {
     /// Save the identified parameters to this file (must not exist).
     #[arg(long, value_name = "FILE")]
     save: Option<PathBuf>,
+    #[command(flatten)]
+    record: history::RecordArgs,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -332,6 +337,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Snapshot(a)) => snapshot::run(*a),
         Some(Command::Plot(a)) => plot::run(*a),
         Some(Command::Report(a)) => html::run(*a),
+        Some(Command::History(a)) => history::run(a),
         Some(Command::Plan(c)) => design::run(c),
         Some(Command::Montecarlo(a)) => montecarlo::run(*a),
         Some(Command::Program(a)) => program::run(a),
@@ -425,6 +431,7 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
     {
         bail!("{}: file exists; choose another --save name", p.display());
     }
+    let recorder = a.record.open()?;
     let machine = machine_or_builtin(&a.machine)?;
     let truth = a.truth.as_deref().map(Scenario::load).transpose()?;
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
@@ -476,6 +483,34 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
             inputs: hexacal::input::folder_inputs(&a.traces)?,
         };
         id.params.save(p, &provenance)?;
+    }
+    if let Some(recorder) = recorder {
+        let (parameters, correlation) = hexacal::history::identified(&id);
+        let mut figures = vec![(
+            "residual_sigma_um".to_string(),
+            id.uncertainty.residual_sigma_um,
+        )];
+        if let Some(h) = id.history.last() {
+            figures.push(("rms_um".into(), h.rms_um));
+        }
+        if let Some(v) = &validation {
+            figures.push(("held_out_rms_um".into(), v.rms_um));
+        }
+        recorder.add(hexacal::history::NewRecord {
+            machine: machine.name.clone(),
+            serial: String::new(),
+            date: hexacal::input::utc_date_today(),
+            kind: hexacal::history::Kind::Calibration,
+            scheme: set.scheme.key().into(),
+            plan: set.plan.clone(),
+            sources: hexacal::input::folder_inputs(&a.traces)?,
+            parameters,
+            correlation,
+            figures,
+            compensation_sha256: None,
+            hexacal: env!("CARGO_PKG_VERSION").into(),
+            note: String::new(),
+        })?;
     }
     report::calibrated(
         set.scheme,

@@ -26,6 +26,7 @@ pub mod app;
 pub mod calibration;
 pub mod evaluation;
 pub mod export;
+pub mod history;
 pub mod input;
 pub mod measurement;
 pub mod model;

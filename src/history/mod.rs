@@ -1,0 +1,176 @@
+//! The machine history: every calibration, verification and imported measurement of a
+//! machine kept as a record, compared and trended. The records and what is computed from them
+//! live here; where they are stored is behind [`Store`] (one SQLite file: [`sqlite`]).
+
+pub mod compare;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod sqlite;
+
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::Identification;
+use crate::input::InputFile;
+use crate::model::params::{PARAM_COUNT, param_name};
+
+/// What a record is of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// An identification: parameters with their covariance.
+    Calibration,
+    /// A measurement after a compensation, against the one before.
+    Verification,
+    /// A measurement imported and kept, not identified from.
+    Import,
+}
+
+impl Kind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Calibration => "calibration",
+            Self::Verification => "verification",
+            Self::Import => "import",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        [Self::Calibration, Self::Verification, Self::Import]
+            .into_iter()
+            .find(|k| k.as_str() == s)
+    }
+}
+
+/// One identified parameter: its value and σ, µm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Parameter {
+    pub name: String,
+    pub value_um: f64,
+    pub std_um: f64,
+}
+
+/// What is recorded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NewRecord {
+    /// The machine's name (its file's `name`) and serial number (empty when not given).
+    pub machine: String,
+    pub serial: String,
+    /// The day the data were measured or made, `YYYY-MM-DD`.
+    pub date: String,
+    pub kind: Kind,
+    /// The scheme of the measurement (`proposed`, …).
+    pub scheme: String,
+    /// The plan's name.
+    pub plan: String,
+    /// The data the record was made from, with their SHA-256: the same data are not recorded
+    /// twice.
+    pub sources: Vec<InputFile>,
+    /// The identified parameters (a calibration), in the model's order.
+    pub parameters: Vec<Parameter>,
+    /// Their correlation matrix (a calibration): with the σ, the covariance.
+    pub correlation: Vec<Vec<f64>>,
+    /// Figures by name (`rms_um`, `residual_sigma_um`, `mean_centre_deviation_um`, …).
+    pub figures: Vec<(String, f64)>,
+    /// The SHA-256 of the compensation exported from it, when one was.
+    pub compensation_sha256: Option<String>,
+    /// The hexacal that recorded it.
+    pub hexacal: String,
+    pub note: String,
+}
+
+/// A record as stored: its id and when it was recorded (UTC, RFC 3339).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    pub id: i64,
+    pub recorded_at: String,
+    #[serde(flatten)]
+    pub data: NewRecord,
+}
+
+/// What recording did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Added {
+    /// A new record, with its id.
+    New(i64),
+    /// The same kind of record of the same machine from the same data is there already.
+    AlreadyRecorded(i64),
+}
+
+/// Why the history could not be read or written: the file and what was wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct HistoryError {
+    pub file: String,
+    pub message: String,
+}
+
+/// Where records are kept. One small trait, so that a second store (a shared server) is one
+/// file beside [`sqlite`].
+pub trait Store {
+    /// Adds `record` in one transaction, unless the same data are recorded already.
+    fn add(&mut self, record: &NewRecord) -> Result<Added, HistoryError>;
+    /// Every record (of `machine` when given), oldest first.
+    fn list(&self, machine: Option<&str>) -> Result<Vec<Record>, HistoryError>;
+    /// The record `id`.
+    fn get(&self, id: i64) -> Result<Option<Record>, HistoryError>;
+    /// Removes the record `id`; whether it was there.
+    fn remove(&mut self, id: i64) -> Result<bool, HistoryError>;
+}
+
+/// A key of the data a record was made from: the sorted SHA-256 of its sources, hashed.
+pub fn sources_key(sources: &[InputFile]) -> String {
+    use sha2::Digest as _;
+    let mut hashes: Vec<&str> = sources.iter().map(|s| s.sha256.as_str()).collect();
+    hashes.sort_unstable();
+    let mut h = sha2::Sha256::new();
+    for s in hashes {
+        h.update(s.as_bytes());
+        h.update(b"\n");
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The parameters and correlation of an identification, as a record keeps them.
+pub fn identified(id: &Identification) -> (Vec<Parameter>, Vec<Vec<f64>>) {
+    let v = id.params.to_vector();
+    let params = (0..PARAM_COUNT)
+        .map(|i| Parameter {
+            name: param_name(i),
+            value_um: v[i] * 1e3,
+            std_um: id.uncertainty.std_um.get(i).copied().unwrap_or(f64::NAN),
+        })
+        .collect();
+    (params, id.uncertainty.correlation.clone())
+}
+
+/// One parameter or figure of every record of a machine over time.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Series {
+    pub name: String,
+    /// (record id, date, value, σ (NaN for a figure)).
+    pub points: Vec<(i64, String, f64, f64)>,
+}
+
+/// Every parameter of the calibrations among `records`, and every figure of all of them,
+/// over time (the records' order: oldest first).
+pub fn trend(records: &[Record]) -> Vec<Series> {
+    let mut out: Vec<Series> = Vec::new();
+    let mut push = |name: &str, point: (i64, String, f64, f64)| match out
+        .iter_mut()
+        .find(|s| s.name == name)
+    {
+        Some(s) => s.points.push(point),
+        None => out.push(Series {
+            name: name.to_string(),
+            points: vec![point],
+        }),
+    };
+    for r in records {
+        for p in &r.data.parameters {
+            push(&p.name, (r.id, r.data.date.clone(), p.value_um, p.std_um));
+        }
+        for (name, v) in &r.data.figures {
+            push(name, (r.id, r.data.date.clone(), *v, f64::NAN));
+        }
+    }
+    out
+}

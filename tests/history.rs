@@ -1,0 +1,303 @@
+//! The machine history: calibrations recorded from the command line into one SQLite file,
+//! listed, compared in units of their combined σ and trended; the same data not recorded
+//! twice; two writers at once both landing; the file read by the `sqlite3` tool with the
+//! documented schema; a foreign, corrupt or newer file refused, named, and left as it was.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::{fails_with, hexacal_ok};
+use hexacal::history::sqlite::SqliteStore;
+use hexacal::history::{Added, Kind, NewRecord, Store};
+use serde_json::Value;
+
+/// Simulated Proposed traces of the built-in study in `dir/a`, and in `dir/b` of a scenario
+/// where strut 3 is 60 µm longer (and the set-up errors and noise drawn anew).
+fn two_measurements(dir: &Path) {
+    let crash = hexacal::measurement::scenario::BUILTIN_SCENARIO_TOML
+        .replace(
+            "dL_um = [103.7, 197.2, 63.9",
+            "dL_um = [103.7, 197.2, 123.9",
+        )
+        .replace("seed = 20061", "seed = 777")
+        .replace("name = \"default\"", "name = \"after-crash\"");
+    assert!(crash.contains("123.9") && crash.contains("seed = 777"));
+    std::fs::write(dir.join("crash.toml"), crash).expect("write");
+    hexacal_ok(&["simulate", "--out", "a"], dir);
+    hexacal_ok(&["simulate", "--scenario", "crash.toml", "--out", "b"], dir);
+}
+
+fn json(args: &[&str], dir: &Path) -> Value {
+    serde_json::from_str(&hexacal_ok(args, dir)).expect("JSON")
+}
+
+fn sqlite3(file: &Path, sql: &str) -> String {
+    let out = Command::new("sqlite3")
+        .arg(file)
+        .arg(sql)
+        .output()
+        .expect("sqlite3 must be installed (Debian's sqlite3; .ci/run installs it)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    two_measurements(d);
+    let rec = |traces: &str, note: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+            .args(["calibrate", traces, "--no-validation", "--record"])
+            .args(["--history", "h.sqlite", "--serial", "SN-7", "--note", note])
+            .current_dir(d)
+            .output()
+            .expect("run");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    assert!(rec("a", "installation").contains("recorded as 1"));
+    assert!(rec("b", "after the crash").contains("recorded as 2"));
+    // The same data again: recognised by their hashes.
+    assert!(rec("a", "again").contains("already recorded as 1"));
+
+    let list = json(&["history", "--history", "h.sqlite", "--json"], d);
+    let records = list.as_array().expect("records");
+    assert_eq!(records.len(), 2);
+    assert_eq!(records[0]["note"], "installation");
+    assert_eq!(records[1]["note"], "after the crash");
+    for r in records {
+        assert_eq!(r["machine"], "pm600-like");
+        assert_eq!(r["serial"], "SN-7");
+        assert_eq!(r["kind"], "calibration");
+        assert_eq!(r["parameters"].as_array().map(Vec::len), Some(24));
+        assert!(r["sources"].as_array().is_some_and(|s| s.len() > 10));
+    }
+
+    // Only strut 3's reference length changed, by 60 µm: only dL3 is significant.
+    let c = json(
+        &[
+            "history",
+            "compare",
+            "1",
+            "2",
+            "--history",
+            "h.sqlite",
+            "--json",
+        ],
+        d,
+    );
+    let changes = c["changes"].as_array().expect("changes");
+    assert_eq!(changes.len(), 24);
+    let significant: Vec<&str> = changes
+        .iter()
+        .filter(|c| c["significant"] == Value::Bool(true))
+        .filter_map(|c| c["name"].as_str())
+        .collect();
+    assert_eq!(significant, ["dL3"]);
+    let dl3 = changes.iter().find(|c| c["name"] == "dL3").expect("dL3");
+    let delta = dl3["delta_um"].as_f64().expect("delta");
+    let sigma = dl3["sigma_um"].as_f64().expect("sigma");
+    assert!((delta - 60.0).abs() < 4.0 * sigma, "{delta} ± {sigma}");
+    let text = hexacal_ok(
+        &["history", "compare", "1", "2", "--history", "h.sqlite"],
+        d,
+    );
+    assert!(text.contains("significant changes: dL3"), "{text}");
+
+    // The trend: every parameter and figure over both records.
+    let t = json(
+        &[
+            "history",
+            "trend",
+            "--machine",
+            "pm600-like",
+            "--history",
+            "h.sqlite",
+            "--json",
+        ],
+        d,
+    );
+    let series = t.as_array().expect("series");
+    let s = series.iter().find(|s| s["name"] == "dL3").expect("dL3");
+    assert_eq!(s["points"].as_array().map(Vec::len), Some(2));
+    assert!(series.iter().any(|s| s["name"] == "rms_um"));
+
+    // The file as the sqlite3 tool sees it: the documented schema and the same figures.
+    let file = d.join("h.sqlite");
+    assert_eq!(
+        sqlite3(&file, "PRAGMA user_version; PRAGMA application_id;").trim(),
+        format!("1\n{}", hexacal::history::sqlite::APPLICATION_ID)
+    );
+    assert_eq!(
+        sqlite3(&file, ".tables")
+            .split_whitespace()
+            .collect::<Vec<_>>(),
+        ["figures", "parameters", "records", "sources"]
+    );
+    let dl3_after: f64 = sqlite3(
+        &file,
+        "SELECT value_um FROM parameters WHERE record_id = 2 AND name = 'dL3';",
+    )
+    .trim()
+    .parse()
+    .expect("a number");
+    let from_json = records[1]["parameters"]
+        .as_array()
+        .and_then(|p| p.iter().find(|p| p["name"] == "dL3"))
+        .and_then(|p| p["value_um"].as_f64())
+        .expect("dL3");
+    assert!((dl3_after - from_json).abs() < 1e-9);
+
+    // A record is removed only by its id.
+    fails_with(
+        &["history", "remove", "9", "--history", "h.sqlite"],
+        d,
+        &["h.sqlite", "no record 9", "nothing was removed"],
+    );
+    hexacal_ok(&["history", "remove", "1", "--history", "h.sqlite"], d);
+    let left = json(&["history", "--history", "h.sqlite", "--json"], d);
+    assert_eq!(left.as_array().map(Vec::len), Some(1));
+}
+
+fn a_record(n: usize) -> NewRecord {
+    NewRecord {
+        machine: "m".into(),
+        serial: String::new(),
+        date: "2026-12-20".into(),
+        kind: Kind::Calibration,
+        scheme: "proposed".into(),
+        plan: "table2".into(),
+        sources: vec![hexacal::input::InputFile {
+            file: format!("t{n}.csv"),
+            sha256: format!("{n:064x}"),
+        }],
+        parameters: vec![hexacal::history::Parameter {
+            name: "dL1".into(),
+            value_um: n as f64,
+            std_um: 1.0,
+        }],
+        correlation: vec![vec![1.0]],
+        figures: vec![("rms_um".into(), 0.5)],
+        compensation_sha256: None,
+        hexacal: "test".into(),
+        note: String::new(),
+    }
+}
+
+#[test]
+fn two_writers_at_once_both_land_whole() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let file = dir.path().join("h.sqlite");
+    // Two processes recording into a history that does not exist yet: both make and migrate
+    // it at once.
+    two_measurements(dir.path());
+    let spawn = |traces: &str| {
+        Command::new(env!("CARGO_BIN_EXE_hexacal"))
+            .args([
+                "calibrate",
+                traces,
+                "--no-validation",
+                "--record",
+                "--history",
+            ])
+            .arg(&file)
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn")
+    };
+    let (a, b) = (spawn("a"), spawn("b"));
+    for child in [a, b] {
+        let out = child.wait_with_output().expect("wait");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // And two connections writing a hundred records between them, interleaved.
+    let writers: Vec<_> = (0..2)
+        .map(|w| {
+            let file = file.clone();
+            std::thread::spawn(move || {
+                let mut store = SqliteStore::open(&file).expect("open");
+                for i in 0..50 {
+                    let added = store.add(&a_record(1000 * (w + 1) + i)).expect("add");
+                    assert!(matches!(added, Added::New(_)));
+                }
+            })
+        })
+        .collect();
+    for w in writers {
+        w.join().expect("writer");
+    }
+    let store = SqliteStore::open_existing(&file).expect("open");
+    let all = store.list(None).expect("list");
+    assert_eq!(all.len(), 102);
+    let mut ids: Vec<i64> = all.iter().map(|r| r.id).collect();
+    ids.dedup();
+    assert_eq!(ids.len(), 102);
+    // Each record whole: its parameter, figure and source are there.
+    for r in all.iter().filter(|r| r.data.machine == "m") {
+        assert_eq!(r.data.parameters.len(), 1);
+        assert_eq!(r.data.figures.len(), 1);
+        assert_eq!(r.data.sources.len(), 1);
+    }
+    assert_eq!(store.list(Some("pm600-like")).expect("list").len(), 2);
+}
+
+#[test]
+fn a_foreign_corrupt_or_newer_file_is_refused_named_and_left_as_it_was() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    std::fs::write(d.join("notes.txt"), "not a database").expect("write");
+    sqlite3(
+        &d.join("other.db"),
+        "CREATE TABLE t (x); INSERT INTO t VALUES (1);",
+    );
+    // A real history, then marked as written by a newer hexacal.
+    let mut store = SqliteStore::open(&d.join("newer.sqlite")).expect("open");
+    store.add(&a_record(1)).expect("add");
+    drop(store);
+    sqlite3(&d.join("newer.sqlite"), "PRAGMA user_version = 2;");
+    let cases = [
+        ("notes.txt", "not an SQLite database"),
+        ("other.db", "an SQLite database of another program"),
+        ("newer.sqlite", "written by a newer hexacal (schema 2"),
+    ];
+    for (file, why) in cases {
+        let before = std::fs::read(d.join(file)).expect("read");
+        fails_with(&["history", "--history", file], d, &[file, why]);
+        // Recording into it is refused before any work, and it is left as it was.
+        fails_with(
+            &["calibrate", "nowhere", "--record", "--history", file],
+            d,
+            &[file, why],
+        );
+        assert_eq!(std::fs::read(d.join(file)).expect("read"), before, "{file}");
+    }
+    fails_with(
+        &["history", "--history", "missing.sqlite"],
+        d,
+        &["missing.sqlite", "no history here yet"],
+    );
+    assert!(!d.join("missing.sqlite").exists());
+    // A folder is no history either.
+    fails_with(
+        &["history", "--history", "."],
+        d,
+        &["expected a history file"],
+    );
+}
