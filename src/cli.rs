@@ -103,6 +103,8 @@ struct AppArgs {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 30)]
     frames: u32,
+    #[command(flatten)]
+    history: history::HistoryFile,
 }
 
 fn app(a: AppArgs) -> Result<()> {
@@ -126,6 +128,7 @@ fn app(a: AppArgs) -> Result<()> {
             study_wait: None,
             software_rasteriser: false,
             still_after: None,
+            history: a.history.history.clone(),
         },
     )
     .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))
@@ -503,7 +506,10 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
             kind: hexacal::history::Kind::Calibration,
             scheme: set.scheme.key().into(),
             plan: set.plan.clone(),
-            sources: hexacal::input::folder_inputs(&a.traces)?,
+            // Absolute, so that the record's study opens from anywhere.
+            sources: hexacal::input::folder_inputs(
+                &std::fs::canonicalize(&a.traces).unwrap_or_else(|_| a.traces.clone()),
+            )?,
             parameters,
             correlation,
             figures,

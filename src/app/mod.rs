@@ -74,6 +74,8 @@ pub struct AppOptions {
     /// rasteriser sets up one by one (10 % of a frame; the widgets' edges are axis-aligned and
     /// look the same, the plot curves and 3D view are drawn by the renderer).
     pub software_rasteriser: bool,
+    /// The machine history's file (`None`: the platform's data folder's).
+    pub history: Option<PathBuf>,
 }
 
 /// The longest a frame waits for the study it asked for: the what-if target itself, so a
@@ -111,6 +113,8 @@ pub enum PlotTab {
     MonteCarlo,
     /// The plan designer.
     Plan,
+    /// The machine history: calibrations over time.
+    History,
 }
 
 /// A test's name, circularity and centre deviation (µm) for the test list.
@@ -219,6 +223,8 @@ pub struct HexacalApp {
     focus_settled: bool,
     /// Files dropped on a page, once it has read them.
     incoming: dropped::Incoming,
+    /// The History tab's records and choices.
+    history: tabs::history::HistoryView,
     /// The graphics API the window is drawn with (a page's is chosen at start).
     drawn_with: String,
 }
@@ -332,6 +338,7 @@ impl HexacalApp {
             cache: Caches::default(),
             focus_settled: false,
             incoming: Default::default(),
+            history: Default::default(),
         }
     }
 
@@ -379,6 +386,18 @@ impl HexacalApp {
     /// The error shown in the UI, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
+    }
+
+    /// The machine history's file: the one given, else the platform's (none in a page).
+    pub fn history_file(&self) -> Option<PathBuf> {
+        #[cfg(not(target_arch = "wasm32"))]
+        return self
+            .options
+            .history
+            .clone()
+            .or_else(crate::history::sqlite::default_path);
+        #[cfg(target_arch = "wasm32")]
+        return None;
     }
 
     /// Shows `message` as the UI's error (what went wrong before the app started).

@@ -174,3 +174,30 @@ pub fn trend(records: &[Record]) -> Vec<Series> {
     }
     out
 }
+
+/// The measurement folder a record was made from, once every source file is found unchanged
+/// (its SHA-256 as recorded): opening it gives the record's study again.
+pub fn measurement_folder(r: &Record) -> Result<std::path::PathBuf, String> {
+    let first = r
+        .data
+        .sources
+        .first()
+        .ok_or_else(|| format!("record {} names no data files", r.id))?;
+    for s in &r.data.sources {
+        let path = std::path::Path::new(&s.file);
+        match crate::input::sha256_hex(path) {
+            Ok(h) if h == s.sha256 => {}
+            Ok(_) => {
+                return Err(format!(
+                    "{}: changed since record {} was made (its SHA-256 differs); not opened",
+                    s.file, r.id
+                ));
+            }
+            Err(e) => return Err(format!("record {}: {e}", r.id)),
+        }
+    }
+    Ok(std::path::Path::new(&first.file)
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default())
+}

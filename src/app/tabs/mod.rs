@@ -6,6 +6,7 @@
 pub(super) mod axes;
 mod convergence;
 mod fig7;
+pub(super) mod history;
 mod iso;
 mod measured;
 mod montecarlo;
@@ -110,6 +111,7 @@ pub const TAB_ROWS: [&[(PlotTab, &str)]; 3] = [
         (PlotTab::MonteCarlo, "Monte Carlo"),
         (PlotTab::Plan, "Plan designer"),
         (PlotTab::Measured, "Measured fit"),
+        (PlotTab::History, "History"),
     ],
 ];
 
@@ -139,6 +141,8 @@ pub fn plot_panel(app: &mut HexacalApp, ui: &mut egui::Ui) {
                     .on_disabled_hover_text("open a measurement folder to see its fit");
                 if r.clicked() {
                     app.tab = tab;
+                    // The history may have been written since (another process, the CLI).
+                    app.history.stale();
                 }
             }
         });
@@ -189,6 +193,7 @@ pub(super) fn show_tab(app: &mut HexacalApp, ui: &mut egui::Ui, tab: PlotTab) {
         PlotTab::Workspace => workspace::show(app, ui),
         PlotTab::MonteCarlo => montecarlo::show(app, ui),
         PlotTab::Plan => plan::show(app, ui),
+        PlotTab::History => history::show(app, ui),
     }
 }
 
