@@ -488,35 +488,14 @@ fn calibrate_cmd(a: CalibrateArgs) -> Result<()> {
         id.params.save(p, &provenance)?;
     }
     if let Some(recorder) = recorder {
-        let (parameters, correlation) = hexacal::history::identified(&id);
-        let mut figures = vec![(
-            "residual_sigma_um".to_string(),
-            id.uncertainty.residual_sigma_um,
-        )];
-        if let Some(h) = id.history.last() {
-            figures.push(("rms_um".into(), h.rms_um));
-        }
-        if let Some(v) = &validation {
-            figures.push(("held_out_rms_um".into(), v.rms_um));
-        }
-        recorder.add(hexacal::history::NewRecord {
-            machine: machine.name.clone(),
-            serial: String::new(),
-            date: hexacal::input::utc_date_today(),
-            kind: hexacal::history::Kind::Calibration,
-            scheme: set.scheme.key().into(),
-            plan: set.plan.clone(),
-            // Absolute, so that the record's study opens from anywhere.
-            sources: hexacal::input::folder_inputs(
-                &std::fs::canonicalize(&a.traces).unwrap_or_else(|_| a.traces.clone()),
-            )?,
-            parameters,
-            correlation,
-            figures,
-            compensation_sha256: None,
-            hexacal: env!("CARGO_PKG_VERSION").into(),
-            note: String::new(),
-        })?;
+        recorder.add(hexacal::history::calibration_record(
+            &machine.name,
+            &set.plan,
+            set.scheme,
+            &id,
+            validation.as_ref().map(|v| v.rms_um),
+            &a.traces,
+        )?)?;
     }
     report::calibrated(
         set.scheme,

@@ -142,6 +142,47 @@ pub fn identified(id: &Identification) -> (Vec<Parameter>, Vec<Vec<f64>>) {
     (params, id.uncertainty.correlation.clone())
 }
 
+/// The record of a calibration: `id` identified from the measurement folder `folder` (its
+/// files the sources, by their absolute paths so that the record's study opens from
+/// anywhere) on machine `machine` following plan `plan` by `scheme`, with the held-out RMS of
+/// its validation when one was run. Serial and note are left empty for the caller.
+pub fn calibration_record(
+    machine: &str,
+    plan: &str,
+    scheme: crate::measurement::Scheme,
+    id: &Identification,
+    held_out_rms_um: Option<f64>,
+    folder: &std::path::Path,
+) -> Result<NewRecord, crate::input::InputError> {
+    let folder = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
+    let (parameters, correlation) = identified(id);
+    let mut figures = vec![(
+        "residual_sigma_um".to_string(),
+        id.uncertainty.residual_sigma_um,
+    )];
+    if let Some(h) = id.history.last() {
+        figures.push(("rms_um".into(), h.rms_um));
+    }
+    if let Some(v) = held_out_rms_um {
+        figures.push(("held_out_rms_um".into(), v));
+    }
+    Ok(NewRecord {
+        machine: machine.to_string(),
+        serial: String::new(),
+        date: crate::input::utc_date_today(),
+        kind: Kind::Calibration,
+        scheme: scheme.key().into(),
+        plan: plan.to_string(),
+        sources: crate::input::folder_inputs(&folder)?,
+        parameters,
+        correlation,
+        figures,
+        compensation_sha256: None,
+        hexacal: env!("CARGO_PKG_VERSION").into(),
+        note: String::new(),
+    })
+}
+
 /// One parameter or figure of every record of a machine over time.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Series {

@@ -108,7 +108,7 @@ mod desktop {
     }
 
     use crate::history::sqlite::SqliteStore;
-    use crate::history::{Added, Kind, NewRecord, Store, identified};
+    use crate::history::{Added, NewRecord, Store};
 
     pub(super) fn show(app: &mut HexacalApp, ui: &mut egui::Ui) {
         let Some(path) = app.history_file() else {
@@ -225,33 +225,15 @@ mod desktop {
             .traces
             .as_ref()
             .ok_or("the measurement's folder is not known")?;
-        // Absolute, so that the record's study opens from anywhere.
-        let folder = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.clone());
-        let sources = crate::input::folder_inputs(&folder).map_err(|e| e.to_string())?;
-        let (parameters, correlation) = identified(id);
-        let mut figures = vec![(
-            "residual_sigma_um".to_string(),
-            id.uncertainty.residual_sigma_um,
-        )];
-        if let Some(h) = id.history.last() {
-            figures.push(("rms_um".into(), h.rms_um));
-        }
-        figures.push(("held_out_rms_um".into(), m.validation.rms_um));
-        Ok(NewRecord {
-            machine: app.study.machine.name.clone(),
-            serial: String::new(),
-            date: crate::input::utc_date_today(),
-            kind: Kind::Calibration,
-            scheme: m.scheme.key().into(),
-            plan: app.study.plan.name.clone(),
-            sources,
-            parameters,
-            correlation,
-            figures,
-            compensation_sha256: None,
-            hexacal: env!("CARGO_PKG_VERSION").into(),
-            note: String::new(),
-        })
+        crate::history::calibration_record(
+            &app.study.machine.name,
+            &app.study.plan.name,
+            m.scheme,
+            id,
+            Some(m.validation.rms_um),
+            folder,
+        )
+        .map_err(|e| e.to_string())
     }
 
     /// The records, newest first, each with the plotted parameter and *Open*.
