@@ -159,6 +159,91 @@ fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
         .expect("dL3");
     assert!((dl3_after - from_json).abs() < 1e-9);
 
+    // The report of this machine gets its history: the calibrations side by side, and the
+    // last two compared.
+    hexacal_ok(
+        &[
+            "report",
+            "--history",
+            "h.sqlite",
+            "--out",
+            "r.html",
+            "--cpu",
+        ],
+        d,
+    );
+    let html = std::fs::read_to_string(d.join("r.html")).expect("report");
+    assert!(html.contains("<h2>Machine history</h2>"));
+    assert!(html.contains("2 records of this machine"));
+    assert!(
+        html.contains("changed beyond 3σ of the two calibrations combined: dL3 ("),
+        "the report's comparison"
+    );
+
+    // A verification and an import are records too: the verification with its figures and
+    // the hash of the parameters the controller ran.
+    hexacal_ok(
+        &["calibrate", "a", "--no-validation", "--save", "id.toml"],
+        d,
+    );
+    hexacal_ok(
+        &[
+            "verify",
+            "--before",
+            "a",
+            "--after",
+            "b",
+            "--params",
+            "id.toml",
+            "--record",
+            "--history",
+            "h.sqlite",
+        ],
+        d,
+    );
+    hexacal_ok(&["simulate", "--raw-capture", "--out", "raw"], d);
+    for _ in 0..2 {
+        hexacal_ok(
+            &[
+                "import",
+                "raw",
+                "--out",
+                "imported",
+                "--record",
+                "--history",
+                "h.sqlite",
+            ],
+            d,
+        );
+        std::fs::remove_dir_all(d.join("imported")).expect("rm");
+    }
+    let list = json(&["history", "--history", "h.sqlite", "--json"], d);
+    let kinds: Vec<&str> = list
+        .as_array()
+        .expect("records")
+        .iter()
+        .filter_map(|r| r["kind"].as_str())
+        .collect();
+    assert_eq!(
+        kinds,
+        ["calibration", "calibration", "verification", "import"]
+    );
+    let verification = &list[2];
+    let sha = hexacal::input::sha256_hex(&d.join("id.toml")).expect("sha");
+    assert_eq!(verification["compensation_sha256"], Value::String(sha));
+    let figures = verification["figures"].as_array().expect("figures");
+    assert!(
+        figures
+            .iter()
+            .any(|f| f[0] == "mean_centre_deviation_after_um" && f[1].as_f64().is_some())
+    );
+    // Comparing a verification as a calibration is refused, naming the record.
+    fails_with(
+        &["history", "compare", "1", "3", "--history", "h.sqlite"],
+        d,
+        &["h.sqlite", "record 3 is a verification, not a calibration"],
+    );
+
     // A record is removed only by its id.
     fails_with(
         &["history", "remove", "9", "--history", "h.sqlite"],
@@ -167,7 +252,13 @@ fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
     );
     hexacal_ok(&["history", "remove", "1", "--history", "h.sqlite"], d);
     let left = json(&["history", "--history", "h.sqlite", "--json"], d);
-    assert_eq!(left.as_array().map(Vec::len), Some(1));
+    let ids: Vec<i64> = left
+        .as_array()
+        .expect("records")
+        .iter()
+        .filter_map(|r| r["id"].as_i64())
+        .collect();
+    assert_eq!(ids, [2, 3, 4]);
 }
 
 fn a_record(n: usize) -> NewRecord {
@@ -300,4 +391,34 @@ fn a_foreign_corrupt_or_newer_file_is_refused_named_and_left_as_it_was() {
         d,
         &["expected a history file"],
     );
+}
+
+#[test]
+fn a_history_held_by_another_program_is_waited_for_then_refused_untouched() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    let file = d.join("h.sqlite");
+    SqliteStore::open(&file)
+        .and_then(|mut s| s.add(&a_record(1)))
+        .expect("a history");
+    hexacal_ok(&["simulate", "--out", "a"], d);
+    // Another program holds the file's write lock for longer than a writer waits.
+    let holder = rusqlite::Connection::open(&file).expect("open");
+    holder.execute_batch("BEGIN EXCLUSIVE;").expect("lock");
+    fails_with(
+        &[
+            "calibrate",
+            "a",
+            "--no-validation",
+            "--record",
+            "--history",
+            "h.sqlite",
+        ],
+        d,
+        &["h.sqlite", "another program holds it; nothing was written"],
+    );
+    holder.execute_batch("ROLLBACK;").expect("unlock");
+    drop(holder);
+    let store = SqliteStore::open_existing(&file).expect("open");
+    assert_eq!(store.list(None).expect("list").len(), 1);
 }

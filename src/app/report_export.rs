@@ -37,6 +37,8 @@ pub struct ReportOptions {
     pub meta: Option<crate::report::ReportMeta>,
     /// The study's input files, carried in the report's JSON so that the page opens it.
     pub bundle: Option<crate::study::bundle::Bundle>,
+    /// The machine's records in its history (oldest first) and the history's file.
+    pub history: Option<(Vec<crate::history::Record>, String)>,
 }
 
 /// Plot sizes, pixels: two polar plots side by side on an A4 page, the others a page wide.
@@ -185,6 +187,7 @@ pub fn report_html(study: Arc<Study>, options: &ReportOptions) -> Result<String,
         after: options.after.clone(),
         compensation: compensation(&study, scheme, options),
         meta: options.meta.clone(),
+        history: options.history.clone(),
         json: report_json(&study, options),
     };
     Ok(crate::report::document(&study, &inputs))
@@ -346,6 +349,7 @@ impl super::HexacalApp {
                         adapter: AdapterChoice::Any,
                         meta,
                         bundle: Some(bundle),
+                        history: None,
                     };
                     report_html(study, &options).map_err(|e| e.to_string())
                 })

@@ -125,6 +125,8 @@ pub struct ImportArgs {
     /// Trace folder to write (must not hold traces already).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub record: super::history::RecordArgs,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -167,6 +169,7 @@ pub fn report_findings(findings: &[CaptureFindings]) {
 }
 
 pub fn import(a: ImportArgs) -> Result<()> {
+    let recorder = a.record.open()?;
     let machine = super::machine_or_builtin(&a.machine)?;
     let plan = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let (set, findings) = hexacal::measurement::folder::read_measurement(
@@ -182,6 +185,19 @@ pub fn import(a: ImportArgs) -> Result<()> {
         );
     };
     write_trace_set(&a.out, &set)?;
+    if let Some(recorder) = recorder {
+        recorder.add(hexacal::history::measurement_record(
+            hexacal::history::Kind::Import,
+            &machine.name,
+            &set.plan,
+            set.scheme,
+            &[&a.captures],
+            vec![
+                ("traces".into(), set.traces.len() as f64),
+                ("samples".into(), set.sample_count() as f64),
+            ],
+        )?)?;
+    }
     if a.json {
         println!(
             "{}",

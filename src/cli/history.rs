@@ -226,6 +226,23 @@ pub fn run(a: HistoryArgs) -> Result<()> {
     }
 }
 
+/// The records of `machine` in the history `file` (else the platform's, where it exists) and
+/// the file's name; `None` when there is no history or no record of it.
+pub fn machine_records(
+    file: Option<&std::path::Path>,
+    machine: &str,
+) -> Result<Option<(Vec<Record>, String)>> {
+    let path = match file {
+        Some(f) => f.to_path_buf(),
+        None => match default_path().filter(|p| p.is_file()) {
+            Some(p) => p,
+            None => return Ok(None),
+        },
+    };
+    let records = SqliteStore::open_existing(&path)?.list(Some(machine))?;
+    Ok((!records.is_empty()).then(|| (records, path.display().to_string())))
+}
+
 fn list(records: &[Record], json: bool) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(records)?);

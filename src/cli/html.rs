@@ -51,6 +51,10 @@ pub struct ReportArgs {
     /// folder, else under the current folder).
     #[arg(long, value_name = "DIR", requires = "web")]
     site: Option<PathBuf>,
+    /// Add the machine's history from this file (its calibrations over time and the last
+    /// two compared); without it, the platform's history file where there is one.
+    #[arg(long, value_name = "FILE")]
+    history: Option<PathBuf>,
     /// Use only a CPU (software) adapter.
     #[arg(long)]
     cpu: bool,
@@ -175,6 +179,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         },
         meta,
         bundle: Some(hexacal::study::bundle::Bundle::of(&inputs)?),
+        history: super::history::machine_records(a.history.as_deref(), &study.machine.name)?,
     };
     let html = report_html(study, &options)?;
     if let (Some(dir), Some(site), Some(bundle)) = (&a.web, &site, &options.bundle) {

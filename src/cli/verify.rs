@@ -32,12 +32,15 @@ pub struct VerifyArgs {
     /// Plan file (default: the built-in plan).
     #[arg(long, value_name = "FILE")]
     pub plan: Option<PathBuf>,
+    #[command(flatten)]
+    pub record: super::history::RecordArgs,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(a: VerifyArgs) -> Result<()> {
+    let recorder = a.record.open()?;
     let machine = super::machine_or_builtin(&a.machine)?;
     let plan_given = a.plan.as_deref().map(TestPlan::load).transpose()?;
     let plan = plan_given.clone().unwrap_or_else(TestPlan::builtin);
@@ -82,6 +85,23 @@ pub fn run(a: VerifyArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{}", text(&report));
+    }
+    if let Some(recorder) = recorder {
+        let mut record = hexacal::history::measurement_record(
+            hexacal::history::Kind::Verification,
+            &machine.name,
+            &after.plan,
+            after.scheme,
+            &[&a.before, &a.after],
+            hexacal::history::verification_figures(&report),
+        )?;
+        // The compensation the controller ran is the parameter file sent to it.
+        record.compensation_sha256 = a
+            .params
+            .as_deref()
+            .map(hexacal::input::sha256_hex)
+            .transpose()?;
+        recorder.add(record)?;
     }
     Ok(())
 }

@@ -183,6 +183,59 @@ pub fn calibration_record(
     })
 }
 
+/// A record of measured data with no identification (a verification, an import): `folders`'
+/// `.toml` and `.csv` files are its sources (absolute paths), `figures` its figures.
+pub fn measurement_record(
+    kind: Kind,
+    machine: &str,
+    plan: &str,
+    scheme: crate::measurement::Scheme,
+    folders: &[&std::path::Path],
+    figures: Vec<(String, f64)>,
+) -> Result<NewRecord, crate::input::InputError> {
+    let mut sources = Vec::new();
+    for f in folders {
+        let f = std::fs::canonicalize(f).unwrap_or_else(|_| f.to_path_buf());
+        sources.extend(crate::input::folder_inputs(&f)?);
+    }
+    Ok(NewRecord {
+        machine: machine.to_string(),
+        serial: String::new(),
+        date: crate::input::utc_date_today(),
+        kind,
+        scheme: scheme.key().into(),
+        plan: plan.to_string(),
+        sources,
+        parameters: Vec::new(),
+        correlation: Vec::new(),
+        figures,
+        compensation_sha256: None,
+        hexacal: env!("CARGO_PKG_VERSION").into(),
+        note: String::new(),
+    })
+}
+
+/// A verification's figures: the mean centre deviation and circularity before, after and as
+/// predicted (where predicted), and how many tests' centres came within the noise.
+pub fn verification_figures(r: &crate::report::VerifyReport) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    for (name, (before, after, predicted)) in [
+        ("mean_centre_deviation", r.mean_center_deviation_um),
+        ("mean_circularity", r.mean_circularity_um),
+    ] {
+        out.push((format!("{name}_before_um"), before));
+        out.push((format!("{name}_after_um"), after));
+        if let Some(p) = predicted {
+            out.push((format!("{name}_predicted_um"), p));
+        }
+    }
+    if r.within_noise.1 > 0 {
+        out.push(("tests_within_noise".into(), r.within_noise.0 as f64));
+        out.push(("tests_judged".into(), r.within_noise.1 as f64));
+    }
+    out
+}
+
 /// One parameter or figure of every record of a machine over time.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Series {

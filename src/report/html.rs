@@ -78,6 +78,8 @@ pub struct ReportInputs {
     pub compensation: Option<(String, String)>,
     /// The certificate's fields and tolerances (`report --meta`).
     pub meta: Option<super::ReportMeta>,
+    /// The machine's records in its history, oldest first, and the history's file.
+    pub history: Option<(Vec<crate::history::Record>, String)>,
     /// The study as JSON.
     pub json: String,
 }
@@ -111,6 +113,9 @@ pub fn document(study: &Study, inputs: &ReportInputs) -> String {
     views_part(&mut h, inputs);
     identification_part(&mut h, study, inputs, scheme);
     compensation_part(&mut h, inputs);
+    if let Some((records, file)) = &inputs.history {
+        super::html_history::history_part(&mut h, records, file);
+    }
     // The figures as data, as `reproduce --json` prints them ("</" is escaped so that no value
     // can close the element).
     let _ = write!(

@@ -13,6 +13,7 @@ pub mod diagnostics;
 pub mod fig7;
 pub mod html;
 mod html_certificate;
+mod html_history;
 mod html_parts;
 mod html_tests;
 pub mod iso;
