@@ -385,6 +385,41 @@ fn a_foreign_corrupt_or_newer_file_is_refused_named_and_left_as_it_was() {
         &["missing.sqlite", "no history here yet"],
     );
     assert!(!d.join("missing.sqlite").exists());
+    // A report refuses a history it is given that is none, and goes on without one it was
+    // not given (the platform's file), saying why.
+    fails_with(
+        &[
+            "report",
+            "--history",
+            "notes.txt",
+            "--out",
+            "r.html",
+            "--cpu",
+        ],
+        d,
+        &["notes.txt", "not an SQLite database"],
+    );
+    assert!(!d.join("r.html").exists());
+    let data = d.join("data");
+    std::fs::create_dir_all(data.join("hexacal")).expect("mkdir");
+    std::fs::write(data.join("hexacal/history.sqlite"), "not a database").expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_hexacal"))
+        .args(["report", "--out", "r.html", "--cpu"])
+        .env("XDG_DATA_HOME", &data)
+        .current_dir(d)
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning: the report has no history section"),
+        "{err}"
+    );
+    assert!(
+        !std::fs::read_to_string(d.join("r.html"))
+            .expect("report")
+            .contains("Machine history")
+    );
     // A folder is no history either.
     fails_with(
         &["history", "--history", "."],

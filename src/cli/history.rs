@@ -232,14 +232,22 @@ pub fn machine_records(
     file: Option<&std::path::Path>,
     machine: &str,
 ) -> Result<Option<(Vec<Record>, String)>> {
-    let path = match file {
-        Some(f) => f.to_path_buf(),
+    let (path, named) = match file {
+        Some(f) => (f.to_path_buf(), true),
         None => match default_path().filter(|p| p.is_file()) {
-            Some(p) => p,
+            Some(p) => (p, false),
             None => return Ok(None),
         },
     };
-    let records = SqliteStore::open_existing(&path)?.list(Some(machine))?;
+    let records = match SqliteStore::open_existing(&path).and_then(|s| s.list(Some(machine))) {
+        Ok(r) => r,
+        Err(e) if named => return Err(e.into()),
+        // A history the user did not name does not stop the report: it is said, and left out.
+        Err(e) => {
+            eprintln!("warning: the report has no history section: {e}");
+            return Ok(None);
+        }
+    };
     Ok((!records.is_empty()).then(|| (records, path.display().to_string())))
 }
 
