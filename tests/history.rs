@@ -289,11 +289,10 @@ fn a_record(n: usize) -> NewRecord {
 #[test]
 fn two_writers_at_once_both_land_whole() {
     let dir = tempfile::tempdir().expect("tmp");
-    let file = dir.path().join("h.sqlite");
     // Two processes recording into a history that does not exist yet: both make and migrate
-    // it at once.
+    // it at once (the race is tried on several new files; the last one is kept).
     two_measurements(dir.path());
-    let spawn = |traces: &str| {
+    let spawn = |traces: &str, file: &Path| {
         Command::new(env!("CARGO_BIN_EXE_hexacal"))
             .args([
                 "calibrate",
@@ -302,21 +301,25 @@ fn two_writers_at_once_both_land_whole() {
                 "--record",
                 "--history",
             ])
-            .arg(&file)
+            .arg(file)
             .current_dir(dir.path())
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .expect("spawn")
     };
-    let (a, b) = (spawn("a"), spawn("b"));
-    for child in [a, b] {
-        let out = child.wait_with_output().expect("wait");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+    let mut file = dir.path().join("h.sqlite");
+    for round in 0..6 {
+        file = dir.path().join(format!("h{round}.sqlite"));
+        let (a, b) = (spawn("a", &file), spawn("b", &file));
+        for child in [a, b] {
+            let out = child.wait_with_output().expect("wait");
+            assert!(
+                out.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
     }
     // And two connections writing a hundred records between them, interleaved.
     let writers: Vec<_> = (0..2)

@@ -106,7 +106,7 @@ impl SqliteStore {
                 message: format!("cannot open: {e}"),
             })?;
         // Another writer holds the file for the few milliseconds of its transaction.
-        conn.busy_timeout(Duration::from_secs(10))
+        conn.busy_timeout(BUSY_WAIT)
             .map_err(|e| sql_error(&file, e))?;
         Ok(Self { conn, file })
     }
@@ -122,28 +122,28 @@ impl SqliteStore {
             file: self.file.clone(),
             message,
         };
-        let pragma = |name: &str| -> Result<i32, HistoryError> {
-            self.conn
-                .query_row(&format!("PRAGMA {name}"), [], |r| r.get(0))
-                .map_err(|e| match e.sqlite_error_code() {
-                    Some(rusqlite::ErrorCode::NotADatabase) => HistoryError {
-                        file: self.file.clone(),
-                        message: "not a hexacal history: the file is not an SQLite database".into(),
-                    },
-                    _ => sql_error(&self.file, e),
-                })
-        };
-        let application_id = pragma("application_id")?;
-        let version = pragma("user_version")?;
-        let tables: Vec<String> = {
-            let mut st = self
-                .conn
-                .prepare("SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name")
-                .map_err(|e| self.err(e))?;
-            st.query_map([], |r| r.get(0))
-                .and_then(|rows| rows.collect())
-                .map_err(|e| self.err(e))?
-        };
+        // One statement, so that the three are read at one moment: another process may be
+        // making the file meanwhile.
+        let (application_id, version, tables): (i32, i32, Option<String>) = retry_busy(|| {
+            self.conn.query_row(
+                "SELECT (SELECT application_id FROM pragma_application_id), \
+                 (SELECT user_version FROM pragma_user_version), \
+                 (SELECT group_concat(name, ', ') FROM \
+                  (SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name))",
+                [],
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+            )
+        })
+        .map_err(|e| match e.sqlite_error_code() {
+            Some(rusqlite::ErrorCode::NotADatabase) => HistoryError {
+                file: self.file.clone(),
+                message: "not a hexacal history: the file is not an SQLite database".into(),
+            },
+            _ => sql_error(&self.file, e),
+        })?;
+        let tables: Vec<String> = tables
+            .map(|t| t.split(", ").map(str::to_string).collect())
+            .unwrap_or_default();
         let fresh = application_id == 0 && version == 0 && tables.is_empty();
         if !fresh && application_id != APPLICATION_ID {
             return Err(not_ours(format!(
@@ -172,17 +172,18 @@ impl SqliteStore {
                 .map_err(|e| self.err(e));
         }
         // WAL persists in the file: readers and one writer at a time, never a torn record.
-        self.conn
-            .query_row("PRAGMA journal_mode = WAL", [], |r| r.get::<_, String>(0))
-            .map_err(|e| self.err(e))?;
+        // Switching to it needs the file alone, and SQLite says busy at once rather than wait.
+        retry_busy(|| {
+            self.conn
+                .query_row("PRAGMA journal_mode = WAL", [], |r| r.get::<_, String>(0))
+        })
+        .map_err(|e| self.err(e))?;
         self.conn
             .execute_batch("PRAGMA foreign_keys = ON;")
             .map_err(|e| self.err(e))?;
         let file = self.file.clone();
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|e| sql_error(&file, e))?;
+        // Two processes making one file: the second waits for the first's schema.
+        let tx = immediate(&self.conn).map_err(|e| sql_error(&file, e))?;
         // Read again inside the transaction: another process may have migrated meanwhile.
         let version: i32 = tx
             .query_row("PRAGMA user_version", [], |r| r.get(0))
@@ -309,10 +310,7 @@ impl Store for SqliteStore {
         let file = self.file.clone();
         let e = |e| sql_error(&file, e);
         let key = sources_key(&r.sources);
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(e)?;
+        let tx = immediate(&self.conn).map_err(e)?;
         let existing: Option<i64> = tx
             .query_row(
                 "SELECT id FROM records WHERE machine = ?1 AND serial = ?2 AND kind = ?3 AND sources_key = ?4",
@@ -404,10 +402,7 @@ impl Store for SqliteStore {
             return Ok(false);
         }
         let file = self.file.clone();
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|e| sql_error(&file, e))?;
+        let tx = immediate(&self.conn).map_err(|e| sql_error(&file, e))?;
         let n = tx
             .execute("DELETE FROM records WHERE id = ?1", [id])
             .map_err(|e| sql_error(&file, e))?;
@@ -429,6 +424,34 @@ impl SqliteStore {
             .map_err(|e| self.err(e))
     }
 }
+
+/// `f` again while SQLite says the file is busy or locked, for as long as a writer waits (some
+/// lock changes, such as switching the journal to WAL, say busy at once instead of waiting).
+fn retry_busy<T>(mut f: impl FnMut() -> rusqlite::Result<T>) -> rusqlite::Result<T> {
+    let started = std::time::Instant::now();
+    loop {
+        match f() {
+            Err(e)
+                if matches!(
+                    e.sqlite_error_code(),
+                    Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+                ) && started.elapsed() < BUSY_WAIT =>
+            {
+                std::thread::sleep(Duration::from_millis(15));
+            }
+            other => return other,
+        }
+    }
+}
+
+/// An immediate transaction (the write lock taken at its start), waited for while another
+/// writer holds the file.
+fn immediate(conn: &Connection) -> rusqlite::Result<rusqlite::Transaction<'_>> {
+    retry_busy(|| rusqlite::Transaction::new_unchecked(conn, TransactionBehavior::Immediate))
+}
+
+/// How long a writer waits for another to finish.
+const BUSY_WAIT: Duration = Duration::from_secs(10);
 
 /// A FIFO or a device is refused before SQLite opens it.
 fn refuse_special(path: &Path) -> Result<(), HistoryError> {
