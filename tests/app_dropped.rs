@@ -82,18 +82,24 @@ fn a_capture_folders_files_and_its_zip_open_as_the_folder_does() {
     let scheme = on_disk.measured.as_ref().expect("measured").scheme;
     let want = identified(&on_disk, scheme);
 
+    // Drops `files` on a new app: the measured study they open is named after `source` and
+    // identifies what the folder on disk does.
+    let opens_as_on_disk = |files: Vec<(String, Arc<[u8]>)>, source: &str| {
+        let mut h = harness();
+        h.state_mut().open_dropped_bytes(files);
+        wait_for_new_study(&mut h);
+        let m = h
+            .state()
+            .study()
+            .measured
+            .clone()
+            .expect("a measured study");
+        assert!(m.source.contains(source), "{}", m.source);
+        assert_eq!(identified(h.state().study(), scheme), want);
+    };
+
     // Every file of the folder dropped at once.
-    let mut h = harness();
-    h.state_mut().open_dropped_bytes(files_of(&folder));
-    wait_for_new_study(&mut h);
-    let m = h
-        .state()
-        .study()
-        .measured
-        .clone()
-        .expect("a measured study");
-    assert!(m.source.contains("dropped"), "{}", m.source);
-    assert_eq!(identified(h.state().study(), scheme), want);
+    opens_as_on_disk(files_of(&folder), "dropped");
 
     // The folder zipped (with its folder inside, as archivers do).
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
@@ -105,18 +111,7 @@ fn a_capture_folders_files_and_its_zip_open_as_the_folder_does() {
         zip.write_all(&bytes).expect("write");
     }
     let zipped = zip.finish().expect("finish").into_inner();
-    let mut h = harness();
-    h.state_mut()
-        .open_dropped_bytes(vec![("run 3.zip".into(), Arc::from(zipped))]);
-    wait_for_new_study(&mut h);
-    let m = h
-        .state()
-        .study()
-        .measured
-        .clone()
-        .expect("a measured study");
-    assert!(m.source.contains("run 3"), "{}", m.source);
-    assert_eq!(identified(h.state().study(), scheme), want);
+    opens_as_on_disk(vec![("run 3.zip".into(), Arc::from(zipped))], "run 3");
 }
 
 #[test]

@@ -154,8 +154,6 @@ pub fn calibration_record(
     held_out_rms_um: Option<f64>,
     folder: &std::path::Path,
 ) -> Result<NewRecord, crate::input::InputError> {
-    let folder = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
-    let (parameters, correlation) = identified(id);
     let mut figures = vec![(
         "residual_sigma_um".to_string(),
         id.uncertainty.residual_sigma_um,
@@ -166,25 +164,14 @@ pub fn calibration_record(
     if let Some(v) = held_out_rms_um {
         figures.push(("held_out_rms_um".into(), v));
     }
-    Ok(NewRecord {
-        machine: machine.to_string(),
-        serial: String::new(),
-        date: crate::input::utc_date_today(),
-        kind: Kind::Calibration,
-        scheme: scheme.key().into(),
-        plan: plan.to_string(),
-        sources: crate::input::folder_inputs(&folder)?,
-        parameters,
-        correlation,
-        figures,
-        compensation_sha256: None,
-        hexacal: env!("CARGO_PKG_VERSION").into(),
-        note: String::new(),
-    })
+    let mut record =
+        measurement_record(Kind::Calibration, machine, plan, scheme, &[folder], figures)?;
+    (record.parameters, record.correlation) = identified(id);
+    Ok(record)
 }
 
-/// A record of measured data with no identification (a verification, an import): `folders`'
-/// `.toml` and `.csv` files are its sources (absolute paths), `figures` its figures.
+/// A record of measured data (a verification, an import; a calibration adds its parameters):
+/// `folders`' `.toml` and `.csv` files are its sources (absolute paths), `figures` its figures.
 pub fn measurement_record(
     kind: Kind,
     machine: &str,
