@@ -1,6 +1,7 @@
 //! The History tab: the measured study on screen recorded with *Record*, listed with its
 //! parameter's value ± σ, a record made by the command line seen when the tab is shown again,
-//! and a record's measurement opened with one click (and refused once its files changed).
+//! a figure picked instead of a parameter, and a record's measurement opened with one click
+//! (and refused once its files changed).
 
 mod common;
 
@@ -120,6 +121,29 @@ fn the_history_tab_records_lists_and_opens_calibrations() {
     h.run_steps(3);
     h.get_by_label("after the crash");
     assert_eq!(h.get_all_by_label("Open").count(), 2);
+
+    // A figure is picked like a parameter: the table then gives each record's figure.
+    h.get_all_by_role(egui::accesskit::Role::ComboBox)
+        .next()
+        .expect("the parameter picker")
+        .click();
+    h.run_steps(2);
+    // Below the 24 parameters, in the list's scrolled part.
+    h.get_by_label("rms_um").click_accesskit();
+    h.run_steps(3);
+    let store = hexacal::history::sqlite::SqliteStore::open_existing(&file).expect("open");
+    let records = hexacal::history::Store::list(&store, None).expect("list");
+    for r in &records {
+        let rms = r
+            .data
+            .figures
+            .iter()
+            .find(|(n, _)| n == "rms_um")
+            .expect("rms");
+        h.get_by_label(&format!("{:.2} µm", rms.1));
+    }
+    // A figure has no σ.
+    assert_eq!(h.query_all_by_label_contains(" ± ").count(), 0);
 
     // One click opens a record's measurement: the table is newest first, so the second
     // Open is record 1's, `a`. Open `b`'s first.

@@ -8,9 +8,10 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
+use common::history::{a_record, json, sqlite3};
 use common::{fails_with, hexacal_ok};
 use hexacal::history::sqlite::SqliteStore;
-use hexacal::history::{Added, Kind, NewRecord, Store};
+use hexacal::history::{Added, Store};
 use serde_json::Value;
 
 /// Simulated Proposed traces of the built-in study in `dir/a`, and in `dir/b` of a scenario
@@ -27,24 +28,6 @@ fn two_measurements(dir: &Path) {
     std::fs::write(dir.join("crash.toml"), crash).expect("write");
     hexacal_ok(&["simulate", "--out", "a"], dir);
     hexacal_ok(&["simulate", "--scenario", "crash.toml", "--out", "b"], dir);
-}
-
-fn json(args: &[&str], dir: &Path) -> Value {
-    serde_json::from_str(&hexacal_ok(args, dir)).expect("JSON")
-}
-
-fn sqlite3(file: &Path, sql: &str) -> String {
-    let out = Command::new("sqlite3")
-        .arg(file)
-        .arg(sql)
-        .output()
-        .expect("sqlite3 must be installed (Debian's sqlite3; .ci/run installs it)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 #[test]
@@ -137,13 +120,17 @@ fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
     let file = d.join("h.sqlite");
     assert_eq!(
         sqlite3(&file, "PRAGMA user_version; PRAGMA application_id;").trim(),
-        format!("1\n{}", hexacal::history::sqlite::APPLICATION_ID)
+        format!(
+            "{}\n{}",
+            hexacal::history::sqlite::SCHEMA_VERSION,
+            hexacal::history::sqlite::APPLICATION_ID
+        )
     );
     assert_eq!(
         sqlite3(&file, ".tables")
             .split_whitespace()
             .collect::<Vec<_>>(),
-        ["figures", "parameters", "records", "sources"]
+        ["exports", "figures", "parameters", "records", "sources"]
     );
     let dl3_after: f64 = sqlite3(
         &file,
@@ -261,31 +248,6 @@ fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
     assert_eq!(ids, [2, 3, 4]);
 }
 
-fn a_record(n: usize) -> NewRecord {
-    NewRecord {
-        machine: "m".into(),
-        serial: String::new(),
-        date: "2026-12-20".into(),
-        kind: Kind::Calibration,
-        scheme: "proposed".into(),
-        plan: "table2".into(),
-        sources: vec![hexacal::input::InputFile {
-            file: format!("t{n}.csv"),
-            sha256: format!("{n:064x}"),
-        }],
-        parameters: vec![hexacal::history::Parameter {
-            name: "dL1".into(),
-            value_um: n as f64,
-            std_um: 1.0,
-        }],
-        correlation: vec![vec![1.0]],
-        figures: vec![("rms_um".into(), 0.5)],
-        compensation_sha256: None,
-        hexacal: "test".into(),
-        note: String::new(),
-    }
-}
-
 #[test]
 fn two_writers_at_once_both_land_whole() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -365,11 +327,18 @@ fn a_foreign_corrupt_or_newer_file_is_refused_named_and_left_as_it_was() {
     let mut store = SqliteStore::open(&d.join("newer.sqlite")).expect("open");
     store.add(&a_record(1)).expect("add");
     drop(store);
-    sqlite3(&d.join("newer.sqlite"), "PRAGMA user_version = 2;");
+    let newer = hexacal::history::sqlite::SCHEMA_VERSION + 1;
+    sqlite3(
+        &d.join("newer.sqlite"),
+        &format!("PRAGMA user_version = {newer};"),
+    );
     let cases = [
         ("notes.txt", "not an SQLite database"),
         ("other.db", "an SQLite database of another program"),
-        ("newer.sqlite", "written by a newer hexacal (schema 2"),
+        (
+            "newer.sqlite",
+            &format!("written by a newer hexacal (schema {newer}"),
+        ),
     ];
     for (file, why) in cases {
         let before = std::fs::read(d.join(file)).expect("read");

@@ -1,5 +1,6 @@
 //! `hexacal export`: the identified model for the controller (LinuxCNC genhexkins), as a
-//! hexacal machine file, or as JSON or CSV.
+//! hexacal machine file, or as JSON or CSV; with `--record`, what was written kept (by its
+//! SHA-256) with the calibration it came from in the machine history.
 
 use std::path::PathBuf;
 
@@ -29,6 +30,16 @@ pub struct ExportArgs {
     /// Write here instead of to standard output (must not exist).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Keep the export's SHA-256 with the calibration it came from in the machine history
+    /// (the calibration recorded from the data the parameter file names).
+    #[arg(long)]
+    pub record: bool,
+    /// The machine's serial, where calibrations of several machines of one name were made from
+    /// the same data.
+    #[arg(long, value_name = "TEXT", requires = "record")]
+    pub serial: Option<String>,
+    #[command(flatten)]
+    pub history: super::history::HistoryFile,
 }
 
 fn parse_format(s: &str) -> Result<Format, String> {
@@ -45,6 +56,19 @@ fn parse_format(s: &str) -> Result<Format, String> {
 pub fn run(a: ExportArgs) -> Result<()> {
     let machine = super::machine_or_builtin(&a.machine)?;
     let (params, provenance) = KinematicParams::load_with_provenance(&a.params)?;
+    // The calibration is found before anything is written: an export that cannot be
+    // recorded is not made.
+    let calibration = if a.record {
+        Some(super::history::calibration_for_export(
+            &a.history,
+            &a.params,
+            &provenance,
+            &machine.name,
+            a.serial.as_deref(),
+        )?)
+    } else {
+        None
+    };
     let tool_length_mm = a.tool.unwrap_or(machine.workspace.reference_tool_mm);
     let text = export(
         &ExportInput {
@@ -61,10 +85,33 @@ pub fn run(a: ExportArgs) -> Result<()> {
             if out.exists() {
                 bail!("{}: file exists; choose another --out name", out.display());
             }
-            std::fs::write(out, text)
+            std::fs::write(out, &text)
                 .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", out.display()))?;
             eprintln!("wrote {}", out.display());
         }
+    }
+    if let Some(c) = calibration {
+        let file = a
+            .out
+            .as_ref()
+            .map(|o| {
+                std::fs::canonicalize(o)
+                    .unwrap_or_else(|_| o.clone())
+                    .display()
+                    .to_string()
+            })
+            .unwrap_or_default();
+        let name = Format::ALL
+            .iter()
+            .find(|(f, _)| *f == a.format)
+            .map_or("", |(_, n)| n);
+        c.add(hexacal::history::Export {
+            exported_at: hexacal::history::utc_now(),
+            format: name.to_string(),
+            file,
+            sha256: hexacal::input::sha256_hex_bytes(text.as_bytes()),
+            params_sha256: hexacal::input::sha256_hex(&a.params)?,
+        })?;
     }
     Ok(())
 }

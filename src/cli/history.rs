@@ -10,7 +10,9 @@ use clap::{Args, Subcommand};
 
 use hexacal::history::compare::{SIGNIFICANT_SIGMAS, compare};
 use hexacal::history::sqlite::{SqliteStore, default_path};
-use hexacal::history::{Added, NewRecord, Record, Store, trend};
+use hexacal::history::{
+    Added, Export, NewRecord, Record, Store, calibrations_from, compensation_note, trend,
+};
 
 /// Where the history is: `--history FILE`, else the platform's data folder.
 #[derive(Args, Clone, Default)]
@@ -88,6 +90,79 @@ impl Recorder {
         }
         Ok(())
     }
+}
+
+/// The calibration an export is recorded with, in its open history.
+pub struct ExportTarget {
+    store: SqliteStore,
+    path: PathBuf,
+    id: i64,
+}
+
+impl ExportTarget {
+    /// Adds `export` to the calibration and says what was done.
+    pub fn add(mut self, export: Export) -> Result<()> {
+        let at = format!("calibration {} in {}", self.id, self.path.display());
+        if self.store.add_export(self.id, &export)? {
+            eprintln!("recorded with {at}");
+        } else {
+            eprintln!("already recorded with {at} (the same output): not recorded again");
+        }
+        Ok(())
+    }
+}
+
+/// The recorded calibration the parameter file `params` came from: the one made from exactly
+/// the data its provenance names (by their SHA-256), of `machine` (and `serial`).
+pub fn calibration_for_export(
+    file: &HistoryFile,
+    params: &std::path::Path,
+    provenance: &hexacal::model::params::Provenance,
+    machine: &str,
+    serial: Option<&str>,
+) -> Result<ExportTarget> {
+    let p = params.display();
+    if provenance.inputs.is_empty() {
+        bail!(
+            "{p}: its provenance names no data files (a file from an older hexacal or written by hand), so no calibration in the history can be told as its own: save it again with calibrate --save; nothing was written"
+        );
+    }
+    let path = file.path()?;
+    if !path.exists() {
+        bail!(
+            "{}: no history here yet: record the calibration first (calibrate --record); nothing was written",
+            path.display()
+        );
+    }
+    let store = SqliteStore::open(&path)?;
+    let records = store.list(Some(machine))?;
+    let found: Vec<&Record> = calibrations_from(&records, &provenance.inputs)
+        .into_iter()
+        .filter(|r| serial.is_none_or(|s| r.data.serial == s))
+        .collect();
+    let id = match found.as_slice() {
+        [one] => one.id,
+        [] => bail!(
+            "{}: no calibration of {machine}{} was recorded from the data {p} was identified from: record it first (calibrate --record); nothing was written",
+            path.display(),
+            serial.map(|s| format!(" #{s}")).unwrap_or_default()
+        ),
+        several => bail!(
+            "{}: calibrations {} of {machine} were all made from the data {p} was identified from: name the machine's serial with --serial ({}); nothing was written",
+            path.display(),
+            several
+                .iter()
+                .map(|r| r.id.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            several
+                .iter()
+                .map(|r| format!("{:?}", r.data.serial))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    Ok(ExportTarget { store, path, id })
 }
 
 #[derive(Args)]
@@ -261,8 +336,8 @@ fn list(records: &[Record], json: bool) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{:>4}  {:<10}  {:<12}  {:<20}  {:<9}  {:<8}  note",
-        "id", "date", "kind", "machine", "scheme", "sources"
+        "{:>4}  {:<10}  {:<12}  {:<20}  {:<9}  {:<8}  {:<24}  note",
+        "id", "date", "kind", "machine", "scheme", "sources", "compensation"
     );
     for r in records {
         let d = &r.data;
@@ -272,13 +347,14 @@ fn list(records: &[Record], json: bool) -> Result<()> {
             format!("{} #{}", d.machine, d.serial)
         };
         println!(
-            "{:>4}  {:<10}  {:<12}  {:<20}  {:<9}  {:<8}  {}",
+            "{:>4}  {:<10}  {:<12}  {:<20}  {:<9}  {:<8}  {:<24}  {}",
             r.id,
             d.date,
             d.kind.as_str(),
             machine,
             d.scheme,
             d.sources.len(),
+            compensation_note(records, r),
             d.note
         );
     }

@@ -70,7 +70,8 @@ pub struct NewRecord {
     pub correlation: Vec<Vec<f64>>,
     /// Figures by name (`rms_um`, `residual_sigma_um`, `mean_centre_deviation_um`, …).
     pub figures: Vec<(String, f64)>,
-    /// The SHA-256 of the compensation exported from it, when one was.
+    /// A verification: the SHA-256 of the parameter file the controller ran (`--params`).
+    /// A calibration's exports are [`Record::exports`].
     pub compensation_sha256: Option<String>,
     /// The hexacal that recorded it.
     pub hexacal: String,
@@ -84,6 +85,25 @@ pub struct Record {
     pub recorded_at: String,
     #[serde(flatten)]
     pub data: NewRecord,
+    /// The compensations exported from it (a calibration), oldest first.
+    #[serde(default)]
+    pub exports: Vec<Export>,
+}
+
+/// A compensation exported from a calibration (`export --record`): what was written, and the
+/// parameter file it was made from, each by its SHA-256.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Export {
+    /// When, UTC, RFC 3339.
+    pub exported_at: String,
+    /// `linuxcnc`, `machine`, `json`, `csv`.
+    pub format: String,
+    /// Where it was written (empty: standard output).
+    pub file: String,
+    /// The SHA-256 of what was written.
+    pub sha256: String,
+    /// The SHA-256 of the parameter file it was exported from.
+    pub params_sha256: String,
 }
 
 /// What recording did.
@@ -114,6 +134,71 @@ pub trait Store {
     fn get(&self, id: i64) -> Result<Option<Record>, HistoryError>;
     /// Removes the record `id`; whether it was there.
     fn remove(&mut self, id: i64) -> Result<bool, HistoryError>;
+    /// Adds `export` to the calibration `record_id`; `false` when the same output (its
+    /// SHA-256) was recorded for it already.
+    fn add_export(&mut self, record_id: i64, export: &Export) -> Result<bool, HistoryError>;
+}
+
+/// The calibrations among `records` made from exactly the data `sources` (by their SHA-256):
+/// those a parameter file with these inputs in its provenance was identified in.
+pub fn calibrations_from<'a>(records: &'a [Record], sources: &[InputFile]) -> Vec<&'a Record> {
+    let key = sources_key(sources);
+    records
+        .iter()
+        .filter(|r| r.data.kind == Kind::Calibration && sources_key(&r.data.sources) == key)
+        .collect()
+}
+
+/// The calibration of the same machine (name and serial) among `records` whose exported
+/// compensation the verification `v` measured: the parameter file the controller ran is one an
+/// export was made from, or the export itself.
+pub fn verified_calibration<'a>(records: &'a [Record], v: &Record) -> Option<&'a Record> {
+    let ran = v.data.compensation_sha256.as_deref()?;
+    records
+        .iter()
+        .filter(|r| {
+            r.data.kind == Kind::Calibration
+                && r.data.machine == v.data.machine
+                && r.data.serial == v.data.serial
+        })
+        .find(|r| {
+            r.exports
+                .iter()
+                .any(|e| e.params_sha256 == ran || e.sha256 == ran)
+        })
+}
+
+/// What a record says of a compensation, in a few words: a calibration's exports (their
+/// formats), the calibration a verification measured, or the start of the hash of the
+/// parameter file it ran where no recorded export was made from it.
+pub fn compensation_note(records: &[Record], r: &Record) -> String {
+    match r.data.kind {
+        Kind::Calibration if !r.exports.is_empty() => {
+            let mut formats: Vec<&str> = r.exports.iter().map(|e| e.format.as_str()).collect();
+            formats.dedup();
+            format!("exported: {}", formats.join(", "))
+        }
+        Kind::Verification => match verified_calibration(records, r) {
+            Some(c) => format!("verifies record {}", c.id),
+            None => r
+                .data
+                .compensation_sha256
+                .as_deref()
+                .map(|h| format!("ran params {}…", &h[..h.len().min(8)]))
+                .unwrap_or_default(),
+        },
+        _ => String::new(),
+    }
+}
+
+/// Now, UTC, RFC 3339 to the second.
+pub fn utc_now() -> String {
+    let secs = web_time::SystemTime::now()
+        .duration_since(web_time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let day = crate::input::utc_date(secs);
+    let s = secs % 86_400;
+    format!("{day}T{:02}:{:02}:{:02}Z", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// A key of the data a record was made from: the sorted SHA-256 of its sources, hashed.

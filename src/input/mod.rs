@@ -215,6 +215,15 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The SHA-256 of `bytes`, lower-case hex.
+pub fn sha256_hex_bytes(bytes: &[u8]) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
 /// The SHA-256 of a regular file (at most [`MAX_DATA_BYTES`]), hex: what a report or an export
 /// names its inputs by.
 pub fn sha256_hex(path: &Path) -> Result<String, InputError> {

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use super::html_parts::esc;
 use crate::history::compare::{SIGNIFICANT_SIGMAS, compare};
-use crate::history::{Kind, Record};
+use crate::history::{Kind, Record, compensation_note};
 use crate::report::fmt_1m;
 
 /// The section, given the machine's records (oldest first); nothing when there are none.
@@ -20,17 +20,18 @@ pub(super) fn history_part(h: &mut String, records: &[Record], file: &str) {
         records.len(),
         esc(file)
     );
-    h.push_str("<table><tr><th>id</th><th>date</th><th>kind</th><th>scheme</th><th>serial</th><th>note</th></tr>\n");
+    h.push_str("<table><tr><th>id</th><th>date</th><th>kind</th><th>scheme</th><th>serial</th><th>compensation</th><th>note</th></tr>\n");
     for r in records {
         let d = &r.data;
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             r.id,
             esc(&d.date),
             d.kind.as_str(),
             esc(&d.scheme),
             esc(&d.serial),
+            esc(&compensation_note(records, r)),
             esc(&d.note)
         );
     }

@@ -3,6 +3,7 @@
 
 pub mod browser;
 pub mod golden;
+pub mod history;
 pub mod layout;
 pub mod serve;
 

@@ -60,20 +60,42 @@ mod desktop {
             .unwrap_or_default()
     }
 
+    /// Whether `name` is an identified parameter (`dL1` … `dQ6.z`) rather than a figure.
+    fn is_parameter(name: &str) -> bool {
+        name.starts_with("dL") || name.starts_with("dQ")
+    }
+
+    /// The unit written after a value of `name`: µm for a parameter and a `…_um` figure.
+    fn unit(name: &str) -> &'static str {
+        if is_parameter(name) || name.ends_with("_um") {
+            " µm"
+        } else {
+            ""
+        }
+    }
+
     fn trend_plot(ui: &mut egui::Ui, records: &[Record], parameter: &str) {
         let colour = egui::Color32::from_rgb(40, 90, 200);
-        legend_row(
-            ui,
-            &[
-                (Mark::Dot, colour, format!("{parameter}, identified")),
-                (Mark::Line, colour, "± 1σ".into()),
-            ],
-        );
+        let what = if is_parameter(parameter) {
+            format!("{parameter}, identified")
+        } else {
+            parameter.to_string()
+        };
+        let mut legend = vec![(Mark::Dot, colour, what.clone())];
+        // A figure is recorded without a σ.
+        if is_parameter(parameter) {
+            legend.push((Mark::Line, colour, "± 1σ".into()));
+        }
+        legend_row(ui, &legend);
         let pts = points_of(records, parameter);
         plot("history")
-            .x_axis_label("calibration, oldest first")
+            .x_axis_label("record, oldest first")
             .x_grid_spacer(super::super::axes::integers_x)
-            .y_axis_label(format!("{parameter}, µm"))
+            .y_axis_label(format!(
+                "{}{}",
+                parameter.trim_end_matches("_um"),
+                unit(parameter).replace(' ', ", ")
+            ))
             .height(ui.available_height().clamp(160.0, 320.0))
             // Half a calibration of room either side, so that the end points' bars are not cut.
             .include_x(0.5)
@@ -98,7 +120,7 @@ mod desktop {
                 );
                 plot.points(
                     Points::new(
-                        format!("{parameter}, identified"),
+                        what,
                         pts.iter().map(|(x, v, _, _)| [*x, *v]).collect::<Vec<_>>(),
                     )
                     .radius(4.0)
@@ -138,20 +160,13 @@ mod desktop {
             ui.label("No record of this machine yet: open its measurement and press Record, or calibrate --record.");
             return;
         }
-        let names: Vec<String> = records
-            .iter()
-            .flat_map(|r| r.data.parameters.iter().map(|p| p.name.clone()))
-            .fold(Vec::new(), |mut v, n| {
-                if !v.contains(&n) {
-                    v.push(n);
-                }
-                v
-            });
+        // The parameters first, then every figure (a verification's included).
+        let names: Vec<String> = trend(&records).into_iter().map(|s| s.name).collect();
         if !names.contains(&view.parameter) {
             view.parameter = names.first().cloned().unwrap_or_default();
         }
         ui.horizontal(|ui| {
-            ui.label("parameter");
+            ui.label("parameter or figure");
             egui::ComboBox::from_id_salt("history parameter")
                 .selected_text(&view.parameter)
                 .show_ui(ui, |ui| {
@@ -243,7 +258,7 @@ mod desktop {
         egui::Grid::new("history records")
             .striped(true)
             .show(ui, |ui| {
-                for h in ["", "id", "date", parameter, "serial", "note"] {
+                for h in ["", "id", "date", "kind", parameter, "serial", "note"] {
                     ui.strong(h);
                 }
                 ui.end_row();
@@ -261,12 +276,18 @@ mod desktop {
                         r.data.scheme
                     ));
                     ui.label(&r.data.date);
+                    ui.label(r.data.kind.as_str())
+                        .on_hover_text(crate::history::compensation_note(records, r));
+                    let figure = r.data.figures.iter().find(|(n, _)| n == parameter);
                     match r.data.parameters.iter().find(|p| p.name == parameter) {
                         Some(p) if p.std_um.is_finite() => {
                             ui.label(format!("{:.1} ± {:.1} µm", p.value_um, p.std_um))
                         }
                         Some(p) => ui.label(format!("{:.1} µm", p.value_um)),
-                        None => ui.label("—"),
+                        None => match figure {
+                            Some((n, v)) => ui.label(format!("{v:.2}{}", unit(n))),
+                            None => ui.label("—"),
+                        },
                     };
                     ui.label(&r.data.serial);
                     ui.label(&r.data.note);

@@ -9,59 +9,21 @@ use std::time::Duration;
 
 use rusqlite::{Connection, OpenFlags, OptionalExtension, TransactionBehavior, params};
 
-use super::{Added, HistoryError, Kind, NewRecord, Parameter, Record, Store, sources_key};
+mod schema;
+
+pub use schema::{APPLICATION_ID, SCHEMA_VERSION};
+
+use super::{
+    Added, Export, HistoryError, Kind, NewRecord, Parameter, Record, Store, sources_key, utc_now,
+};
 use crate::input::InputFile;
-
-/// `PRAGMA application_id` of a hexacal history: "HXCL".
-pub const APPLICATION_ID: i32 = 0x4858_434C;
-/// The schema this hexacal writes and the newest it reads.
-pub const SCHEMA_VERSION: i32 = 1;
-
-/// Migration `i` takes the schema from version `i` to `i + 1`.
-const MIGRATIONS: [&str; SCHEMA_VERSION as usize] = ["
-CREATE TABLE records (
-    id INTEGER PRIMARY KEY,
-    recorded_at TEXT NOT NULL,
-    machine TEXT NOT NULL,
-    serial TEXT NOT NULL DEFAULT '',
-    date TEXT NOT NULL,
-    kind TEXT NOT NULL CHECK (kind IN ('calibration', 'verification', 'import')),
-    scheme TEXT NOT NULL,
-    plan TEXT NOT NULL,
-    sources_key TEXT NOT NULL,
-    correlation TEXT NOT NULL DEFAULT '[]',
-    compensation_sha256 TEXT,
-    hexacal TEXT NOT NULL,
-    note TEXT NOT NULL DEFAULT '',
-    UNIQUE (machine, serial, kind, sources_key)
-);
-CREATE INDEX records_by_machine ON records (machine, serial, date);
-CREATE TABLE sources (
-    record_id INTEGER NOT NULL REFERENCES records (id) ON DELETE CASCADE,
-    file TEXT NOT NULL,
-    sha256 TEXT NOT NULL
-);
-CREATE TABLE parameters (
-    record_id INTEGER NOT NULL REFERENCES records (id) ON DELETE CASCADE,
-    position INTEGER NOT NULL,
-    name TEXT NOT NULL,
-    value_um REAL NOT NULL,
-    std_um REAL,
-    PRIMARY KEY (record_id, name)
-);
-CREATE TABLE figures (
-    record_id INTEGER NOT NULL REFERENCES records (id) ON DELETE CASCADE,
-    position INTEGER NOT NULL,
-    name TEXT NOT NULL,
-    value REAL NOT NULL,
-    PRIMARY KEY (record_id, name)
-);
-"];
 
 /// A history file.
 pub struct SqliteStore {
     conn: Connection,
     file: String,
+    /// Opened read-only: the file's permissions say so.
+    read_only: bool,
 }
 
 impl SqliteStore {
@@ -69,6 +31,12 @@ impl SqliteStore {
     /// migrated to [`SCHEMA_VERSION`].
     pub fn open(path: &Path) -> Result<Self, HistoryError> {
         refuse_special(path)?;
+        if is_read_only(path) {
+            return Err(HistoryError {
+                file: path.display().to_string(),
+                message: "the file is read-only (its permissions): nothing was written; make it writable or name another with --history".into(),
+            });
+        }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| HistoryError {
                 file: dir.display().to_string(),
@@ -93,7 +61,14 @@ impl SqliteStore {
             });
         }
         refuse_special(path)?;
-        let mut store = Self::connect(path, OpenFlags::SQLITE_OPEN_READ_WRITE)?;
+        // Permissions are honoured even where they would not bind (root): a history made
+        // read-only is read, never written.
+        let flags = if is_read_only(path) {
+            OpenFlags::SQLITE_OPEN_READ_ONLY
+        } else {
+            OpenFlags::SQLITE_OPEN_READ_WRITE
+        };
+        let mut store = Self::connect(path, flags)?;
         store.check_and_migrate(false)?;
         Ok(store)
     }
@@ -108,200 +83,122 @@ impl SqliteStore {
         // Another writer holds the file for the few milliseconds of its transaction.
         conn.busy_timeout(BUSY_WAIT)
             .map_err(|e| sql_error(&file, e))?;
-        Ok(Self { conn, file })
+        Ok(Self {
+            conn,
+            file,
+            read_only: flags.contains(OpenFlags::SQLITE_OPEN_READ_ONLY),
+        })
     }
 
     fn err(&self, e: rusqlite::Error) -> HistoryError {
         sql_error(&self.file, e)
     }
 
-    /// Checks that the file is a hexacal history this binary can read, and (when `write`)
-    /// brings a new or older one to [`SCHEMA_VERSION`].
-    fn check_and_migrate(&mut self, write: bool) -> Result<(), HistoryError> {
-        let not_ours = |message: String| HistoryError {
-            file: self.file.clone(),
-            message,
-        };
-        // One statement, so that the three are read at one moment: another process may be
-        // making the file meanwhile.
-        let (application_id, version, tables): (i32, i32, Option<String>) = retry_busy(|| {
-            self.conn.query_row(
-                "SELECT (SELECT application_id FROM pragma_application_id), \
-                 (SELECT user_version FROM pragma_user_version), \
-                 (SELECT group_concat(name, ', ') FROM \
-                  (SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name))",
-                [],
-                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
-            )
-        })
-        .map_err(|e| match e.sqlite_error_code() {
-            Some(rusqlite::ErrorCode::NotADatabase) => HistoryError {
-                file: self.file.clone(),
-                message: "not a hexacal history: the file is not an SQLite database".into(),
-            },
-            _ => sql_error(&self.file, e),
-        })?;
-        let tables: Vec<String> = tables
-            .map(|t| t.split(", ").map(str::to_string).collect())
-            .unwrap_or_default();
-        let fresh = application_id == 0 && version == 0 && tables.is_empty();
-        if !fresh && application_id != APPLICATION_ID {
-            return Err(not_ours(format!(
-                "not a hexacal history: an SQLite database of another program (application_id {application_id:#x}, tables: {})",
-                if tables.is_empty() {
-                    "none".to_string()
-                } else {
-                    tables.join(", ")
-                }
-            )));
-        }
-        if version > SCHEMA_VERSION {
-            return Err(not_ours(format!(
-                "written by a newer hexacal (schema {version}; this one knows schemas up to {SCHEMA_VERSION}): update hexacal to read it (the file is left as it is)"
-            )));
-        }
-        if !write {
-            if version < SCHEMA_VERSION && !fresh {
-                return Err(not_ours(format!(
-                    "schema {version}, older than this hexacal's {SCHEMA_VERSION}: record into it once (calibrate --record) to bring it up to date"
-                )));
-            }
-            return self
-                .conn
-                .execute_batch("PRAGMA foreign_keys = ON;")
-                .map_err(|e| self.err(e));
-        }
-        // WAL persists in the file: readers and one writer at a time, never a torn record.
-        // Switching to it needs the file alone, and SQLite says busy at once rather than wait.
-        retry_busy(|| {
-            self.conn
-                .query_row("PRAGMA journal_mode = WAL", [], |r| r.get::<_, String>(0))
-        })
-        .map_err(|e| self.err(e))?;
-        self.conn
-            .execute_batch("PRAGMA foreign_keys = ON;")
-            .map_err(|e| self.err(e))?;
-        let file = self.file.clone();
-        // Two processes making one file: the second waits for the first's schema.
-        let tx = immediate(&self.conn).map_err(|e| sql_error(&file, e))?;
-        // Read again inside the transaction: another process may have migrated meanwhile.
-        let version: i32 = tx
-            .query_row("PRAGMA user_version", [], |r| r.get(0))
-            .map_err(|e| sql_error(&file, e))?;
-        for (from, sql) in MIGRATIONS.iter().enumerate().skip(version as usize) {
-            tx.execute_batch(sql).map_err(|e| sql_error(&file, e))?;
-            tx.execute_batch(&format!(
-                "PRAGMA user_version = {}; PRAGMA application_id = {APPLICATION_ID};",
-                from + 1
-            ))
-            .map_err(|e| sql_error(&file, e))?;
-        }
-        tx.commit().map_err(|e| sql_error(&file, e))
-    }
-
     fn load(&self, id: i64) -> Result<Option<Record>, HistoryError> {
         let head = self
             .conn
             .query_row(
-                "SELECT recorded_at, machine, serial, date, kind, scheme, plan, correlation, \
+                "SELECT recorded_at, kind, correlation, machine, serial, date, scheme, plan, \
                  compensation_sha256, hexacal, note FROM records WHERE id = ?1",
                 [id],
                 |r| {
+                    let data = NewRecord {
+                        machine: r.get(3)?,
+                        serial: r.get(4)?,
+                        date: r.get(5)?,
+                        // Read from column 1 below, where a kind this binary does not know is
+                        // said.
+                        kind: Kind::Calibration,
+                        scheme: r.get(6)?,
+                        plan: r.get(7)?,
+                        sources: Vec::new(),
+                        parameters: Vec::new(),
+                        correlation: Vec::new(),
+                        figures: Vec::new(),
+                        compensation_sha256: r.get(8)?,
+                        hexacal: r.get(9)?,
+                        note: r.get(10)?,
+                    };
                     Ok((
                         r.get::<_, String>(0)?,
                         r.get::<_, String>(1)?,
                         r.get::<_, String>(2)?,
-                        r.get::<_, String>(3)?,
-                        r.get::<_, String>(4)?,
-                        r.get::<_, String>(5)?,
-                        r.get::<_, String>(6)?,
-                        r.get::<_, String>(7)?,
-                        r.get::<_, Option<String>>(8)?,
-                        r.get::<_, String>(9)?,
-                        r.get::<_, String>(10)?,
+                        data,
                     ))
                 },
             )
             .optional()
             .map_err(|e| self.err(e))?;
-        let Some((
-            recorded_at,
-            machine,
-            serial,
-            date,
-            kind,
-            scheme,
-            plan,
-            corr,
-            comp,
-            hexacal,
-            note,
-        )) = head
-        else {
+        let Some((recorded_at, kind, corr, mut data)) = head else {
             return Ok(None);
         };
-        let kind = Kind::parse(&kind).ok_or_else(|| HistoryError {
+        let bad = |message: String| HistoryError {
             file: self.file.clone(),
-            message: format!("record {id}: kind {kind:?} is none this hexacal knows"),
-        })?;
-        let correlation: Vec<Vec<f64>> = serde_json::from_str(&corr).map_err(|e| HistoryError {
-            file: self.file.clone(),
-            message: format!("record {id}: correlation: {e}"),
-        })?;
-        let rows = |sql: &str| -> Result<Vec<(String, f64, Option<f64>)>, HistoryError> {
-            let mut st = self.conn.prepare(sql).map_err(|e| self.err(e))?;
-            st.query_map([id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
-                .and_then(|rows| rows.collect())
-                .map_err(|e| self.err(e))
+            message: format!("record {id}: {message}"),
         };
-        let parameters = rows(
+        data.kind = Kind::parse(&kind)
+            .ok_or_else(|| bad(format!("kind {kind:?} is none this hexacal knows")))?;
+        data.correlation = serde_json::from_str::<Vec<Vec<f64>>>(&corr)
+            .map_err(|e| bad(format!("correlation: {e}")))?;
+        data.parameters = self.children(
             "SELECT name, value_um, std_um FROM parameters WHERE record_id = ?1 ORDER BY position",
-        )?
-        .into_iter()
-        .map(|(name, value_um, std)| Parameter {
-            name,
-            value_um,
-            std_um: std.unwrap_or(f64::NAN),
-        })
-        .collect();
-        let figures =
-            rows("SELECT name, value, NULL FROM figures WHERE record_id = ?1 ORDER BY position")?
-                .into_iter()
-                .map(|(n, v, _)| (n, v))
-                .collect();
-        let sources = {
-            let mut st = self
-                .conn
-                .prepare("SELECT file, sha256 FROM sources WHERE record_id = ?1 ORDER BY rowid")
-                .map_err(|e| self.err(e))?;
-            st.query_map([id], |r| {
+            id,
+            |r| {
+                Ok(Parameter {
+                    name: r.get(0)?,
+                    value_um: r.get(1)?,
+                    std_um: r.get::<_, Option<f64>>(2)?.unwrap_or(f64::NAN),
+                })
+            },
+        )?;
+        data.figures = self.children(
+            "SELECT name, value FROM figures WHERE record_id = ?1 ORDER BY position",
+            id,
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )?;
+        data.sources = self.children(
+            "SELECT file, sha256 FROM sources WHERE record_id = ?1 ORDER BY rowid",
+            id,
+            |r| {
                 Ok(InputFile {
                     file: r.get(0)?,
                     sha256: r.get(1)?,
                 })
-            })
-            .and_then(|rows| rows.collect())
-            .map_err(|e| self.err(e))?
-        };
+            },
+        )?;
+        let exports = self.children(
+            "SELECT exported_at, format, file, sha256, params_sha256 FROM exports \
+             WHERE record_id = ?1 ORDER BY rowid",
+            id,
+            |r| {
+                Ok(Export {
+                    exported_at: r.get(0)?,
+                    format: r.get(1)?,
+                    file: r.get(2)?,
+                    sha256: r.get(3)?,
+                    params_sha256: r.get(4)?,
+                })
+            },
+        )?;
         Ok(Some(Record {
             id,
             recorded_at,
-            data: NewRecord {
-                machine,
-                serial,
-                date,
-                kind,
-                scheme,
-                plan,
-                sources,
-                parameters,
-                correlation,
-                figures,
-                compensation_sha256: comp,
-                hexacal,
-                note,
-            },
+            data,
+            exports,
         }))
+    }
+
+    /// The rows of a record's child table (`sql` takes the record's id), each read by `row`.
+    fn children<T>(
+        &self,
+        sql: &str,
+        id: i64,
+        row: impl FnMut(&rusqlite::Row<'_>) -> rusqlite::Result<T>,
+    ) -> Result<Vec<T>, HistoryError> {
+        let mut st = self.conn.prepare(sql).map_err(|e| self.err(e))?;
+        st.query_map([id], row)
+            .and_then(|rows| rows.collect())
+            .map_err(|e| self.err(e))
     }
 }
 
@@ -409,6 +306,52 @@ impl Store for SqliteStore {
         tx.commit().map_err(|e| sql_error(&file, e))?;
         Ok(n > 0)
     }
+
+    fn add_export(&mut self, record_id: i64, x: &Export) -> Result<bool, HistoryError> {
+        let file = self.file.clone();
+        let e = |e| sql_error(&file, e);
+        let tx = immediate(&self.conn).map_err(e)?;
+        let kind: Option<String> = tx
+            .query_row("SELECT kind FROM records WHERE id = ?1", [record_id], |r| {
+                r.get(0)
+            })
+            .optional()
+            .map_err(e)?;
+        match kind.as_deref() {
+            Some("calibration") => {}
+            Some(k) => {
+                return Err(HistoryError {
+                    file: file.clone(),
+                    message: format!(
+                        "record {record_id} is a{} {k}: a compensation is exported from a calibration",
+                        if k.starts_with('i') { "n" } else { "" }
+                    ),
+                });
+            }
+            None => {
+                return Err(HistoryError {
+                    file: file.clone(),
+                    message: format!("no record {record_id}"),
+                });
+            }
+        }
+        let n = tx
+            .execute(
+                "INSERT OR IGNORE INTO exports (record_id, exported_at, format, file, sha256, \
+                 params_sha256) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                params![
+                    record_id,
+                    x.exported_at,
+                    x.format,
+                    x.file,
+                    x.sha256,
+                    x.params_sha256
+                ],
+            )
+            .map_err(e)?;
+        tx.commit().map_err(e)?;
+        Ok(n > 0)
+    }
 }
 
 impl SqliteStore {
@@ -453,6 +396,11 @@ fn immediate(conn: &Connection) -> rusqlite::Result<rusqlite::Transaction<'_>> {
 /// How long a writer waits for another to finish.
 const BUSY_WAIT: Duration = Duration::from_secs(10);
 
+/// Whether the file's permissions forbid writing it.
+fn is_read_only(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.permissions().readonly())
+}
+
 /// A FIFO or a device is refused before SQLite opens it.
 fn refuse_special(path: &Path) -> Result<(), HistoryError> {
     match std::fs::metadata(path) {
@@ -479,16 +427,6 @@ fn sql_error(file: &str, e: rusqlite::Error) -> HistoryError {
         file: file.to_string(),
         message: format!("{e}{hint}"),
     }
-}
-
-/// Now, UTC, RFC 3339 to the second.
-fn utc_now() -> String {
-    let secs = web_time::SystemTime::now()
-        .duration_since(web_time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let day = crate::input::utc_date(secs);
-    let s = secs % 86_400;
-    format!("{day}T{:02}:{:02}:{:02}Z", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// The history's default file: `hexacal/history.sqlite` in the platform's data folder
