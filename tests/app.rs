@@ -20,11 +20,8 @@ fn harness() -> Harness<'static, HexacalApp> {
 
 /// The window of the built-in study started with `options`, after its first frames.
 fn harness_with(options: hexacal::app::AppOptions) -> Harness<'static, HexacalApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| HexacalApp::new(cc, study(), options));
-    h.run_steps(4);
+    let mut h = common::app::window(study(), options);
+    h.run_steps(1);
     h
 }
 

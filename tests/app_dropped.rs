@@ -12,16 +12,6 @@ use hexacal::app::HexacalApp;
 use hexacal::measurement::Scheme;
 use hexacal::study::{StudyInputs, compute_study};
 
-fn harness() -> Harness<'static, HexacalApp> {
-    let study = common::builtin_study().clone();
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(3);
-    h
-}
-
 /// The files of `dir` as a page has them: name and bytes.
 fn files_of(dir: &Path) -> Vec<(String, Arc<[u8]>)> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
@@ -85,7 +75,7 @@ fn a_capture_folders_files_and_its_zip_open_as_the_folder_does() {
     // Drops `files` on a new app: the measured study they open is named after `source` and
     // identifies what the folder on disk does.
     let opens_as_on_disk = |files: Vec<(String, Arc<[u8]>)>, source: &str| {
-        let mut h = harness();
+        let mut h = common::app::builtin_window();
         h.state_mut().open_dropped_bytes(files);
         wait_for_new_study(&mut h);
         let m = h
@@ -134,7 +124,7 @@ fn a_report_that_carries_its_study_opens_on_it_and_one_that_does_not_says_why() 
         "<html><body><script type=\"application/json\" id=\"hexacal-data\">{}</script></body></html>",
         json.replace("</", "<\\/")
     );
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.state_mut()
         .open_dropped_bytes(vec![("report.html".into(), Arc::from(html.into_bytes()))]);
     wait_for_new_study(&mut h);
@@ -148,7 +138,7 @@ fn a_report_that_carries_its_study_opens_on_it_and_one_that_does_not_says_why() 
     })
     .expect("bundle");
     let json = serde_json::json!({ "study_bundle": measured.embedded_json() }).to_string();
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.state_mut()
         .open_dropped_bytes(vec![("big.json".into(), Arc::from(json.into_bytes()))]);
     h.run_steps(2);
@@ -162,7 +152,7 @@ fn a_report_that_carries_its_study_opens_on_it_and_one_that_does_not_says_why() 
 
 #[test]
 fn dropped_bytes_that_are_no_study_are_refused_naming_the_file() {
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.state_mut().open_dropped_bytes(vec![(
         "broken.zip".into(),
         Arc::from(&b"PK not really"[..]),
@@ -177,7 +167,7 @@ fn dropped_bytes_that_are_no_study_are_refused_naming_the_file() {
         .into_iter()
         .filter(|(n, _)| n != "b.csv")
         .collect();
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.state_mut().open_dropped_bytes(files);
     for _ in 0..500 {
         h.run_steps(1);

@@ -1,5 +1,7 @@
 //! Broken input files opened from the UI show the error in the UI and leave the study intact.
 
+mod common;
+
 use egui_kittest::Harness;
 use hexacal::app::HexacalApp;
 use hexacal::study::StudyInputs;
@@ -11,11 +13,7 @@ fn a_broken_scenario_leaves_the_current_study_on_screen() {
     std::fs::write(&bad, "seed = \"not a number\"\n").expect("write");
     let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
     let name = study.scenario.name.clone();
-    let mut h: Harness<'static, HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(2);
+    let mut h: Harness<'static, HexacalApp> = common::app::window(study, Default::default());
     h.state_mut().open_files(None, None, Some(bad.clone()));
     // The worker answers off the UI thread; keep stepping until it has.
     for _ in 0..200 {
@@ -43,11 +41,7 @@ fn a_good_scenario_file_replaces_the_study_off_the_ui_thread() {
     std::fs::write(&path, text).expect("write");
     let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
     let before = study.results[3].evaluation.mean_circularity_um();
-    let mut h: Harness<'static, HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(2);
+    let mut h: Harness<'static, HexacalApp> = common::app::window(study, Default::default());
     h.state_mut().open_files(None, None, Some(path));
     for _ in 0..300 {
         h.run_steps(1);
@@ -69,11 +63,7 @@ fn export_report_writes_the_html_report_through_the_save_dialog() {
     use egui_kittest::kittest::Queryable;
     let dir = tempfile::tempdir().expect("tempdir");
     let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
-    let mut h: Harness<'static, HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(2);
+    let mut h: Harness<'static, HexacalApp> = common::app::window(study, Default::default());
     h.get_by_label("Files").click();
     h.run_steps(2);
     // The save dialog starts beside the measurement field's folder.
@@ -127,11 +117,7 @@ fn an_error_line_does_not_move_the_layout() {
     let bad = dir.path().join("broken.toml");
     std::fs::write(&bad, "seed = \"not a number\"\n").expect("write");
     let study = hexacal::study::compute_study(&StudyInputs::default()).expect("study");
-    let mut h: Harness<'static, HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(3);
+    let mut h: Harness<'static, HexacalApp> = common::app::window(study, Default::default());
     let where_ = |h: &Harness<'static, HexacalApp>| {
         [
             h.get_by_label("Polar").rect(),

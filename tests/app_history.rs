@@ -55,11 +55,7 @@ fn the_history_tab_records_lists_and_opens_calibrations() {
         history: Some(file.clone()),
         ..Default::default()
     };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::HexacalApp::new(cc, study, options));
-    h.run_steps(3);
+    let mut h = common::app::window(study, options);
 
     // A simulated study is no calibration: Record is there, greyed.
     h.get_by_label("History").click();

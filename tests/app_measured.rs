@@ -25,16 +25,6 @@ fn trace_folder(dir: &std::path::Path) -> std::path::PathBuf {
     out
 }
 
-fn harness() -> Harness<'static, HexacalApp> {
-    let study = common::builtin_study().clone();
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(3);
-    h
-}
-
 /// Steps until the study is a measured one (the worker answers off the UI thread).
 fn wait_for_measured(h: &mut Harness<'static, HexacalApp>) {
     for _ in 0..600 {
@@ -108,7 +98,7 @@ fn check_measured_views(h: &mut Harness<'static, HexacalApp>, folder: &std::path
 fn a_trace_folder_opens_through_the_file_dialog() {
     let dir = tempfile::tempdir().expect("tmp");
     let folder = trace_folder(dir.path());
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     // Files › Traces … opens the dialog at the folder the field names; choose `tr` in it.
     h.get_by_label("Files").click();
     h.run_steps(2);
@@ -146,7 +136,7 @@ impl egui::DroppedFile for DroppedFolder {
 fn a_trace_folder_opens_by_drop() {
     let dir = tempfile::tempdir().expect("tmp");
     let folder = trace_folder(dir.path());
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.input_mut()
         .dropped_files
         .push(std::sync::Arc::new(DroppedFolder(folder.clone())));
@@ -162,7 +152,7 @@ fn a_capture_folder_opens_with_its_progress_shown() {
     let dir = tempfile::tempdir().expect("tmp");
     common::hexacal_ok(&["simulate", "--raw-capture", "--out", "raw"], dir.path());
     let folder = dir.path().join("raw");
-    let mut h = harness();
+    let mut h = common::app::builtin_window();
     h.input_mut()
         .dropped_files
         .push(std::sync::Arc::new(DroppedFolder(folder.clone())));

@@ -131,11 +131,8 @@ fn the_design_comes_as_a_plot_in_the_report_and_in_the_app() {
     assert!(html.contains("<h2>A designed plan</h2>") && html.contains("<td>p6</td>"));
     // The app: design, then save the plan through the dialog; it reads back.
     let study = common::builtin_study().clone();
-    let mut h: Harness<'static, hexacal::app::HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(2);
+    let mut h: Harness<'static, hexacal::app::HexacalApp> =
+        common::app::window(study, Default::default());
     h.get_by_label("Plan designer").click();
     h.run_steps(2);
     h.get_by_label("Design").click();

@@ -159,11 +159,8 @@ fn the_app_runs_a_monte_carlo_off_the_ui_thread_and_shows_its_box_plots() {
     use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable;
     let study = hexacal::study::compute_study(&Default::default()).expect("study");
-    let mut h: Harness<'static, hexacal::app::HexacalApp> = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(2);
+    let mut h: Harness<'static, hexacal::app::HexacalApp> =
+        common::app::window(study, Default::default());
     h.get_by_label("Monte Carlo").click();
     h.run_steps(2);
     h.get_by_label_contains("No Monte Carlo yet");

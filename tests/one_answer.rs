@@ -5,26 +5,15 @@
 
 mod common;
 
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use hexacal::app::HexacalApp;
 use hexacal::evaluation::IterationSel;
 use hexacal::measurement::Scheme;
 use hexacal::study::Study;
 
-fn harness(study: Study) -> Harness<'static, HexacalApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(move |cc| hexacal::app::app_for(cc, study));
-    h.run_steps(3);
-    h
-}
-
 /// Test d's centre deviation in every view of `scheme` at the first and the last iteration.
 fn views_agree(study: Study, scheme: Scheme) {
     let table = hexacal::report::table3(&study);
-    let mut h = harness(study);
+    let mut h = common::app::window(study, Default::default());
     h.get_by_label("test d").click();
     h.run_steps(2);
     h.key_press(match scheme {

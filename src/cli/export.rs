@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context as _, Result, bail};
 use clap::Args;
 
 use hexacal::export::{ExportInput, Format, export};
@@ -59,13 +59,16 @@ pub fn run(a: ExportArgs) -> Result<()> {
     // The calibration is found before anything is written: an export that cannot be
     // recorded is not made.
     let calibration = if a.record {
-        Some(super::history::calibration_for_export(
-            &a.history,
-            &a.params,
-            &provenance,
-            &machine.name,
-            a.serial.as_deref(),
-        )?)
+        Some((
+            hexacal::input::sha256_hex(&a.params)?,
+            super::history::calibration_for_export(
+                &a.history,
+                &a.params,
+                &provenance,
+                &machine.name,
+                a.serial.as_deref(),
+            )?,
+        ))
     } else {
         None
     };
@@ -90,7 +93,7 @@ pub fn run(a: ExportArgs) -> Result<()> {
             eprintln!("wrote {}", out.display());
         }
     }
-    if let Some(c) = calibration {
+    if let Some((params_sha256, c)) = calibration {
         let file = a
             .out
             .as_ref()
@@ -110,7 +113,15 @@ pub fn run(a: ExportArgs) -> Result<()> {
             format: name.to_string(),
             file,
             sha256: hexacal::input::sha256_hex_bytes(text.as_bytes()),
-            params_sha256: hexacal::input::sha256_hex(&a.params)?,
+            params_sha256,
+        })
+        .with_context(|| {
+            format!(
+                "the export was written to {} but not recorded",
+                a.out
+                    .as_ref()
+                    .map_or("standard output".into(), |o| o.display().to_string())
+            )
         })?;
     }
     Ok(())

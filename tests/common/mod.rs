@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: machines and truths the shipped assets do not contain.
 #![allow(dead_code)]
 
+pub mod app;
 pub mod browser;
 pub mod golden;
 pub mod history;
