@@ -217,6 +217,12 @@ fn two_calibrations_are_recorded_listed_compared_and_read_by_sqlite3() {
     );
     let verification = &list[2];
     let sha = hexacal::input::sha256_hex(&d.join("id.toml")).expect("sha");
+    // No recorded export was made from id.toml: the listing names the file by its hash.
+    let text = hexacal_ok(&["history", "--history", "h.sqlite"], d);
+    assert!(
+        text.contains(&format!("ran parameters {}…", &sha[..8])),
+        "{text}"
+    );
     assert_eq!(verification["compensation_sha256"], Value::String(sha));
     let figures = verification["figures"].as_array().expect("figures");
     assert!(

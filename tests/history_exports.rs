@@ -107,6 +107,11 @@ fn an_export_is_recorded_with_its_calibration_and_its_verification_names_it() {
         "2|linuxcnc\n2|machine"
     );
 
+    // Another tool is another export of the same format (the listing names each format once).
+    let mut tool = with_history(&export);
+    tool.extend(["--tool", "150", "--out", "x150.hal", "--record"]);
+    assert!(said(&tool, d).contains("recorded with calibration 2"));
+
     // The same data calibrated for a second machine of the name: the export must say which.
     let mut rec8 = with_history(&["calibrate", "a", "--no-validation", "--record"]);
     rec8.extend(["--serial", "SN-8"]);
@@ -139,6 +144,10 @@ fn an_export_is_recorded_with_its_calibration_and_its_verification_names_it() {
             .to_string()
     };
     assert!(line("2").contains("exported: linuxcnc, machine"), "{text}");
+    assert!(
+        !line("2").contains("machine, linuxcnc"),
+        "each format once: {text}"
+    );
     assert!(line("4").contains("verifies record 2"), "{text}");
     assert!(!line("3").contains("exported"), "{text}");
     hexacal_ok(&with_history(&["report", "--out", "r.html", "--cpu"]), d);

@@ -174,8 +174,12 @@ pub fn verified_calibration<'a>(records: &'a [Record], v: &Record) -> Option<&'a
 pub fn compensation_note(records: &[Record], r: &Record) -> String {
     match r.data.kind {
         Kind::Calibration if !r.exports.is_empty() => {
-            let mut formats: Vec<&str> = r.exports.iter().map(|e| e.format.as_str()).collect();
-            formats.dedup();
+            let mut formats: Vec<&str> = Vec::new();
+            for e in &r.exports {
+                if !formats.contains(&e.format.as_str()) {
+                    formats.push(&e.format);
+                }
+            }
             format!("exported: {}", formats.join(", "))
         }
         Kind::Verification => match verified_calibration(records, r) {
@@ -184,7 +188,8 @@ pub fn compensation_note(records: &[Record], r: &Record) -> String {
                 .data
                 .compensation_sha256
                 .as_deref()
-                .map(|h| format!("ran params {}…", &h[..h.len().min(8)]))
+                // The file is the user's: a hash is not trusted to be ASCII.
+                .map(|h| format!("ran parameters {}…", h.chars().take(8).collect::<String>()))
                 .unwrap_or_default(),
         },
         _ => String::new(),

@@ -97,11 +97,12 @@ impl SqliteStore {
     fn load(&self, id: i64) -> Result<Option<Record>, HistoryError> {
         let head = self
             .conn
-            .query_row(
+            .prepare_cached(
                 "SELECT recorded_at, kind, correlation, machine, serial, date, scheme, plan, \
                  compensation_sha256, hexacal, note FROM records WHERE id = ?1",
-                [id],
-                |r| {
+            )
+            .and_then(|mut st| {
+                st.query_row([id], |r| {
                     let data = NewRecord {
                         machine: r.get(3)?,
                         serial: r.get(4)?,
@@ -125,8 +126,8 @@ impl SqliteStore {
                         r.get::<_, String>(2)?,
                         data,
                     ))
-                },
-            )
+                })
+            })
             .optional()
             .map_err(|e| self.err(e))?;
         let Some((recorded_at, kind, corr, mut data)) = head else {
@@ -195,7 +196,7 @@ impl SqliteStore {
         id: i64,
         row: impl FnMut(&rusqlite::Row<'_>) -> rusqlite::Result<T>,
     ) -> Result<Vec<T>, HistoryError> {
-        let mut st = self.conn.prepare(sql).map_err(|e| self.err(e))?;
+        let mut st = self.conn.prepare_cached(sql).map_err(|e| self.err(e))?;
         st.query_map([id], row)
             .and_then(|rows| rows.collect())
             .map_err(|e| self.err(e))

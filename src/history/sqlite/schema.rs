@@ -50,8 +50,10 @@ CREATE TABLE figures (
 );
 ",
     // 2: the compensations exported from a calibration, several per record (one per format
-    // or tool), each by its hash and its parameter file's.
+    // or tool), each by its hash and its parameter file's; and the sources found by their
+    // record without reading them all (a listing of 500 records took 200 ms without).
     "
+CREATE INDEX sources_by_record ON sources (record_id);
 CREATE TABLE exports (
     record_id INTEGER NOT NULL REFERENCES records (id) ON DELETE CASCADE,
     exported_at TEXT NOT NULL,
