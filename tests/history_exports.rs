@@ -154,6 +154,24 @@ fn an_export_is_recorded_with_its_calibration_and_its_verification_names_it() {
     let html = std::fs::read_to_string(d.join("r.html")).expect("report");
     assert!(html.contains("<td>verifies record 2</td>"));
     assert!(html.contains("<td>exported: linuxcnc, machine</td>"));
+    // What the compensation did, as the verification measured it.
+    let list = json(&with_history(&["history", "--json"]), d);
+    let figure = |name: &str| {
+        list[3]["figures"]
+            .as_array()
+            .and_then(|f| f.iter().find(|f| f[0] == name))
+            .and_then(|f| f[1].as_f64())
+            .map(hexacal::report::fmt_1m)
+            .expect(name)
+    };
+    let centre = format!(
+        "<td>{} → {} ({})</td>",
+        figure("mean_centre_deviation_before_um"),
+        figure("mean_centre_deviation_after_um"),
+        figure("mean_centre_deviation_predicted_um")
+    );
+    assert!(html.contains("<h3>Verifications: what each compensation did"));
+    assert!(html.contains(&centre), "{centre}");
 
     // A compensation is exported from a calibration, and a parameter file that names no
     // data cannot be tied to one.

@@ -36,6 +36,7 @@ pub(super) fn history_part(h: &mut String, records: &[Record], file: &str) {
         );
     }
     h.push_str("</table>\n");
+    verifications_part(h, records);
     let calibrations: Vec<&Record> = records
         .iter()
         .filter(|r| r.data.kind == Kind::Calibration && !r.data.parameters.is_empty())
@@ -101,4 +102,49 @@ pub(super) fn history_part(h: &mut String, records: &[Record], file: &str) {
             let _ = writeln!(h, "<p>{}</p>", esc(&e.to_string()));
         }
     }
+}
+
+/// Whether each compensation held: every verification's mean centre deviation and
+/// circularity before, after and as predicted, µm.
+fn verifications_part(h: &mut String, records: &[Record]) {
+    let verifications: Vec<&Record> = records
+        .iter()
+        .filter(|r| r.data.kind == Kind::Verification)
+        .collect();
+    if verifications.is_empty() {
+        return;
+    }
+    h.push_str(
+        "<h3>Verifications: what each compensation did, µm</h3>\n<p>Before → after (as predicted), the mean over the tests.</p>\n<table><tr><th>id</th><th>date</th><th>compensation</th><th>centre deviation</th><th>circularity</th></tr>\n",
+    );
+    for r in verifications {
+        let figure = |name: &str| {
+            r.data
+                .figures
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, v)| *v)
+        };
+        let change = |what: &str| {
+            let v = |when: &str| figure(&format!("mean_{what}_{when}_um")).map(fmt_1m);
+            let predicted = v("predicted")
+                .map(|p| format!(" ({p})"))
+                .unwrap_or_default();
+            format!(
+                "{} → {}{predicted}",
+                v("before").unwrap_or_else(|| "—".into()),
+                v("after").unwrap_or_else(|| "—".into())
+            )
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td style=\"white-space: nowrap\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            r.id,
+            esc(&r.data.date),
+            esc(&compensation_note(records, r)),
+            change("centre_deviation"),
+            change("circularity")
+        );
+    }
+    h.push_str("</table>\n");
 }
