@@ -104,13 +104,9 @@ pub fn run(a: ExportArgs) -> Result<()> {
                     .to_string()
             })
             .unwrap_or_default();
-        let name = Format::ALL
-            .iter()
-            .find(|(f, _)| *f == a.format)
-            .map_or("", |(_, n)| n);
         c.add(hexacal::history::Export {
             exported_at: hexacal::history::utc_now(),
-            format: name.to_string(),
+            format: a.format.name().to_string(),
             file,
             sha256: hexacal::input::sha256_hex_bytes(text.as_bytes()),
             params_sha256,

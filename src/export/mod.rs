@@ -33,6 +33,14 @@ impl Format {
         (Format::Json, "json"),
         (Format::Csv, "csv"),
     ];
+
+    /// The name `--format` takes for it.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(f, _)| *f == self)
+            .map_or("", |(_, n)| n)
+    }
 }
 
 /// What an export is made of.

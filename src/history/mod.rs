@@ -208,15 +208,11 @@ pub fn utc_now() -> String {
 
 /// A key of the data a record was made from: the sorted SHA-256 of its sources, hashed.
 pub fn sources_key(sources: &[InputFile]) -> String {
-    use sha2::Digest as _;
     let mut hashes: Vec<&str> = sources.iter().map(|s| s.sha256.as_str()).collect();
     hashes.sort_unstable();
-    let mut h = sha2::Sha256::new();
-    for s in hashes {
-        h.update(s.as_bytes());
-        h.update(b"\n");
-    }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    // Each hash and a newline: the key of every history written so far.
+    let text: String = hashes.iter().map(|h| format!("{h}\n")).collect();
+    crate::input::sha256_hex_bytes(text.as_bytes())
 }
 
 /// The parameters and correlation of an identification, as a record keeps them.

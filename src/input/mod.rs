@@ -218,10 +218,12 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// The SHA-256 of `bytes`, lower-case hex.
 pub fn sha256_hex_bytes(bytes: &[u8]) -> String {
     use sha2::Digest as _;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex(&sha2::Sha256::digest(bytes))
+}
+
+/// `bytes` as lower-case hex.
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// The SHA-256 of a regular file (at most [`MAX_DATA_BYTES`]), hex: what a report or an export
@@ -241,11 +243,7 @@ pub fn sha256_hex(path: &Path) -> Result<String, InputError> {
         }
         hasher.update(&buf[..n]);
     }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(hex(&hasher.finalize()))
 }
 
 /// A file an identification was made from, with its SHA-256.

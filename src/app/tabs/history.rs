@@ -278,13 +278,12 @@ mod desktop {
                     ui.label(&r.data.date);
                     ui.label(r.data.kind.as_str())
                         .on_hover_text(crate::history::compensation_note(records, r));
-                    let figure = r.data.figures.iter().find(|(n, _)| n == parameter);
                     match r.data.parameters.iter().find(|p| p.name == parameter) {
                         Some(p) if p.std_um.is_finite() => {
                             ui.label(format!("{:.1} ± {:.1} µm", p.value_um, p.std_um))
                         }
                         Some(p) => ui.label(format!("{:.1} µm", p.value_um)),
-                        None => match figure {
+                        None => match r.data.figures.iter().find(|(n, _)| n == parameter) {
                             Some((n, v)) => ui.label(format!("{v:.2}{}", unit(n))),
                             None => ui.label("—"),
                         },
